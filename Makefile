@@ -1,0 +1,62 @@
+# tessera — top-level driver. `make demo` and `make test` work on a fresh Debian 12 machine.
+SHELL := /bin/bash
+JOBS ?= $(shell nproc)
+BUILD ?= build
+ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+# Exactly the Debian packages tessera needs: toolchain, libraries, test corpus, bench peers, fuzzing runtime.
+DEB_PACKAGES := cmake ninja-build g++ clang libclang-rt-14-dev pkg-config \
+	libfmt-dev libcli11-dev libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev libpng-dev \
+	libcgal-demo assimp-testmodels \
+	libdraco-dev libmeshoptimizer-dev libopenctm-dev libzstd-dev
+
+.PHONY: all deps build test test-unit test-asan test-fuzz demo bench clean
+all: build
+
+deps:
+	@missing=$$(for p in $(DEB_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "make deps: installing $$missing"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
+	else echo "make deps: all $(words $(DEB_PACKAGES)) packages present"; fi
+
+$(BUILD)/build.ninja:
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTESSERA_WERROR=$(if $(CI),ON,OFF)
+
+build: $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS)
+
+test-unit: deps
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTESSERA_WERROR=ON
+	cmake --build $(BUILD) -j $(JOBS)
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+test-asan: deps
+	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_SANITIZE=ON -DTESSERA_WERROR=ON
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  TESSERA_SANITIZER_BUILD=1 ctest --output-on-failure -j $(JOBS)
+
+test-fuzz: deps
+	@if [ -f fuzz/CMakeLists.txt ]; then \
+	  CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_BUILD_FUZZ=ON -DTESSERA_BUILD_TESTS=OFF && \
+	  cmake --build $(FUZZ_BUILD) -j $(JOBS) && \
+	  for f in $(FUZZ_BUILD)/fuzz/fuzz_*; do [ -x "$$f" ] || continue; echo "== $$f"; \
+	    mkdir -p $(FUZZ_BUILD)/corpus/$$(basename $$f); \
+	    $$f -max_total_time=$${FUZZ_SECONDS:-20} -rss_limit_mb=2048 -timeout=10 $(FUZZ_BUILD)/corpus/$$(basename $$f) fuzz/seeds/$$(basename $$f) 2>&1 | tail -3 || exit 1; done; \
+	else echo "no fuzz targets"; fi
+
+test: test-unit test-asan test-fuzz
+
+demo: deps build
+	@./scripts/demo.sh $(BUILD)
+
+bench: deps
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTESSERA_BUILD_BENCH=ON
+	cmake --build $(BUILD) -j $(JOBS)
+	@./scripts/bench.sh $(BUILD)
+
+clean:
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)

@@ -1,0 +1,18 @@
+# Benchmarks: one program per bench/bench_*.cpp, each linking tessera and the peers (Draco, meshoptimizer,
+# OpenCTM, zstd). Built by `make bench` (TESSERA_BUILD_BENCH=ON); peers are dependencies of bench/ only.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(draco CONFIG QUIET)
+find_library(MESHOPT_LIB meshoptimizer REQUIRED)
+find_library(OPENCTM_LIB openctm REQUIRED)
+file(GLOB TESSERA_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${TESSERA_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE tessera_lib PkgConfig::ZSTD ${MESHOPT_LIB} ${OPENCTM_LIB})
+  if(draco_FOUND)
+    target_link_libraries(${name} PRIVATE draco::draco)
+  endif()
+  target_compile_definitions(${name} PRIVATE TESSERA_DATA_DIR="${TESSERA_DATA_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endforeach()

@@ -1,0 +1,12 @@
+# libFuzzer targets: one per fuzz/fuzz_*.cpp (clang only). Run briefly by `make test` (test-fuzz).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "fuzz targets need clang (CXX=clang++)")
+endif()
+file(GLOB TESSERA_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(src ${TESSERA_FUZZ_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${name} PRIVATE tessera_lib)
+endforeach()

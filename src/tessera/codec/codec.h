@@ -1,0 +1,39 @@
+// Single-rate mesh codec API (.tess container). Implemented by codec/*.cpp; see docs/format.md.
+//
+// Contract:
+// - encode_mesh: input must pass Mesh::validate() and have only triangles (kUnsupported otherwise for now).
+//   Connectivity is lossless up to a renumbering of vertices (each triangle's orientation kept, including
+//   degenerate/duplicate faces, non-manifold edges/vertices and isolated vertices); positions are quantized to
+//   `bits` per coordinate on a uniform grid over the bounding box's largest side.
+// - decode_mesh never trusts a count, size or offset from the stream; every failure is kCorrupt/kTruncated/kLimit
+//   with a message naming the section and byte offset.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "tessera/core/mesh.h"
+#include "tessera/core/result.h"
+
+namespace tessera {
+
+struct EncodeOptions {
+  int bits = 12;             // 1..24 quantization bits per coordinate
+  double max_error = -1.0;   // if > 0: choose the smallest bits whose per-coordinate error <= max_error
+};
+
+struct EncodeStats {
+  std::uint64_t vertices = 0, faces = 0;
+  int bits = 0;
+  std::uint64_t bytes = 0;
+  std::uint64_t header_bytes = 0;
+  std::uint64_t connectivity_bits = 0;
+  std::uint64_t geometry_bits = 0;
+  double max_error = 0.0;    // max per-coordinate quantization error actually produced (absolute units)
+};
+
+Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options = {}, EncodeStats* stats = nullptr);
+Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes);
+
+}  // namespace tessera
