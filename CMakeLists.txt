@@ -16,6 +16,10 @@ option(TESSERA_BUILD_BENCH "Build bench/ (needs Draco, meshoptimizer, OpenCTM, z
 option(TESSERA_BUILD_FUZZ "Build libFuzzer targets (clang only)" OFF)
 
 set(TESSERA_WARNINGS -Wall -Wextra -Wpedantic)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false -Wrestrict positives inside libstdc++ std::string (GCC bug 105329).
+  list(APPEND TESSERA_WARNINGS -Wno-restrict)
+endif()
 if(TESSERA_WERROR)
   list(APPEND TESSERA_WARNINGS -Werror)
 endif()
