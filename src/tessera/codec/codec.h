@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "tessera/core/mesh.h"
 #include "tessera/core/result.h"
@@ -31,9 +32,16 @@ struct EncodeStats {
   std::uint64_t connectivity_bits = 0;
   std::uint64_t geometry_bits = 0;
   double max_error = 0.0;    // max per-coordinate quantization error actually produced (absolute units)
+  // Decoded vertex i is input vertex decoded_to_input[i] (filled only when stats are requested); decoded faces
+  // are the input's non-degenerate faces in traversal order followed by the degenerate ones.
+  std::vector<std::uint32_t> decoded_to_input;
+};
+
+struct DecodeOptions {
+  bool verify_checksum = true;  // false only for fuzzing/tests that must reach the section decoders
 };
 
 Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options = {}, EncodeStats* stats = nullptr);
-Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes);
+Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options = {});
 
 }  // namespace tessera

@@ -1,0 +1,70 @@
+// encode_mesh / decode_mesh: quantization (quantization.cpp), Edgebreaker connectivity with interleaved
+// predictive geometry (edgebreaker/), wrapped in the .tess container (container.cpp). See docs/format.md.
+#include "tessera/codec/codec.h"
+
+#include <fmt/format.h>
+
+#include "tessera/codec/container.h"
+#include "tessera/codec/edgebreaker/edgebreaker.h"
+#include "tessera/codec/quantization.h"
+
+namespace tessera {
+
+Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, EncodeStats* stats) {
+  TESSERA_TRY(mesh.validate());
+  if (!mesh.all_triangles())
+    return make_error(ErrorCode::kUnsupported, "the codec encodes triangle meshes only (triangulate first)");
+  if (mesh.num_vertices() >= 0xFFFFFFF0u || mesh.num_faces() >= 0x3FFFFFFFu)
+    return make_error(ErrorCode::kLimit, "mesh too large for the .tess format");
+  int bits = options.bits;
+  if (options.max_error > 0) {
+    bits = codec::choose_bits(mesh.positions(), options.max_error);
+  } else if (bits < 1 || bits > 24) {
+    return make_error(ErrorCode::kInvalidInput, fmt::format("bits must be in 1..24 (got {})", bits));
+  }
+  const codec::Quantizer quant = codec::Quantizer::fit(mesh.positions(), bits);
+  codec::eb::EncodedStreams streams = codec::eb::encode(mesh, quant);
+
+  codec::ContainerHeader h;
+  h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
+  h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
+  h.bits = static_cast<std::uint8_t>(bits);
+  h.origin = quant.origin;
+  h.side = quant.side;
+  const codec::SectionInput sections[] = {{codec::kSectionMeta, streams.meta},
+                                          {codec::kSectionConnectivity, streams.connectivity},
+                                          {codec::kSectionGeometry, streams.geometry}};
+  std::string out = codec::write_container(h, sections);
+  if (stats) {
+    stats->vertices = mesh.num_vertices();
+    stats->faces = mesh.num_faces();
+    stats->bits = bits;
+    stats->bytes = out.size();
+    stats->header_bytes = codec::kFixedHeaderBytes + 3 * codec::kSectionEntryBytes;
+    stats->connectivity_bits = 8 * (streams.meta.size() + streams.connectivity.size());
+    stats->geometry_bits = 8 * streams.geometry.size();
+    stats->max_error = quant.max_error(mesh.positions());
+    stats->decoded_to_input = std::move(streams.final_to_input);
+  }
+  return out;
+}
+
+Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
+  auto pc = codec::parse_container(bytes, options.verify_checksum);
+  if (!pc.ok()) return pc.take_error();
+  const auto* meta = pc->find(codec::kSectionMeta);
+  const auto* conn = pc->find(codec::kSectionConnectivity);
+  const auto* geom = pc->find(codec::kSectionGeometry);
+  if (!meta || !conn || !geom || pc->sections.size() != 3)
+    return make_error(ErrorCode::kCorrupt, "section table: need exactly the meta, connectivity and geometry sections");
+  codec::Quantizer quant;
+  quant.origin = pc->header.origin;
+  quant.side = pc->header.side;
+  quant.bits = pc->header.bits;
+  codec::eb::DecodeLimits limits;
+  limits.num_vertices = pc->header.num_vertices;
+  limits.num_faces = pc->header.num_faces;
+  return codec::eb::decode(meta->bytes, conn->bytes, geom->bytes, quant, limits);
+}
+
+}  // namespace tessera

@@ -1,0 +1,64 @@
+// The .tess container: a fixed 40-byte header, a section table and the section payloads (docs/format.md).
+//
+// Contract: write_container lays out the header and sections and fills in the CRC-32. parse_container checks
+// magic, version, reserved fields, the section table against the real byte count (no size is trusted), and the
+// CRC-32 (unless verify_checksum is false, which the fuzz tests use to reach the section decoders); failures
+// are kParse (not a .tess file), kUnsupported (newer version / unknown codec or flags), kTruncated, kCorrupt.
+// Sections returned are views into the input buffer. O(size).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tessera/core/result.h"
+#include "tessera/core/vec.h"
+
+namespace tessera::codec {
+
+constexpr std::uint8_t kFormatVersion = 1;
+constexpr std::uint8_t kCodecEdgebreaker = 1;
+constexpr std::size_t kFixedHeaderBytes = 40;
+constexpr std::size_t kSectionEntryBytes = 8;
+constexpr std::uint8_t kMaxSections = 16;
+
+enum SectionId : std::uint8_t { kSectionMeta = 1, kSectionConnectivity = 2, kSectionGeometry = 3 };
+
+struct ContainerHeader {
+  std::uint8_t version = kFormatVersion;
+  std::uint8_t codec = kCodecEdgebreaker;
+  std::uint16_t flags = 0;
+  std::uint32_t num_vertices = 0;
+  std::uint32_t num_faces = 0;
+  std::uint8_t bits = 12;
+  Vec3f origin{0, 0, 0};
+  float side = 0;
+};
+
+struct SectionView {
+  std::uint8_t id = 0;
+  std::span<const std::uint8_t> bytes;
+};
+
+struct ParsedContainer {
+  ContainerHeader header;
+  std::vector<SectionView> sections;
+  std::size_t header_bytes = 0;  // fixed header + section table
+  const SectionView* find(std::uint8_t id) const {
+    for (const auto& s : sections)
+      if (s.id == id) return &s;
+    return nullptr;
+  }
+};
+
+struct SectionInput {
+  std::uint8_t id;
+  std::string_view bytes;
+};
+
+std::string write_container(const ContainerHeader& header, std::span<const SectionInput> sections);
+Result<ParsedContainer> parse_container(std::span<const std::uint8_t> bytes, bool verify_checksum = true);
+
+}  // namespace tessera::codec

@@ -1,0 +1,152 @@
+// Cutting a triangle soup into oriented manifold pieces and closing their holes.
+//
+// Edges are grouped by their unordered vertex pair (a counting sort on the smaller endpoint, then a sort on the
+// other endpoint inside each bucket); a pair of opposite half-edges is glued, anything else is cut. This is the
+// "cutting" step of Gueziec, Taubin, Lazarus & Horn, "Converting sets of polygons to manifold surfaces by
+// cutting and stitching" (1998), without their stitching: the stitch information is kept as a glue map by the
+// codec instead. Vertex fans are found with a union-find over corners (corner c is joined to the corner on the
+// far side of its incoming edge). Holes are closed by a dummy vertex per boundary loop, as in Rossignac's
+// Edgebreaker and Draco's encoder, so that the connectivity coder only ever sees closed manifolds.
+#include "tessera/codec/edgebreaker/closed_mesh.h"
+
+#include <algorithm>
+#include <cassert>
+#include <numeric>
+
+namespace tessera::codec::eb {
+namespace {
+
+std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
+  while (parent[x] != x) {
+    parent[x] = parent[parent[x]];
+    x = parent[x];
+  }
+  return x;
+}
+
+}  // namespace
+
+ClosedMesh build_closed_mesh(const Mesh& mesh) {
+  ClosedMesh out;
+  const std::uint32_t nv0 = static_cast<std::uint32_t>(mesh.num_vertices());
+  const std::uint32_t nf0 = static_cast<std::uint32_t>(mesh.num_faces());
+  std::vector<std::uint32_t> cv;
+  cv.reserve(3ull * nf0);
+  std::vector<std::uint8_t> used(nv0, 0);
+  for (std::uint32_t f = 0; f < nf0; ++f) {
+    const auto t = mesh.triangle(FaceId(f));
+    const std::uint32_t a = t[0].value, b = t[1].value, c = t[2].value;
+    if (a == b || b == c || c == a) {
+      out.degenerate.push_back({a, b, c});
+      continue;
+    }
+    cv.push_back(a);
+    cv.push_back(b);
+    cv.push_back(c);
+    used[a] = used[b] = used[c] = 1;
+  }
+  for (std::uint32_t v = 0; v < nv0; ++v)
+    if (!used[v]) out.isolated.push_back(v);
+  const std::uint32_t nc = static_cast<std::uint32_t>(cv.size());
+  out.num_real_faces = nc / 3;
+
+  // --- twins: bucket half-edges by smaller endpoint, sort each bucket by the larger one ---
+  std::vector<std::uint32_t> start(nv0 + 1, 0);
+  for (std::uint32_t c = 0; c < nc; ++c) ++start[std::min(cv[c], cv[next_corner(c)]) + 1];
+  for (std::uint32_t v = 0; v < nv0; ++v) start[v + 1] += start[v];
+  std::vector<std::uint32_t> order(nc);
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::uint32_t c = 0; c < nc; ++c) order[fill[std::min(cv[c], cv[next_corner(c)])]++] = c;
+  }
+  std::vector<std::uint32_t> twin(nc, kNone);
+  for (std::uint32_t v = 0; v < nv0; ++v) {
+    auto* b = order.data() + start[v];
+    auto* e = order.data() + start[v + 1];
+    auto other = [&](std::uint32_t c) { return std::max(cv[c], cv[next_corner(c)]); };
+    std::sort(b, e, [&](std::uint32_t x, std::uint32_t y) {
+      const std::uint32_t ox = other(x), oy = other(y);
+      return ox != oy ? ox < oy : x < y;
+    });
+    for (auto* g = b; g < e;) {
+      auto* h = g;
+      while (h < e && other(*h) == other(*g)) ++h;
+      if (h - g == 2 && cv[g[0]] != cv[g[1]]) {
+        twin[g[0]] = g[1];
+        twin[g[1]] = g[0];
+      }
+      g = h;
+    }
+  }
+
+  // --- vertex fans: union corner c with the corner at the same vertex across its incoming edge ---
+  std::vector<std::uint32_t> parent(nc);
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (std::uint32_t c = 0; c < nc; ++c) {
+    const std::uint32_t in = prev_corner(c);
+    if (twin[in] == kNone) continue;
+    const std::uint32_t r1 = find_root(parent, c), r2 = find_root(parent, twin[in]);
+    if (r1 != r2) parent[std::max(r1, r2)] = std::min(r1, r2);
+  }
+  std::vector<std::uint32_t> split_of_root(nc, kNone);
+  out.corner_vertex.resize(nc);
+  for (std::uint32_t c = 0; c < nc; ++c) {
+    const std::uint32_t r = find_root(parent, c);
+    if (split_of_root[r] == kNone) {
+      split_of_root[r] = static_cast<std::uint32_t>(out.original.size());
+      out.original.push_back(cv[c]);
+    }
+    out.corner_vertex[c] = split_of_root[r];
+  }
+  parent.clear();
+  parent.shrink_to_fit();
+  split_of_root.clear();
+  split_of_root.shrink_to_fit();
+  out.num_split = static_cast<std::uint32_t>(out.original.size());
+
+  // --- close every boundary loop with a dummy-vertex fan ---
+  std::vector<std::uint32_t> bout(out.num_split, kNone);
+  std::uint32_t nb = 0;
+  for (std::uint32_t c = 0; c < nc; ++c) {
+    if (twin[c] != kNone) continue;
+    assert(bout[out.corner_vertex[c]] == kNone);
+    bout[out.corner_vertex[c]] = c;
+    ++nb;
+  }
+  out.corner_vertex.reserve(nc + 3ull * nb);
+  twin.resize(nc + 3ull * nb, kNone);
+  std::uint32_t vid = out.num_split;
+  std::vector<std::uint32_t> loop;
+  for (std::uint32_t c0 = 0; c0 < nc; ++c0) {
+    if (twin[c0] != kNone) continue;
+    // Trace the loop that starts with boundary half-edge c0.
+    loop.clear();
+    std::uint32_t h = c0;
+    do {
+      loop.push_back(h);
+      h = bout[out.corner_vertex[next_corner(h)]];
+      assert(h != kNone);
+    } while (h != c0);
+    const std::uint32_t d = vid++;
+    const std::uint32_t base0 = static_cast<std::uint32_t>(out.corner_vertex.size());
+    const std::uint32_t n = static_cast<std::uint32_t>(loop.size());
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const std::uint32_t hh = loop[i];
+      const std::uint32_t a = out.corner_vertex[hh], b = out.corner_vertex[next_corner(hh)];
+      const std::uint32_t base = base0 + 3 * i;
+      out.corner_vertex.push_back(b);  // base+0: b->a, twin of hh
+      out.corner_vertex.push_back(a);  // base+1: a->d
+      out.corner_vertex.push_back(d);  // base+2: d->b
+      twin[hh] = base;
+      twin[base] = hh;
+      const std::uint32_t nbase = base0 + 3 * ((i + 1) % n);  // face of the next boundary edge b->c: b->d at +1
+      twin[base + 2] = nbase + 1;
+      twin[nbase + 1] = base + 2;
+    }
+  }
+  out.num_vertices = vid;
+  out.twin = std::move(twin);
+  return out;
+}
+
+}  // namespace tessera::codec::eb

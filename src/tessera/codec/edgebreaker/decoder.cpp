@@ -1,0 +1,311 @@
+// Edgebreaker decoder: the single forward pass mirroring encoder.cpp (see there for the method and papers).
+//
+// The boundary of the decoded region is a pool of loop nodes (vertex occurrence, next, prev, the vertex opposite
+// the node's outgoing edge for parallelogram prediction); C/L/R/E are O(1) pointer updates, S/M walk the coded
+// offset, bounded by the loop's tracked size. Vertex ids are final ids from the start (dummy vertices of holes
+// and glued copies of non-manifold vertices are resolved on the fly from the meta section), so faces go straight
+// into the output mesh. Safety: every count is checked against what the section sizes can justify (a binary
+// decision costs at least ~1/640 bit with this coder's probability bounds), every offset against the loop size,
+// every id against the ids decoded so far; reading past a section's end is kTruncated.
+#include <algorithm>
+
+#include <fmt/format.h>
+
+#include "tessera/codec/edgebreaker/closed_mesh.h"
+#include "tessera/codec/edgebreaker/edgebreaker.h"
+
+namespace tessera::codec::eb {
+namespace {
+
+// Upper bound on the number of binary decisions a range-coded section of `bytes` bytes can yield.
+std::uint64_t justified(std::size_t bytes) { return (static_cast<std::uint64_t>(bytes) + 8) * 5200; }
+
+Error corrupt(const char* section, std::string what) {
+  return make_error(ErrorCode::kCorrupt, fmt::format("{} section: {}", section, what));
+}
+Error truncated(const char* section) {
+  return make_error(ErrorCode::kTruncated, fmt::format("{} section: stream ends early", section));
+}
+
+struct Pool {
+  std::vector<std::uint32_t> vtx, next, prev, opp;
+  std::vector<std::uint32_t> free_list;
+  std::uint32_t make(std::uint32_t v, std::uint32_t o) {
+    if (!free_list.empty()) {
+      const std::uint32_t n = free_list.back();
+      free_list.pop_back();
+      vtx[n] = v;
+      opp[n] = o;
+      return n;
+    }
+    vtx.push_back(v);
+    opp.push_back(o);
+    next.push_back(0);
+    prev.push_back(0);
+    return static_cast<std::uint32_t>(vtx.size() - 1);
+  }
+};
+
+}  // namespace
+
+Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const std::uint8_t> conn_bytes,
+                    std::span<const std::uint8_t> geom_bytes, const Quantizer& quant, const DecodeLimits& limits) {
+  // --- meta ---
+  entropy::RangeDecoder meta(meta_bytes.data(), meta_bytes.size());
+  entropy::UIntModel<32, 2> m_count, m_delta, m_id;
+  const std::uint64_t conn_budget = justified(conn_bytes.size());
+  const std::uint64_t geom_budget = justified(geom_bytes.size());
+  const std::uint64_t meta_budget = justified(meta_bytes.size());
+  const std::uint64_t components = m_count.decode(meta);
+  const std::uint64_t trav_faces = m_count.decode(meta);
+  const std::uint64_t trav_vertices = m_count.decode(meta);
+  const std::uint64_t n_isolated = m_count.decode(meta);
+  if (meta.overrun()) return truncated("meta");
+  if (trav_faces > conn_budget + components || components > trav_faces)
+    return corrupt("meta", fmt::format("{} faces in {} components cannot come from {} bytes", trav_faces,
+                                       components, conn_bytes.size()));
+  if (trav_vertices > trav_faces + 3 * components) return corrupt("meta", "more vertices than faces allow");
+  if (n_isolated > geom_budget) return corrupt("meta", "isolated vertex count exceeds the geometry section");
+  const std::uint64_t n_dummies = m_count.decode(meta);
+  if (n_dummies > trav_vertices) return corrupt("meta", "dummy count exceeds vertex count");
+  std::vector<std::uint32_t> dummies(static_cast<std::size_t>(n_dummies));
+  std::uint64_t prev_id = 0;
+  for (std::size_t i = 0; i < dummies.size(); ++i) {
+    const std::uint64_t id = m_delta.decode(meta) + (i ? prev_id + 1 : 0);
+    if (meta.overrun()) return truncated("meta");
+    if (id >= trav_vertices) return corrupt("meta", "dummy vertex id out of range");
+    dummies[i] = static_cast<std::uint32_t>(id);
+    prev_id = id;
+  }
+  const std::uint64_t n_glue = m_count.decode(meta);
+  if (n_glue > trav_vertices) return corrupt("meta", "glue count exceeds vertex count");
+  std::vector<std::uint32_t> glue_trav(static_cast<std::size_t>(n_glue)), glue_rep(static_cast<std::size_t>(n_glue));
+  for (std::size_t i = 0; i < glue_trav.size(); ++i) {
+    const std::uint64_t id = m_delta.decode(meta) + (i ? prev_id + 1 : 0);
+    const std::uint32_t rep = m_id.decode(meta);
+    if (meta.overrun()) return truncated("meta");
+    if (id >= trav_vertices) return corrupt("meta", "glued vertex id out of range");
+    glue_trav[i] = static_cast<std::uint32_t>(id);
+    glue_rep[i] = rep;
+    prev_id = id;
+  }
+  const std::uint64_t n_degenerate = m_count.decode(meta);
+  if (meta.overrun()) return truncated("meta");
+  if (n_degenerate > meta_budget) return corrupt("meta", "degenerate face count exceeds the meta section");
+  const std::uint64_t final_vertices = trav_vertices - n_dummies - n_glue + n_isolated;
+  if (n_dummies + n_glue > trav_vertices || final_vertices != limits.num_vertices)
+    return corrupt("meta", fmt::format("vertex counts give {} vertices, header says {}",
+                                       static_cast<std::int64_t>(trav_vertices - n_dummies - n_glue + n_isolated),
+                                       limits.num_vertices));
+  if (limits.num_faces > trav_faces + n_degenerate || n_degenerate > limits.num_faces)
+    return corrupt("meta", "face counts disagree with the header");
+
+  Mesh mesh;
+  mesh.reserve_vertices(static_cast<std::size_t>(final_vertices));
+  mesh.reserve_faces(static_cast<std::size_t>(limits.num_faces), static_cast<std::size_t>(3 * limits.num_faces));
+  std::vector<IVec3> q;
+  std::vector<std::uint8_t> act;
+  q.reserve(static_cast<std::size_t>(final_vertices));
+  act.reserve(static_cast<std::size_t>(final_vertices));
+  const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
+
+  entropy::RangeDecoder conn(conn_bytes.data(), conn_bytes.size());
+  entropy::RangeDecoder geom(geom_bytes.data(), geom_bytes.size());
+  SymbolCoder sym;
+  OffsetCoder off;
+  GeometryCoder gc;
+  std::uint64_t trav = 0, faces = 0, real_faces = 0;
+  std::size_t di = 0, gi = 0;
+  std::uint32_t last_real = kDummy;
+  const std::uint64_t final_mesh_vertices = trav_vertices - n_dummies - n_glue;
+
+  // New vertex in traversal order: returns its final id (or kDummy), decoding its position if it is new.
+  auto visit = [&](PredictionInput pin) -> std::uint32_t {
+    const std::uint64_t t = trav++;
+    if (di < dummies.size() && dummies[di] == t) {
+      ++di;
+      if (gi < glue_trav.size() && glue_trav[gi] == t) return kNone;
+      return kDummy;
+    }
+    if (gi < glue_trav.size() && glue_trav[gi] == t) {
+      const std::uint32_t rep = glue_rep[gi++];
+      if (rep >= q.size()) return kNone;
+      return rep;
+    }
+    if (q.size() >= final_mesh_vertices) return kNone;
+    pin.last = last_real;
+    int ctx = 0;
+    const IVec3 pred = predict(pin, q, act, max_code, ctx);
+    IVec3 pos, r;
+    for (int k = 0; k < 3; ++k) {
+      r[k] = gc.residual[k][ctx].decode(geom);
+      pos[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(pred[k]) + r[k]);
+      if (pos[k] < 0 || pos[k] > max_code) return kNone;
+    }
+    q.push_back(pos);
+    act.push_back(activity_of(r));
+    last_real = static_cast<std::uint32_t>(q.size() - 1);
+    return last_real;
+  };
+  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+    ++faces;
+    if (a == kDummy || b == kDummy || c == kDummy) return;
+    ++real_faces;
+    mesh.add_triangle(a, b, c);
+  };
+  const Error bad_vertex = corrupt("connectivity", "vertex stream disagrees with the meta section");
+
+  Pool pool;
+  std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
+  for (std::uint64_t comp = 0; comp < components; ++comp) {
+    if (trav + 3 > trav_vertices || faces >= trav_faces) return corrupt("connectivity", "too many components");
+    const std::uint32_t v0 = visit({kDummy, kDummy, kDummy, kDummy});
+    if (v0 == kNone) return bad_vertex;
+    const std::uint32_t v1 = visit({v0, kDummy, kDummy, kDummy});
+    if (v1 == kNone) return bad_vertex;
+    const std::uint32_t v2 = visit({v0, v1, kDummy, kDummy});
+    if (v2 == kNone) return bad_vertex;
+    if (geom.overrun()) return truncated("geometry");
+    emit(v0, v1, v2);
+    const std::uint32_t n0 = pool.make(v0, v2), n1 = pool.make(v1, v0), n2 = pool.make(v2, v1);
+    pool.next[n0] = n1, pool.next[n1] = n2, pool.next[n2] = n0;
+    pool.prev[n0] = n2, pool.prev[n1] = n0, pool.prev[n2] = n1;
+    std::uint32_t gate = n0;
+    std::uint64_t size = 3;
+    stack.clear();
+    for (;;) {
+      if (faces >= trav_faces) return corrupt("connectivity", "more faces than announced");
+      const std::uint32_t s = sym.decode(conn);
+      if (conn.overrun()) return truncated("connectivity");
+      const std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n];
+      const std::uint32_t a = pool.vtx[n], b = pool.vtx[m];
+      switch (s) {
+        case kC: {
+          if (trav >= trav_vertices) return corrupt("connectivity", "more vertices than announced");
+          const std::uint32_t v = visit({a, b, pool.opp[n], kDummy});
+          if (v == kNone) return bad_vertex;
+          if (geom.overrun()) return truncated("geometry");
+          emit(b, a, v);
+          const std::uint32_t w = pool.make(v, a);
+          pool.opp[n] = b;
+          pool.next[n] = w, pool.prev[w] = n, pool.next[w] = m, pool.prev[m] = w;
+          ++size;
+          gate = w;
+          break;
+        }
+        case kL: {
+          if (size < 3) return corrupt("connectivity", "L on a loop of two");
+          const std::uint32_t v = pool.vtx[p];
+          emit(b, a, v);
+          pool.opp[p] = a;
+          pool.next[p] = m, pool.prev[m] = p;
+          pool.free_list.push_back(n);
+          --size;
+          gate = p;
+          break;
+        }
+        case kR: {
+          if (size < 3) return corrupt("connectivity", "R on a loop of two");
+          const std::uint32_t mm = pool.next[m];
+          emit(b, a, pool.vtx[mm]);
+          pool.opp[n] = b;
+          pool.next[n] = mm, pool.prev[mm] = n;
+          pool.free_list.push_back(m);
+          --size;
+          gate = n;
+          break;
+        }
+        case kE: {
+          if (size != 3) return corrupt("connectivity", "E on a loop that is not a triangle");
+          emit(b, a, pool.vtx[p]);
+          pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
+          size = 0;
+          break;
+        }
+        default: {  // S or M
+          std::uint32_t w;
+          std::uint64_t merged_size;
+          if (s == kS) {
+            const int dir = conn.decode(off.dir);
+            const std::uint64_t k = static_cast<std::uint64_t>(off.offset.decode(conn)) + 1;
+            if (conn.overrun()) return truncated("connectivity");
+            if (size < 3 || k > size - 2) return corrupt("connectivity", "split offset outside the loop");
+            w = dir ? n : m;
+            for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
+            // After the splice: B = {w2, m .. prev(w)}, A = {n, w .. p}.
+            const std::uint64_t size_b = dir ? size - k : k + 1;
+            const std::uint64_t size_a = size + 1 - size_b;
+            stack.emplace_back(n, size_a);
+            merged_size = size_b;
+          } else {
+            const std::uint64_t j = off.stack_index.decode(conn);
+            const int dir = conn.decode(off.dir);
+            std::uint64_t k = off.offset.decode(conn);
+            if (conn.overrun()) return truncated("connectivity");
+            if (j >= stack.size()) return corrupt("connectivity", "merge with a loop that does not exist");
+            const std::size_t idx = stack.size() - 1 - static_cast<std::size_t>(j);
+            const std::uint32_t g = stack[idx].first;
+            const std::uint64_t s2 = stack[idx].second;
+            if (dir) ++k;
+            if (k >= s2) return corrupt("connectivity", "merge offset outside the loop");
+            w = g;
+            for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
+            stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(idx));
+            merged_size = size + s2 + 1;
+          }
+          const std::uint32_t v = pool.vtx[w];
+          emit(b, a, v);
+          const std::uint32_t w2 = pool.make(v, a);
+          const std::uint32_t pw = pool.prev[w];
+          pool.opp[n] = b;
+          pool.next[n] = w, pool.prev[w] = n, pool.next[pw] = w2, pool.prev[w2] = pw;
+          pool.next[w2] = m, pool.prev[m] = w2;
+          size = merged_size;
+          gate = w2;
+          break;
+        }
+      }
+      if (s == kE) {
+        if (stack.empty()) break;
+        gate = stack.back().first;
+        size = stack.back().second;
+        stack.pop_back();
+      }
+    }
+  }
+  if (trav != trav_vertices || faces != trav_faces || di != dummies.size() || gi != glue_trav.size())
+    return corrupt("connectivity", "decoded counts differ from the meta section");
+  if (q.size() != final_mesh_vertices) return corrupt("connectivity", "decoded vertex count differs");
+
+  for (std::uint64_t i = 0; i < n_isolated; ++i) {
+    const IVec3 pred = q.empty() ? IVec3{max_code / 2, max_code / 2, max_code / 2} : q.back();
+    IVec3 pos;
+    for (int k = 0; k < 3; ++k) {
+      pos[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(pred[k]) + gc.isolated[k].decode(geom));
+      if (pos[k] < 0 || pos[k] > max_code) return corrupt("geometry", "isolated vertex outside the grid");
+    }
+    if (geom.overrun()) return truncated("geometry");
+    q.push_back(pos);
+  }
+  if (geom.overrun()) return truncated("geometry");
+
+  if (real_faces + n_degenerate != limits.num_faces)
+    return corrupt("connectivity", fmt::format("{} faces decoded, header says {}", real_faces + n_degenerate,
+                                               limits.num_faces));
+  for (std::uint64_t i = 0; i < n_degenerate; ++i) {
+    std::uint32_t id[3];
+    for (auto& x : id) x = m_id.decode(meta);
+    if (meta.overrun()) return truncated("meta");
+    for (auto x : id)
+      if (x >= q.size()) return corrupt("meta", "degenerate face references a missing vertex");
+    mesh.add_triangle(id[0], id[1], id[2]);
+  }
+
+  auto& pos = mesh.mutable_positions();
+  pos.resize(q.size());
+  for (std::size_t i = 0; i < q.size(); ++i)
+    for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(static_cast<std::uint32_t>(q[i][k]), k);
+  return mesh;
+}
+
+}  // namespace tessera::codec::eb

@@ -1,0 +1,331 @@
+// Edgebreaker encoder (Rossignac, "Edgebreaker: connectivity compression for triangle meshes", IEEE TVCG 1999)
+// with interleaved parallelogram geometry coding (Touma & Gotsman, "Triangle mesh compression", GI 1998).
+//
+// The mesh is first cut into closed oriented manifold pieces (closed_mesh.cpp). Each piece is conquered
+// triangle by triangle from a seed face; the boundary of the conquered region is kept as explicit doubly linked
+// loops of vertex occurrences, and each new triangle, entered through the gate edge, gets one CLERS symbol.
+// Departures from the paper: S symbols carry an explicit signed offset (the shorter way round the loop to the
+// third vertex) instead of being resolved by the decoder's look-ahead or Wrap&Zip; handles produce an M symbol
+// (merge with a loop on the stack: stack index + offset), like the cut-border machine of Gumhold & Strasser
+// (1998). That keeps the decoder a single forward pass with O(1) work per C/L/R/E symbol. Symbols are coded with
+// an order-2 context model; each new vertex's position residual (quantized position minus the parallelogram
+// prediction over the gate) is coded right at its C symbol, with the neighbours' residual magnitudes as context.
+#include <cassert>
+#include <utility>
+
+#include "tessera/codec/edgebreaker/closed_mesh.h"
+#include "tessera/codec/edgebreaker/edgebreaker.h"
+
+namespace tessera::codec::eb {
+namespace {
+
+struct Loops {
+  std::vector<std::uint32_t> vtx, next, prev, he, loop;
+  std::vector<std::uint32_t> free_list;
+  std::vector<std::uint64_t> size;  // per loop id
+  std::uint32_t make(std::uint32_t v, std::uint32_t h, std::uint32_t l) {
+    std::uint32_t n;
+    if (!free_list.empty()) {
+      n = free_list.back();
+      free_list.pop_back();
+      vtx[n] = v;
+      he[n] = h;
+      loop[n] = l;
+    } else {
+      n = static_cast<std::uint32_t>(vtx.size());
+      vtx.push_back(v);
+      next.push_back(kNone);
+      prev.push_back(kNone);
+      he.push_back(h);
+      loop.push_back(l);
+    }
+    return n;
+  }
+  void release(std::uint32_t n) { free_list.push_back(n); }
+  std::uint32_t new_loop(std::uint64_t s) {
+    size.push_back(s);
+    return static_cast<std::uint32_t>(size.size() - 1);
+  }
+  void relabel(std::uint32_t start, std::uint32_t l) {
+    std::uint32_t x = start;
+    do {
+      loop[x] = l;
+      x = next[x];
+    } while (x != start);
+  }
+};
+
+}  // namespace
+
+EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
+  EncodedStreams out;
+  const ClosedMesh cm = build_closed_mesh(mesh);
+  const std::uint32_t nv0 = static_cast<std::uint32_t>(mesh.num_vertices());
+  const auto& V = cm.corner_vertex;
+  const auto& T = cm.twin;
+  const std::uint32_t nf = cm.num_faces();
+  const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
+
+  std::vector<IVec3> qin(nv0);
+  for (std::uint32_t v = 0; v < nv0; ++v) {
+    const Vec3f& p = mesh.position(VertexId(v));
+    for (int k = 0; k < 3; ++k) qin[v][k] = static_cast<std::int32_t>(quant.quantize(p[k], k));
+  }
+
+  std::vector<std::uint8_t> face_done(nf, 0), visited(cm.num_vertices, 0);
+  std::vector<std::uint32_t> final_of(cm.num_vertices, kNone), final_of_original(nv0, kNone);
+  std::vector<IVec3> qf;
+  std::vector<std::uint8_t> act;
+  qf.reserve(nv0);
+  act.reserve(nv0);
+  out.final_to_input.reserve(nv0);
+  std::vector<std::uint32_t> dummies;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> glue;  // (traversal id, representative final id)
+  std::uint32_t trav = 0, nfinal = 0, last_real = kDummy;
+  std::uint64_t trav_faces = 0, components = 0;
+
+  entropy::RangeEncoder conn(out.connectivity), geom(out.geometry);
+  SymbolCoder sym;
+  OffsetCoder off;
+  GeometryCoder gc;
+
+  auto visit = [&](std::uint32_t v, PredictionInput pin) {
+    visited[v] = 1;
+    const std::uint32_t t = trav++;
+    if (v >= cm.num_split) {
+      dummies.push_back(t);
+      final_of[v] = kDummy;
+      return;
+    }
+    const std::uint32_t orig = cm.original[v];
+    if (final_of_original[orig] != kNone) {
+      glue.emplace_back(t, final_of_original[orig]);
+      final_of[v] = final_of_original[orig];
+      return;
+    }
+    const std::uint32_t f = nfinal++;
+    final_of[v] = f;
+    final_of_original[orig] = f;
+    out.final_to_input.push_back(orig);
+    pin.last = last_real;
+    int ctx = 0;
+    const IVec3 pred = predict(pin, qf, act, max_code, ctx);
+    IVec3 r;
+    for (int k = 0; k < 3; ++k) {
+      r[k] = qin[orig][k] - pred[k];
+      gc.residual[k][ctx].encode(geom, r[k]);
+    }
+    qf.push_back(qin[orig]);
+    act.push_back(activity_of(r));
+    last_real = f;
+  };
+
+  Loops lp;
+  std::vector<std::uint32_t> node_of_he(V.size(), kNone);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // (gate node, loop id)
+
+  for (std::uint32_t f0 = 0; f0 < cm.num_real_faces; ++f0) {
+    if (face_done[f0]) continue;
+    ++components;
+    const std::uint32_t c0 = 3 * f0;
+    const std::uint32_t v0 = V[c0], v1 = V[c0 + 1], v2 = V[c0 + 2];
+    assert(!visited[v0] && !visited[v1] && !visited[v2]);
+    visit(v0, {kDummy, kDummy, kDummy, kDummy});
+    visit(v1, {final_of[v0], kDummy, kDummy, kDummy});
+    visit(v2, {final_of[v0], final_of[v1], kDummy, kDummy});
+    face_done[f0] = 1;
+    ++trav_faces;
+    std::uint32_t L = lp.new_loop(3);
+    const std::uint32_t n0 = lp.make(v0, c0, L), n1 = lp.make(v1, c0 + 1, L), n2 = lp.make(v2, c0 + 2, L);
+    lp.next[n0] = n1, lp.next[n1] = n2, lp.next[n2] = n0;
+    lp.prev[n0] = n2, lp.prev[n1] = n0, lp.prev[n2] = n1;
+    node_of_he[c0] = n0, node_of_he[c0 + 1] = n1, node_of_he[c0 + 2] = n2;
+    std::uint32_t gate = n0;
+    for (;;) {
+      const std::uint32_t n = gate, m = lp.next[n], p = lp.prev[n];
+      const std::uint32_t h = lp.he[n];
+      const std::uint32_t t = T[h];
+      const std::uint32_t tf = t / 3;
+      const std::uint32_t nt = next_corner(t), cv = prev_corner(t);  // T's half-edges a->v and v->b
+      const std::uint32_t v = V[cv];
+      assert(!face_done[tf]);
+      ++trav_faces;
+      if (!visited[v]) {
+        sym.encode(conn, kC);
+        visit(v, {final_of[lp.vtx[n]], final_of[lp.vtx[m]], final_of[V[prev_corner(h)]], kDummy});
+        const std::uint32_t w = lp.make(v, cv, L);
+        lp.he[n] = nt;
+        node_of_he[nt] = n;
+        node_of_he[cv] = w;
+        lp.next[n] = w, lp.prev[w] = n, lp.next[w] = m, lp.prev[m] = w;
+        ++lp.size[L];
+        face_done[tf] = 1;
+        gate = w;
+        continue;
+      }
+      const bool lc = face_done[T[nt] / 3] != 0, rc = face_done[T[cv] / 3] != 0;
+      if (lc && rc) {
+        sym.encode(conn, kE);
+        assert(lp.next[m] == p);
+        face_done[tf] = 1;
+        lp.release(n), lp.release(m), lp.release(p);
+        if (stack.empty()) break;
+        gate = stack.back().first;
+        L = stack.back().second;
+        stack.pop_back();
+        continue;
+      }
+      if (lc) {
+        sym.encode(conn, kL);
+        assert(node_of_he[T[nt]] == p);
+        lp.he[p] = cv;
+        node_of_he[cv] = p;
+        lp.next[p] = m, lp.prev[m] = p;
+        lp.release(n);
+        --lp.size[L];
+        face_done[tf] = 1;
+        gate = p;
+        continue;
+      }
+      if (rc) {
+        sym.encode(conn, kR);
+        assert(node_of_he[T[cv]] == m);
+        lp.he[n] = nt;
+        node_of_he[nt] = n;
+        const std::uint32_t mm = lp.next[m];
+        lp.next[n] = mm, lp.prev[mm] = n;
+        lp.release(m);
+        --lp.size[L];
+        face_done[tf] = 1;
+        gate = n;
+        continue;
+      }
+      // S or M: find the occurrence of v whose unconquered wedge holds T by swinging around v.
+      std::uint32_t c = cv;
+      for (;;) {
+        const std::uint32_t c2 = next_corner(T[c]);
+        if (face_done[c2 / 3]) break;
+        c = c2;
+      }
+      const std::uint32_t w = lp.next[node_of_he[T[c]]];
+      assert(lp.vtx[w] == v);
+      const std::uint32_t lw = lp.loop[w];
+      const std::uint64_t s = lp.size[L];
+      std::uint32_t newL = L;
+      if (lw == L) {
+        // Split: the shorter way round from the gate.
+        std::uint32_t fw = m, bw = n, k = 0;
+        bool forward = false;
+        for (;;) {
+          ++k;
+          fw = lp.next[fw];
+          if (fw == w) { forward = true; break; }
+          bw = lp.prev[bw];
+          if (bw == w) break;
+        }
+        sym.encode(conn, kS);
+        conn.encode(off.dir, forward ? 0 : 1);
+        off.offset.encode(conn, k - 1);
+        const std::uint32_t w2 = lp.make(v, cv, L);
+        const std::uint32_t pw = lp.prev[w];
+        lp.he[n] = nt;
+        node_of_he[nt] = n;
+        node_of_he[cv] = w2;
+        lp.next[n] = w, lp.prev[w] = n, lp.next[pw] = w2, lp.prev[w2] = pw, lp.next[w2] = m, lp.prev[m] = w2;
+        // Loop B = {w2, m .. pw}, loop A = {n, w .. p}; relabel the part we walked.
+        std::uint32_t LA = L, LB = L;
+        if (forward) {
+          LB = lp.new_loop(k + 1);
+          lp.size[LA] = s - k;
+          lp.relabel(w2, LB);
+        } else {
+          LA = lp.new_loop(k + 1);
+          lp.size[LB] = s - k;
+          lp.relabel(n, LA);
+        }
+        stack.emplace_back(n, LA);
+        newL = LB;
+      } else {
+        // Merge with a loop waiting on the stack (a handle).
+        std::size_t j = stack.size();
+        while (j > 0 && stack[j - 1].second != lw) --j;
+        assert(j > 0);
+        --j;
+        const std::uint32_t g = stack[j].first;
+        std::uint32_t fw = g, bw = g, k = 0;
+        bool forward = true;
+        if (g != w) {
+          for (;;) {
+            ++k;
+            fw = lp.next[fw];
+            if (fw == w) break;
+            bw = lp.prev[bw];
+            if (bw == w) { forward = false; break; }
+          }
+        }
+        sym.encode(conn, kM);
+        off.stack_index.encode(conn, static_cast<std::uint32_t>(stack.size() - 1 - j));
+        conn.encode(off.dir, forward ? 0 : 1);
+        off.offset.encode(conn, forward ? k : k - 1);
+        const std::uint64_t s2 = lp.size[lw];
+        if (s2 < s) {
+          lp.relabel(w, L);
+        } else {
+          lp.relabel(n, lw);
+          newL = lw;
+        }
+        lp.size[newL] = s + s2 + 1;
+        stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(j));
+        const std::uint32_t w2 = lp.make(v, cv, newL);
+        const std::uint32_t pw = lp.prev[w];
+        lp.he[n] = nt;
+        node_of_he[nt] = n;
+        node_of_he[cv] = w2;
+        lp.next[n] = w, lp.prev[w] = n, lp.next[pw] = w2, lp.prev[w2] = pw, lp.next[w2] = m, lp.prev[m] = w2;
+      }
+      face_done[tf] = 1;
+      L = newL;
+      gate = lp.prev[m];  // w2: continue with T's edge v->b
+    }
+  }
+  const std::uint32_t trav_vertices = trav;
+
+  // Isolated vertices: delta from the previous coded vertex.
+  for (const std::uint32_t orig : cm.isolated) {
+    const std::uint32_t f = nfinal++;
+    final_of_original[orig] = f;
+    out.final_to_input.push_back(orig);
+    const IVec3 pred = qf.empty() ? IVec3{max_code / 2, max_code / 2, max_code / 2} : qf.back();
+    for (int k = 0; k < 3; ++k) gc.isolated[k].encode(geom, qin[orig][k] - pred[k]);
+    qf.push_back(qin[orig]);
+  }
+  conn.finish();
+  geom.finish();
+
+  // Meta: counts, dummy vertices, glue map, degenerate faces.
+  entropy::RangeEncoder meta(out.meta);
+  entropy::UIntModel<32, 2> m_count, m_delta, m_id;
+  m_count.encode(meta, static_cast<std::uint32_t>(components));
+  m_count.encode(meta, static_cast<std::uint32_t>(trav_faces));
+  m_count.encode(meta, trav_vertices);
+  m_count.encode(meta, static_cast<std::uint32_t>(cm.isolated.size()));
+  m_count.encode(meta, static_cast<std::uint32_t>(dummies.size()));
+  std::uint32_t prev_id = 0;
+  for (std::size_t i = 0; i < dummies.size(); ++i) {
+    m_delta.encode(meta, dummies[i] - (i ? prev_id + 1 : 0));
+    prev_id = dummies[i];
+  }
+  m_count.encode(meta, static_cast<std::uint32_t>(glue.size()));
+  for (std::size_t i = 0; i < glue.size(); ++i) {
+    m_delta.encode(meta, glue[i].first - (i ? prev_id + 1 : 0));
+    prev_id = glue[i].first;
+    m_id.encode(meta, glue[i].second);
+  }
+  m_count.encode(meta, static_cast<std::uint32_t>(cm.degenerate.size()));
+  for (const auto& d : cm.degenerate)
+    for (int k = 0; k < 3; ++k) m_id.encode(meta, final_of_original[d[k]]);
+  meta.finish();
+  return out;
+}
+
+}  // namespace tessera::codec::eb

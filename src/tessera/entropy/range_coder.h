@@ -1,0 +1,250 @@
+// Adaptive binary range coder and the context models built on it.
+//
+// The coder follows the LZMA range coder design (Igor Pavlov, LZMA SDK): 32-bit range, carry propagation through
+// a cached byte, byte-wise renormalisation when the range drops below 2^24. Departures: probabilities are 16-bit
+// and every BitModel mixes two estimators adapting at different rates (shift 4 and shift 7), which tracks both
+// fast-changing and stationary statistics (the "two-rate" counters of e.g. Bloom / Mahoney's lpaq family).
+// On top: a bit-length (Elias-gamma / Exp-Golomb style) binarisation of unsigned and signed integers where the
+// length prefix and every mantissa bit have their own adaptive contexts.
+//
+// Contract:
+// - RangeEncoder appends to a std::string; finish() flushes (5 bytes) and must be called once at the end.
+// - RangeDecoder never reads outside [data, data+size): past the end it feeds zero bytes and sets overrun(),
+//   which callers turn into ErrorCode::kTruncated. A stream written by RangeEncoder is consumed exactly
+//   (no overrun) by a decoder that decodes the same decisions.
+// - All operations are O(1) per binary decision, allocation-free; models are plain value types.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace tessera::entropy {
+
+constexpr int kProbBits = 16;
+constexpr std::uint32_t kProbOne = 1u << kProbBits;
+constexpr std::uint32_t kTopValue = 1u << 24;
+
+// Adaptive probability that the next bit is 0, as the mean of a fast and a slow estimator.
+struct BitModel {
+  std::uint16_t fast = kProbOne / 2;
+  std::uint16_t slow = kProbOne / 2;
+  std::uint32_t p0() const { return (static_cast<std::uint32_t>(fast) + slow) >> 1; }  // in [1, 65535]
+  void update(int bit) {
+    if (bit) {
+      fast = static_cast<std::uint16_t>(fast - (fast >> 4));
+      slow = static_cast<std::uint16_t>(slow - (slow >> 7));
+    } else {
+      fast = static_cast<std::uint16_t>(fast + ((kProbOne - fast) >> 4));
+      slow = static_cast<std::uint16_t>(slow + ((kProbOne - slow) >> 7));
+    }
+  }
+};
+
+class RangeEncoder {
+ public:
+  explicit RangeEncoder(std::string& out) : out_(out) {}
+  void encode(BitModel& m, int bit) {
+    const std::uint32_t bound = (range_ >> kProbBits) * m.p0();
+    if (!bit) {
+      range_ = bound;
+    } else {
+      low_ += bound;
+      range_ -= bound;
+    }
+    m.update(bit);
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      shift_low();
+    }
+  }
+  // Equiprobable bits (no model): the n low bits of value, most significant first. n <= 24.
+  void encode_direct(std::uint32_t value, int n) {
+    for (int i = n - 1; i >= 0; --i) {
+      range_ >>= 1;
+      if ((value >> i) & 1u) low_ += range_;
+      while (range_ < kTopValue) {
+        range_ <<= 8;
+        shift_low();
+      }
+    }
+  }
+  void finish() {
+    for (int i = 0; i < 5; ++i) shift_low();
+  }
+  std::size_t bytes_so_far() const { return out_.size() + cache_size_; }
+
+ private:
+  void shift_low() {
+    if (static_cast<std::uint32_t>(low_) < 0xFF000000u || (low_ >> 32) != 0) {
+      const std::uint8_t carry = static_cast<std::uint8_t>(low_ >> 32);
+      std::uint8_t temp = cache_;
+      do {
+        out_.push_back(static_cast<char>(static_cast<std::uint8_t>(temp + carry)));
+        temp = 0xFF;
+      } while (--cache_size_ != 0);
+      cache_ = static_cast<std::uint8_t>(low_ >> 24);
+    }
+    ++cache_size_;
+    low_ = (low_ & 0x00FFFFFFu) << 8;
+  }
+  std::string& out_;
+  std::uint64_t low_ = 0;
+  std::uint32_t range_ = 0xFFFFFFFFu;
+  std::uint8_t cache_ = 0;
+  std::uint64_t cache_size_ = 1;
+};
+
+class RangeDecoder {
+ public:
+  RangeDecoder() = default;
+  RangeDecoder(const std::uint8_t* data, std::size_t size) : p_(data), end_(data + size), begin_(data) {
+    for (int i = 0; i < 5; ++i) code_ = (code_ << 8) | next_byte();
+  }
+  int decode(BitModel& m) {
+    const std::uint32_t bound = (range_ >> kProbBits) * m.p0();
+    int bit;
+    if (code_ < bound) {
+      range_ = bound;
+      bit = 0;
+    } else {
+      code_ -= bound;
+      range_ -= bound;
+      bit = 1;
+    }
+    m.update(bit);
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | next_byte();
+    }
+    return bit;
+  }
+  std::uint32_t decode_direct(int n) {
+    std::uint32_t v = 0;
+    for (int i = 0; i < n; ++i) {
+      range_ >>= 1;
+      std::uint32_t b = 0;
+      if (code_ >= range_) {
+        code_ -= range_;
+        b = 1;
+      }
+      v = (v << 1) | b;
+      while (range_ < kTopValue) {
+        range_ <<= 8;
+        code_ = (code_ << 8) | next_byte();
+      }
+    }
+    return v;
+  }
+  // True once the decoder needed bytes beyond the end of its input.
+  bool overrun() const { return overrun_; }
+  std::size_t consumed() const { return static_cast<std::size_t>(p_ - begin_); }
+
+ private:
+  std::uint8_t next_byte() {
+    if (p_ < end_) return *p_++;
+    overrun_ = true;
+    return 0;
+  }
+  const std::uint8_t* p_ = nullptr;
+  const std::uint8_t* end_ = nullptr;
+  const std::uint8_t* begin_ = nullptr;
+  std::uint32_t code_ = 0;
+  std::uint32_t range_ = 0xFFFFFFFFu;
+  bool overrun_ = false;
+};
+
+// Bit length of v: 0 for 0, else floor(log2 v) + 1.
+inline int bit_length(std::uint32_t v) { return v == 0 ? 0 : 32 - __builtin_clz(v); }
+
+// Adaptive model of an unsigned integer in [0, 2^kMaxBits): the bit length k = bit_length(u) is sent in unary
+// (one context per step), then the k-1 bits below the leading one, each with a context per (k, position) for
+// the top kAdaptiveMantissa positions and equiprobable below. kMaxBits <= 32.
+template <int kMaxBits = 32, int kAdaptiveMantissa = 3>
+struct UIntModel {
+  BitModel prefix[kMaxBits + 1];
+  BitModel mantissa[kMaxBits + 1][kAdaptiveMantissa];
+
+  void encode(RangeEncoder& enc, std::uint32_t u) {
+    const int k = bit_length(u);
+    for (int i = 0; i < k; ++i) enc.encode(prefix[i], 1);
+    if (k < kMaxBits) enc.encode(prefix[k], 0);
+    encode_mantissa(enc, u, k);
+  }
+  // Decodes a value; never returns more than kMaxBits bits of magnitude.
+  std::uint32_t decode(RangeDecoder& dec) {
+    int k = 0;
+    while (k < kMaxBits && dec.decode(prefix[k])) ++k;
+    return decode_mantissa(dec, k);
+  }
+
+  void encode_mantissa(RangeEncoder& enc, std::uint32_t u, int k) {
+    if (k <= 1) return;
+    int pos = k - 2;  // bit index below the leading one
+    for (int j = 0; j < kAdaptiveMantissa && pos >= 0; ++j, --pos) enc.encode(mantissa[k][j], (u >> pos) & 1u);
+    if (pos >= 0) {
+      const int n = pos + 1;
+      if (n > 16) {
+        enc.encode_direct((u >> 16) & ((1u << (n - 16)) - 1u), n - 16);
+        enc.encode_direct(u & 0xFFFFu, 16);
+      } else {
+        enc.encode_direct(u & ((1u << n) - 1u), n);
+      }
+    }
+  }
+  std::uint32_t decode_mantissa(RangeDecoder& dec, int k) {
+    if (k == 0) return 0;
+    std::uint32_t u = 1;
+    int pos = k - 2;
+    for (int j = 0; j < kAdaptiveMantissa && pos >= 0; ++j, --pos) u = (u << 1) | static_cast<std::uint32_t>(dec.decode(mantissa[k][j]));
+    if (pos >= 0) {
+      const int n = pos + 1;
+      if (n > 16) {
+        u = (u << (n - 16)) | dec.decode_direct(n - 16);
+        u = (u << 16) | dec.decode_direct(16);
+      } else {
+        u = (u << n) | dec.decode_direct(n);
+      }
+    }
+    return u;
+  }
+};
+
+// Signed integer: magnitude with a UIntModel, then an adaptive sign bit when non-zero.
+template <int kMaxBits = 32, int kAdaptiveMantissa = 3>
+struct SIntModel {
+  UIntModel<kMaxBits, kAdaptiveMantissa> mag;
+  BitModel sign;
+  void encode(RangeEncoder& enc, std::int32_t v) {
+    const std::uint32_t u = v < 0 ? 0u - static_cast<std::uint32_t>(v) : static_cast<std::uint32_t>(v);
+    mag.encode(enc, u);
+    if (u) enc.encode(sign, v < 0);
+  }
+  std::int32_t decode(RangeDecoder& dec) {
+    const std::uint32_t u = mag.decode(dec);
+    if (!u) return 0;
+    const std::int64_t s = static_cast<std::int64_t>(u);
+    return static_cast<std::int32_t>(dec.decode(sign) ? -s : s);
+  }
+};
+
+// Finite alphabet of up to 2^kBits symbols coded with a binary context tree (one BitModel per tree node).
+template <int kBits>
+struct SymbolModel {
+  BitModel node[1u << kBits];
+  void encode(RangeEncoder& enc, std::uint32_t s) {
+    std::uint32_t idx = 1;
+    for (int i = kBits - 1; i >= 0; --i) {
+      const int b = (s >> i) & 1u;
+      enc.encode(node[idx], b);
+      idx = (idx << 1) | static_cast<std::uint32_t>(b);
+    }
+  }
+  std::uint32_t decode(RangeDecoder& dec) {
+    std::uint32_t idx = 1;
+    for (int i = 0; i < kBits; ++i) idx = (idx << 1) | static_cast<std::uint32_t>(dec.decode(node[idx]));
+    return idx - (1u << kBits);
+  }
+};
+
+}  // namespace tessera::entropy

@@ -1,0 +1,234 @@
+// .tess codec: lossless connectivity (decoded triangle set == input up to the vertex renumbering the encoder
+// reports, orientation kept), every coordinate within half a quantization step, on generated meshes with known
+// topology, awkward inputs (non-manifold, holes, isolated vertices, duplicate/degenerate faces, empty) and the
+// dev corpus; plus decoder safety on every prefix and on random byte flips.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tessera/codec/codec.h"
+#include "tessera/codec/quantization.h"
+#include "tessera/core/generators.h"
+#include "tessera/io/mesh_io.h"
+
+using namespace tessera;
+
+namespace {
+
+std::span<const std::uint8_t> as_bytes(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+// Lexicographically smallest rotation (keeps orientation).
+std::array<std::uint32_t, 3> canon(std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+  std::array<std::uint32_t, 3> r0{a, b, c}, r1{b, c, a}, r2{c, a, b};
+  return std::min({r0, r1, r2});
+}
+
+std::vector<std::array<std::uint32_t, 3>> canonical_faces(const Mesh& m, const std::vector<std::uint32_t>* map) {
+  std::vector<std::array<std::uint32_t, 3>> out;
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    auto t = m.triangle(FaceId(static_cast<std::uint32_t>(f)));
+    auto id = [&](VertexId v) { return map ? (*map)[v.value] : v.value; };
+    out.push_back(canon(id(t[0]), id(t[1]), id(t[2])));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Encodes, decodes and checks decoded == input up to the reported renumbering. Returns the stats.
+EncodeStats round_trip(const Mesh& in, int bits = 12) {
+  EncodeOptions opt;
+  opt.bits = bits;
+  EncodeStats st;
+  auto enc = encode_mesh(in, opt, &st);
+  EXPECT_TRUE(enc.ok()) << (enc.ok() ? "" : enc.error().message);
+  if (!enc.ok()) return st;
+  EXPECT_EQ(st.bytes, enc->size());
+  auto dec = decode_mesh(as_bytes(*enc));
+  EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
+  if (!dec.ok()) return st;
+  const Mesh& out = *dec;
+  EXPECT_EQ(out.num_vertices(), in.num_vertices());
+  EXPECT_EQ(out.num_faces(), in.num_faces());
+  EXPECT_TRUE(out.all_triangles());
+  const auto& map = st.decoded_to_input;
+  EXPECT_EQ(map.size(), in.num_vertices());
+  if (map.size() != in.num_vertices() || out.num_vertices() != in.num_vertices()) return st;
+  std::vector<std::uint8_t> seen(in.num_vertices(), 0);
+  for (auto v : map) {
+    EXPECT_LT(v, in.num_vertices());
+    if (v < in.num_vertices()) {
+      EXPECT_FALSE(seen[v]) << "input vertex " << v << " decoded twice";
+      seen[v] = 1;
+    }
+  }
+  const auto q = codec::Quantizer::fit(in.positions(), bits);
+  const double tol = q.step() / 2 * (1 + 1e-6) + 1e-6 * std::max(1.0, static_cast<double>(q.side));
+  double worst = 0;
+  for (std::size_t i = 0; i < out.num_vertices(); ++i) {
+    const Vec3f a = out.position(VertexId(static_cast<std::uint32_t>(i))), b = in.position(VertexId(map[i]));
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(static_cast<double>(a[k]) - b[k]));
+  }
+  EXPECT_LE(worst, tol);
+  EXPECT_LE(st.max_error, tol);
+  EXPECT_EQ(canonical_faces(out, &map), canonical_faces(in, nullptr));
+  return st;
+}
+
+Mesh with_isolated(Mesh m, int n) {
+  for (int i = 0; i < n; ++i) m.add_vertex({0.1f * static_cast<float>(i), 2.0f, -1.0f});
+  return m;
+}
+
+}  // namespace
+
+TEST(Codec, EmptyMesh) {
+  Mesh m;
+  const auto st = round_trip(m);
+  EXPECT_EQ(st.vertices, 0u);
+}
+
+TEST(Codec, OnlyIsolatedVertices) { round_trip(with_isolated(Mesh{}, 5)); }
+
+TEST(Codec, OneTriangle) {
+  Mesh m;
+  m.add_vertex({0, 0, 0}), m.add_vertex({1, 0, 0}), m.add_vertex({0, 1, 0});
+  m.add_triangle(0, 1, 2);
+  round_trip(m);
+}
+
+TEST(Codec, Icosphere) {
+  const auto st = round_trip(gen::icosphere(4));
+  EXPECT_EQ(st.vertices, 2562u);
+  // Regular closed mesh: Edgebreaker with context coding stays well under 2 bits/vertex.
+  EXPECT_LT(static_cast<double>(st.connectivity_bits) / static_cast<double>(st.vertices), 2.0);
+}
+
+TEST(Codec, TorusAndGenusSurfaces) {
+  round_trip(gen::torus(24, 12));
+  for (int g : {0, 1, 2, 5}) round_trip(gen::genus_surface(g, 3));
+}
+
+TEST(Codec, GridWithBoundary) { round_trip(gen::grid(30, 20)); }
+
+TEST(Codec, NonManifoldVertexAndEdge) {
+  round_trip(gen::two_parts_one_vertex());
+  round_trip(gen::fin());
+}
+
+TEST(Codec, TriangleSoupManyComponents) { round_trip(gen::triangle_soup(300, 9)); }
+
+TEST(Codec, IsolatedDuplicateAndDegenerateFaces) {
+  Mesh m = with_isolated(gen::icosphere(2), 7);
+  const auto t0 = m.triangle(FaceId(0));
+  m.add_triangle(t0[0], t0[1], t0[2]);          // duplicate face
+  m.add_triangle(t0[0], t0[1], t0[2]);          // and again
+  m.add_triangle(t0[0], t0[2], t0[1]);          // reversed copy
+  m.add_triangle(t0[0], t0[0], t0[1]);          // degenerate (repeated index)
+  m.add_triangle(3, 3, 3);                      // fully degenerate
+  const std::uint32_t iso = static_cast<std::uint32_t>(m.num_vertices() - 1);
+  m.add_triangle(iso, iso, iso - 1);            // degenerate over isolated vertices
+  round_trip(m);
+}
+
+TEST(Codec, InconsistentOrientationIsKept) {
+  Mesh m = gen::grid(6, 6);
+  // Flip every other face: each flipped face keeps its own orientation after the round trip.
+  Mesh flipped;
+  for (auto p : m.positions()) flipped.add_vertex(p);
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    auto t = m.triangle(FaceId(static_cast<std::uint32_t>(f)));
+    if (f % 2) flipped.add_triangle(t[0], t[2], t[1]);
+    else flipped.add_triangle(t[0], t[1], t[2]);
+  }
+  round_trip(flipped);
+}
+
+TEST(Codec, CoincidentVerticesAndFlatMesh) {
+  Mesh m;
+  for (int i = 0; i < 6; ++i) m.add_vertex({1, 1, 1});
+  m.add_triangle(0, 1, 2), m.add_triangle(2, 1, 3), m.add_triangle(3, 4, 5);
+  round_trip(m);
+}
+
+TEST(Codec, BitsRangeAndMaxError) {
+  const Mesh m = gen::torus(16, 8);
+  for (int b : {1, 2, 8, 16, 24}) round_trip(m, b);
+  EncodeOptions opt;
+  opt.max_error = 1e-3;
+  EncodeStats st;
+  auto enc = encode_mesh(m, opt, &st);
+  ASSERT_TRUE(enc.ok());
+  EXPECT_LE(st.max_error, 1e-3);
+  const auto q = codec::Quantizer::fit(m.positions(), st.bits - 1);
+  EXPECT_GT(q.max_error(m.positions()), 1e-3) << "a smaller bit count would already do";
+  opt.max_error = -1;
+  opt.bits = 25;
+  EXPECT_FALSE(encode_mesh(m, opt).ok());
+}
+
+TEST(Codec, RejectsQuads) { EXPECT_EQ(encode_mesh(gen::cube_quads()).error().code, ErrorCode::kUnsupported); }
+
+TEST(Codec, DevCorpusRoundTrip) {
+  const std::filesystem::path dir = TESSERA_DATA_DIR;
+  if (!std::filesystem::exists(dir / "bunny00.off")) GTEST_SKIP() << "no dev corpus at " << dir;
+  const bool sanitizer = std::getenv("TESSERA_SANITIZER_BUILD") != nullptr;
+  for (const char* name : {"bunny00", "fandisk", "mannequin-devil", "elephant-with-holes", "bones", "cheese", "knot1",
+                           "horizons", "mushroom", "cow", "camel"}) {
+    if (sanitizer && std::string(name) != "bunny00" && std::string(name) != "elephant-with-holes") continue;
+    auto m = read_mesh((dir / (std::string(name) + ".off")).string());
+    ASSERT_TRUE(m.ok()) << name << ": " << m.error().message;
+    SCOPED_TRACE(name);
+    round_trip(*m);
+  }
+}
+
+TEST(CodecSafety, EveryPrefixFailsCleanly) {
+  Mesh m = with_isolated(gen::genus_surface(1, 1), 2);
+  m.add_triangle(0, 0, 1);
+  auto enc = encode_mesh(m);
+  ASSERT_TRUE(enc.ok());
+  const auto bytes = as_bytes(*enc);
+  for (std::size_t n = 0; n < bytes.size(); ++n) {
+    for (bool verify : {true, false}) {
+      DecodeOptions o;
+      o.verify_checksum = verify;
+      auto d = decode_mesh(bytes.subspan(0, n), o);
+      EXPECT_FALSE(d.ok()) << "prefix of " << n << " bytes decoded";
+    }
+  }
+  EXPECT_TRUE(decode_mesh(bytes).ok());
+}
+
+TEST(CodecSafety, RandomByteFlipsGiveErrorOrValidMesh) {
+  Mesh m = with_isolated(gen::genus_surface(2, 1), 3);
+  m.add_triangle(0, 0, 1);
+  auto enc = encode_mesh(m);
+  ASSERT_TRUE(enc.ok());
+  std::mt19937_64 rng(12345);
+  int decoded = 0, checksum_rejects = 0;
+  const int trials = std::getenv("TESSERA_SANITIZER_BUILD") ? 1500 : 4000;
+  for (int i = 0; i < trials; ++i) {
+    std::string b = *enc;
+    const int flips = 1 + static_cast<int>(rng() % 4);
+    for (int k = 0; k < flips; ++k) b[rng() % b.size()] ^= static_cast<char>(1 + rng() % 255);
+    DecodeOptions o;
+    o.verify_checksum = (i % 4 == 0);
+    auto d = decode_mesh(as_bytes(b), o);
+    if (d.ok()) {
+      ++decoded;
+      EXPECT_TRUE(d->validate().ok());
+    } else if (o.verify_checksum) {
+      ++checksum_rejects;
+    }
+  }
+  EXPECT_EQ(checksum_rejects, (trials + 3) / 4) << "the CRC must catch every flip";
+  (void)decoded;
+}
