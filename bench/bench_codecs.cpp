@@ -21,7 +21,7 @@
 // and reports encode/decode time and peak memory per codec, each codec in its own child process.
 //
 // Usage: bench_codecs [DIR] [--bits Q] [--csv FILE] [--codecs a,b] [--meshes a,b] [--min-time S] [--min-runs N]
-//                     [--no-mem] [--scale L [--scale-codecs a,b] [--scale-csv FILE]] [--work DIR]
+//                     [--clock wall|cpu] [--no-mem] [--scale L [--scale-codecs a,b] [--scale-csv FILE]] [--work DIR]
 #include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -34,6 +34,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -775,17 +776,32 @@ struct TimingOptions {
   int max_runs = 200;
 };
 
-template <class F>
-double best_time(const TimingOptions& t, F&& f) {
-  double best = INFINITY, total = 0;
+double cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+// Best wall time and best process CPU time over the runs ({-1, -1} if a run fails). CPU time is the steadier
+// figure on a loaded machine; every codec here is single-threaded, so it is also comparable.
+struct Times {
+  double wall = -1, cpu = -1;
+};
+// `after` runs outside the timed region after every run (releasing the decoded result).
+template <class F, class After = void (*)()>
+Times best_time(const TimingOptions& t, F&& f, After after = [] {}) {
+  double best = INFINITY, best_cpu = INFINITY, total = 0;
   for (int r = 0; r < t.max_runs && (r < t.min_runs || total < t.min_time); ++r) {
+    const double c0 = cpu_seconds();
     const auto t0 = Clock::now();
-    if (!f()) return -1;
+    if (!f()) return {};
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    best_cpu = std::min(best_cpu, cpu_seconds() - c0);
     best = std::min(best, s);
     total += s;
+    after();
   }
-  return best;
+  return {best, best_cpu};
 }
 
 // ------------------------------------------------------------------------------------------------------------
@@ -794,7 +810,9 @@ struct Row {
   std::size_t V = 0, T = 0, Vout = 0, Tout = 0;
   double valence_H = 0;
   std::uint64_t bytes = 0;
-  double enc_s = 0, dec_s = 0;
+  double enc_s = 0, dec_s = 0;          // best wall times
+  double enc_cpu = 0, dec_cpu = 0;      // best process CPU times
+  double enc_t = 0, dec_t = 0;          // the ones shown in the table (--clock)
   double conn_bits = -1, geom_bits = -1;
   Accuracy acc;
   double step = 0;
@@ -832,6 +850,7 @@ struct Options {
   std::string scale_csv;
   std::string work;
   std::string scale_mesh = "bunny00";
+  bool cpu_clock = false;  // --clock cpu: table speeds from process CPU time instead of wall time
 };
 
 const Row* find_row(const std::vector<Row>& rows, const std::string& mesh, const std::string& codec) {
@@ -840,7 +859,11 @@ const Row* find_row(const std::vector<Row>& rows, const std::string& mesh, const
   return nullptr;
 }
 
-void print_and_write(const Options& opt, const std::vector<Row>& rows_in, const std::vector<std::string>& codecs) {
+void print_and_write(const Options& opt, std::vector<Row> rows_in, const std::vector<std::string>& codecs) {
+  for (auto& r : rows_in) {
+    r.enc_t = opt.cpu_clock ? r.enc_cpu : r.enc_s;
+    r.dec_t = opt.cpu_clock ? r.dec_cpu : r.dec_s;
+  }
   std::vector<Row> rows = rows_in;
   // TOTAL row per codec: sums over the meshes where every codec succeeded.
   std::vector<std::string> meshes;
@@ -863,7 +886,8 @@ void print_and_write(const Options& opt, const std::vector<Row>& rows_in, const 
         continue;
       }
       t.V += r->V, t.T += r->T, t.Vout += r->Vout, t.Tout += r->Tout, t.bytes += r->bytes;
-      t.enc_s += r->enc_s, t.dec_s += r->dec_s;
+      t.enc_s += r->enc_s, t.dec_s += r->dec_s, t.enc_cpu += r->enc_cpu, t.dec_cpu += r->dec_cpu;
+      t.enc_t += r->enc_t, t.dec_t += r->dec_t;
       t.acc.max_err = std::max(t.acc.max_err, r->acc.max_err / r->step);  // in steps for the total
       t.acc.tri_match += r->acc.tri_match * double(r->T);
       t.mem_peak = std::max<std::int64_t>(t.mem_peak, r->mem_peak < 0 ? -1 : std::int64_t(r->mem_peak));
@@ -894,7 +918,8 @@ void print_and_write(const Options& opt, const std::vector<Row>& rows_in, const 
     return nullptr;
   };
 
-  std::printf("\n### Codecs at %d bits (corpus: %s)\n\n", opt.bits, opt.dir.c_str());
+  std::printf("\n### Codecs at %d bits (corpus: %s; speeds from best %s time)\n\n", opt.bits, opt.dir.c_str(),
+              opt.cpu_clock ? "process CPU" : "wall");
   std::printf("| mesh | V | T | valence H | codec | bytes | bits/vertex | conn bits/v | enc Mtri/s | dec Mtri/s | "
               "max err (steps) | tri match | dec peak / mesh | size ×cl10 | enc ×cl10 | dec ×cl10 |\n");
   std::printf("|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
@@ -905,12 +930,12 @@ void print_and_write(const Options& opt, const std::vector<Row>& rows_in, const 
       continue;
     }
     const Row* d = ref_row(r);
-    const double enc = double(r.T) / r.enc_s / 1e6, dec = double(r.T) / r.dec_s / 1e6;
+    const double enc = double(r.T) / r.enc_t / 1e6, dec = double(r.T) / r.dec_t / 1e6;
     const double mr = mem_ratio(r);
     std::string conn = r.conn_bits >= 0 ? fmt("%.3f", r.conn_bits / double(r.V)) : "–";
     std::string sz = d ? fmt("%.3f", double(r.bytes) / double(d->bytes)) : "–";
-    std::string ex = d ? fmt("%.2f", d->enc_s / r.enc_s) : "–";
-    std::string dx = d ? fmt("%.2f", d->dec_s / r.dec_s) : "–";
+    std::string ex = d ? fmt("%.2f", d->enc_t / r.enc_t) : "–";
+    std::string dx = d ? fmt("%.2f", d->dec_t / r.dec_t) : "–";
     std::printf("| %s | %zu | %zu | %.3f | %s | %llu | %.3f | %s | %.2f | %.2f | %.3f | %.4f | %s | %s | %s | %s |\n",
                 r.mesh.c_str(), r.V, r.T, r.valence_H, r.codec.c_str(), (unsigned long long)r.bytes, r.bpv(),
                 conn.c_str(), enc, dec, r.acc.max_err / r.step, r.acc.tri_match,
@@ -926,7 +951,7 @@ void print_and_write(const Options& opt, const std::vector<Row>& rows_in, const 
       const Row* t = find_row(rows_in, m, "tessera");
       const Row* d = find_row(rows_in, m, "draco-cl10");
       if (!t || !d) continue;
-      const double s = double(t->bytes) / double(d->bytes), de = d->dec_s / t->dec_s, en = d->enc_s / t->enc_s;
+      const double s = double(t->bytes) / double(d->bytes), de = d->dec_t / t->dec_t, en = d->enc_t / t->enc_t;
       if (s > worst_size) worst_size = s, ws = m;
       if (de < worst_dec) worst_dec = de, wd = m;
       if (en < worst_enc) worst_enc = en, we = m;
@@ -946,10 +971,12 @@ void print_and_write(const Options& opt, const std::vector<Row>& rows_in, const 
     if (tt && dt) {
       const double s = double(tt->bytes) / double(dt->bytes);
       std::printf("- size corpus total <= 0.80x: %.3f -> %s\n", s, yn(s <= 0.80));
-      std::printf("- decode >= 5x (total triangles / total time): %.2fx -> %s; worst mesh %.2fx (%s)\n",
-                  dt->dec_s / tt->dec_s, yn(dt->dec_s / tt->dec_s >= 5), worst_dec, wd.c_str());
-      std::printf("- encode >= 2x cl10 (total): %.2fx -> %s; worst mesh %.2fx (%s)\n", dt->enc_s / tt->enc_s,
-                  yn(dt->enc_s / tt->enc_s >= 2), worst_enc, we.c_str());
+      const double dw = dt->dec_s / tt->dec_s, dc = dt->dec_cpu / tt->dec_cpu, dd = dt->dec_t / tt->dec_t;
+      const double ew = dt->enc_s / tt->enc_s, ec = dt->enc_cpu / tt->enc_cpu, ed = dt->enc_t / tt->enc_t;
+      std::printf("- decode >= 5x (total triangles / total time): %.2fx -> %s (wall %.2fx, CPU %.2fx; worst mesh "
+                  "%.2fx, %s)\n", dd, yn(dd >= 5), dw, dc, worst_dec, wd.c_str());
+      std::printf("- encode >= 2x cl10 (total): %.2fx -> %s (wall %.2fx, CPU %.2fx; worst mesh %.2fx, %s)\n", ed,
+                  yn(ed >= 2), ew, ec, worst_enc, we.c_str());
       if (tt->conn_bits >= 0) {
         const double cb = tt->conn_bits / double(tt->V);
         std::printf("- connectivity bits/vertex <= valence entropy (corpus total, vertex-weighted): %.3f vs %.3f -> %s\n",
@@ -966,7 +993,8 @@ void print_and_write(const Options& opt, const std::vector<Row>& rows_in, const 
     f << "mesh,codec,bits,vertices,triangles,vertices_out,triangles_out,valence_entropy,bytes,bits_per_vertex,"
          "connectivity_bits_per_vertex,geometry_bits_per_vertex,encode_seconds,decode_seconds,encode_mtri_s,"
          "decode_mtri_s,max_error,max_error_steps,step,triangle_match,decode_peak_bytes,"
-         "decode_peak_ratio,size_vs_draco_cl10,encode_speed_vs_draco_cl10,decode_speed_vs_draco_cl10,error\n";
+         "decode_peak_ratio,size_vs_draco_cl10,encode_speed_vs_draco_cl10,decode_speed_vs_draco_cl10,encode_cpu_seconds,"
+         "decode_cpu_seconds,encode_cpu_vs_draco_cl10,decode_cpu_vs_draco_cl10,error\n";
     for (auto& r : rows) {
       const Row* d = ref_row(r);
       const double mr = mem_ratio(r);
@@ -979,7 +1007,9 @@ void print_and_write(const Options& opt, const std::vector<Row>& rows_in, const 
         << (r.mesh == "TOTAL" ? -1 : r.step) << ','
         << r.acc.tri_match << ',' << r.mem_peak << ',' << mr << ','
         << (d ? double(r.bytes) / double(d->bytes) : -1) << ',' << (d ? d->enc_s / r.enc_s : -1) << ','
-        << (d ? d->dec_s / r.dec_s : -1) << ',' << '"' << r.error << '"' << '\n';
+        << (d ? d->dec_s / r.dec_s : -1) << ',' << r.enc_cpu << ',' << r.dec_cpu << ','
+        << (d && r.enc_cpu > 0 ? d->enc_cpu / r.enc_cpu : -1) << ',' << (d && r.dec_cpu > 0 ? d->dec_cpu / r.dec_cpu : -1)
+        << ',' << '"' << r.error << '"' << '\n';
     }
   }
 }
@@ -1045,29 +1075,33 @@ int scale_child(const Options& opt, const std::string& codec_name) {
   std::fflush(stdout);
   codec->prepare(*in, opt.bits);
   std::string bytes;
-  double enc_s;
+  double enc_s, enc_cpu;
   std::uint64_t enc_peak;
   {
     PeakScope scope;
+    enc_cpu = cpu_seconds();
     t0 = Clock::now();
     if (!codec->encode(*in, opt.bits, bytes, err)) {
       std::fprintf(stderr, "encode: %s\n", err.c_str());
       return 1;
     }
     enc_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    enc_cpu = cpu_seconds() - enc_cpu;
     enc_peak = scope.read();
   }
   const std::size_t V = in->V(), T = in->T();
   codec->release();
   in.reset();  // drop the input so the decode peak is measured on its own
-  double dec_s;
+  double dec_s, dec_cpu;
   std::uint64_t dec_peak;
   std::unique_ptr<Decoded> d;
   {
     PeakScope scope;
+    dec_cpu = cpu_seconds();
     t0 = Clock::now();
     d = codec->decode(bytes, err);
     dec_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    dec_cpu = cpu_seconds() - dec_cpu;
     dec_peak = scope.read();
   }
   if (!d) {
@@ -1079,14 +1113,19 @@ int scale_child(const Options& opt, const std::string& codec_name) {
   d->to_flat(f);
   d.reset();
   // A second, warm decode (pages already faulted in once): the speed figure is the better of the two.
+  double c0 = cpu_seconds();
   t0 = Clock::now();
   d = codec->decode(bytes, err);
-  if (d) dec_s = std::min(dec_s, std::chrono::duration<double>(Clock::now() - t0).count());
+  if (d) {
+    dec_s = std::min(dec_s, std::chrono::duration<double>(Clock::now() - t0).count());
+    dec_cpu = std::min(dec_cpu, cpu_seconds() - c0);
+  }
   std::printf("bytes %zu\nencode_seconds %.3f\nencode_peak_bytes %llu\ndecode_seconds %.3f\ndecode_peak_bytes %llu\n"
-              "vertices_out %zu\ntriangles_out %zu\nprocess_peak_bytes %llu\nsame_counts %d\n",
+              "vertices_out %zu\ntriangles_out %zu\nprocess_peak_bytes %llu\nsame_counts %d\nencode_cpu_seconds %.3f\n"
+              "decode_cpu_seconds %.3f\n",
               bytes.size(), enc_s, (unsigned long long)enc_peak, dec_s, (unsigned long long)dec_peak,
               f.pos.size() / 3, f.tri.size() / 3, (unsigned long long)process_peak,
-              int(f.pos.size() / 3 == V && f.tri.size() / 3 == T));
+              int(f.pos.size() / 3 == V && f.tri.size() / 3 == T), enc_cpu, dec_cpu);
   return 0;
 }
 
@@ -1102,14 +1141,15 @@ int run_scale(const Options& opt) {
   }
   std::printf("\n### Scale: %s refined by %d x 1:4 midpoint subdivision, %d bits\n\n", opt.scale_mesh.c_str(),
               opt.scale, opt.bits);
-  std::printf("| codec | V | T | bytes | bits/vertex | encode s | encode Mtri/s | encode peak MB | decode s | "
-              "decode Mtri/s | decode peak MB | decode peak / mesh | output V, T |\n");
+  std::printf("| codec | V | T | bytes | bits/vertex | encode s (CPU s) | encode Mtri/s | encode peak MB | "
+              "decode s (CPU s) | decode Mtri/s | decode peak MB | decode peak / mesh | output V, T |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   std::ofstream csv;
   if (!opt.scale_csv.empty()) {
     csv.open(opt.scale_csv);
     csv << "codec,bits,levels,vertices,triangles,bytes,bits_per_vertex,encode_seconds,encode_peak_bytes,"
-           "decode_seconds,decode_peak_bytes,decode_peak_ratio,vertices_out,triangles_out,process_peak_bytes\n";
+           "decode_seconds,decode_peak_bytes,decode_peak_ratio,vertices_out,triangles_out,process_peak_bytes,"
+           "encode_cpu_seconds,decode_cpu_seconds\n";
   }
   int rc = 0;
   for (auto& c : codecs) {
@@ -1128,9 +1168,11 @@ int run_scale(const Options& opt) {
     }
     const double V = kv["vertices"], T = kv["triangles"];
     const double mesh_bytes = 12 * kv["vertices_out"] + 12 * kv["triangles_out"];
-    std::printf("| %s | %.0f | %.0f | %.0f | %.3f | %.2f | %.2f | %.0f | %.2f | %.2f | %.0f | %.2f | %.0f, %.0f |\n",
-                c.c_str(), V, T, kv["bytes"], 8 * kv["bytes"] / V, kv["encode_seconds"],
+    std::printf("| %s | %.0f | %.0f | %.0f | %.3f | %.2f (%.2f) | %.2f | %.0f | %.2f (%.2f) | %.2f | %.0f | %.2f | "
+                "%.0f, %.0f |\n",
+                c.c_str(), V, T, kv["bytes"], 8 * kv["bytes"] / V, kv["encode_seconds"], kv["encode_cpu_seconds"],
                 T / kv["encode_seconds"] / 1e6, kv["encode_peak_bytes"] / 1e6, kv["decode_seconds"],
+                kv["decode_cpu_seconds"],
                 T / kv["decode_seconds"] / 1e6, kv["decode_peak_bytes"] / 1e6, kv["decode_peak_bytes"] / mesh_bytes,
                 kv["vertices_out"], kv["triangles_out"]);
     std::fflush(stdout);
@@ -1138,7 +1180,8 @@ int run_scale(const Options& opt) {
       csv << c << ',' << opt.bits << ',' << opt.scale << ',' << V << ',' << T << ',' << kv["bytes"] << ','
           << 8 * kv["bytes"] / V << ',' << kv["encode_seconds"] << ',' << kv["encode_peak_bytes"] << ','
           << kv["decode_seconds"] << ',' << kv["decode_peak_bytes"] << ',' << kv["decode_peak_bytes"] / mesh_bytes
-          << ',' << kv["vertices_out"] << ',' << kv["triangles_out"] << ',' << kv["process_peak_bytes"] << '\n';
+          << ',' << kv["vertices_out"] << ',' << kv["triangles_out"] << ',' << kv["process_peak_bytes"] << ','
+          << kv["encode_cpu_seconds"] << ',' << kv["decode_cpu_seconds"] << '\n';
   }
   return rc;
 }
@@ -1194,7 +1237,9 @@ int run_corpus(const Options& opt) {
       }
       codec->prepare(in, opt.bits);
       std::string bytes, err2;
-      r.enc_s = best_time(opt.timing, [&] { return codec->encode(in, opt.bits, bytes, err2); });
+      const Times te = best_time(opt.timing, [&] { return codec->encode(in, opt.bits, bytes, err2); });
+      r.enc_s = te.wall;
+      r.enc_cpu = te.cpu;
       if (r.enc_s < 0) {
         r.error = "encode: " + err2;
         std::fprintf(stderr, "  %s: %s\n", cname.c_str(), r.error.c_str());
@@ -1204,13 +1249,16 @@ int run_corpus(const Options& opt) {
       r.bytes = bytes.size();
       r.conn_bits = codec->connectivity_bits();
       r.geom_bits = codec->geometry_bits();
-      std::unique_ptr<Decoded> keep;
-      r.dec_s = best_time(opt.timing, [&] {
-        auto d = codec->decode(bytes, err2);
-        const bool ok = d != nullptr;
-        keep = std::move(d);  // destroyed on the next run's assignment, outside decode()
-        return ok;
-      });
+      std::unique_ptr<Decoded> keep, fresh;
+      const Times td = best_time(
+          opt.timing,
+          [&] {
+            fresh = codec->decode(bytes, err2);
+            return fresh != nullptr;
+          },
+          [&] { keep = std::move(fresh); });  // the previous result is destroyed here, untimed
+      r.dec_s = td.wall;
+      r.dec_cpu = td.cpu;
       if (r.dec_s < 0 || !keep) {
         r.error = "decode: " + err2;
         std::fprintf(stderr, "  %s: %s\n", cname.c_str(), r.error.c_str());
@@ -1249,7 +1297,7 @@ int run_corpus(const Options& opt) {
 [[noreturn]] void usage(int rc) {
   std::fprintf(rc ? stderr : stdout,
                "usage: bench_codecs [DIR] [--bits Q] [--csv FILE] [--codecs a,b] [--meshes a,b]\n"
-               "                    [--min-time S] [--min-runs N] [--no-mem] [--work DIR]\n"
+               "                    [--min-time S] [--min-runs N] [--clock wall|cpu] [--no-mem] [--work DIR]\n"
                "                    [--scale LEVELS [--scale-codecs a,b] [--scale-csv FILE] [--scale-mesh NAME]]\n"
                "codecs:");
   for (auto& c : all_codec_names()) std::fprintf(rc ? stderr : stdout, " %s", c.c_str());
@@ -1275,6 +1323,11 @@ int main(int argc, char** argv) {
     else if (a == "--min-time") opt.timing.min_time = std::atof(next().c_str());
     else if (a == "--min-runs") opt.timing.min_runs = std::atoi(next().c_str());
     else if (a == "--no-mem") opt.mem = false;
+    else if (a == "--clock") {
+      const std::string c = next();
+      if (c != "cpu" && c != "wall") usage(2);
+      opt.cpu_clock = c == "cpu";
+    }
     else if (a == "--work") opt.work = next();
     else if (a == "--scale") opt.scale = std::atoi(next().c_str());
     else if (a == "--scale-codecs") opt.scale_codecs = split(next(), ',');
