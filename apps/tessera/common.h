@@ -57,4 +57,5 @@ std::string json_escape(std::string_view s);
 namespace tessera::cli {
 void add_info_command(CLI::App& app, int& exit_code);
 void add_convert_command(CLI::App& app, int& exit_code);
+void add_strip_command(CLI::App& app, int& exit_code);
 }  // namespace tessera::cli

@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   tessera::cli::add_info_command(app, exit_code);
   tessera::cli::add_convert_command(app, exit_code);
+  tessera::cli::add_strip_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
