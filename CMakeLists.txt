@@ -37,6 +37,7 @@ endif()
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+find_package(PNG REQUIRED)
 
 # --- dev corpus: extracted once from Debian's libcgal-demo into <build>/data ---
 set(TESSERA_CORPUS bunny00 fandisk mannequin-devil elephant-with-holes bones cheese knot1 horizons mushroom cow camel)
@@ -64,7 +65,7 @@ file(GLOB_RECURSE TESSERA_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/
 add_library(tessera_lib STATIC ${TESSERA_LIB_SOURCES})
 target_include_directories(tessera_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(tessera_lib PRIVATE ${TESSERA_WARNINGS})
-target_link_libraries(tessera_lib PUBLIC Threads::Threads fmt::fmt)
+target_link_libraries(tessera_lib PUBLIC Threads::Threads fmt::fmt PNG::PNG)
 set_target_properties(tessera_lib PROPERTIES OUTPUT_NAME tessera)
 
 # --- the CLI: one file per subcommand ---

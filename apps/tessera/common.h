@@ -56,6 +56,11 @@ std::string json_escape(std::string_view s);
 // Each subcommand file defines one of these; main.cpp registers them all.
 namespace tessera::cli {
 void add_info_command(CLI::App& app, int& exit_code);
+void add_encode_command(CLI::App& app, int& exit_code);
+void add_decode_command(CLI::App& app, int& exit_code);
 void add_convert_command(CLI::App& app, int& exit_code);
 void add_strip_command(CLI::App& app, int& exit_code);
+void add_measure_command(CLI::App& app, int& exit_code);
+void add_render_command(CLI::App& app, int& exit_code);
+void add_simplify_command(CLI::App& app, int& exit_code);
 }  // namespace tessera::cli

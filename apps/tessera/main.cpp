@@ -10,7 +10,12 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   tessera::cli::add_info_command(app, exit_code);
   tessera::cli::add_convert_command(app, exit_code);
+  tessera::cli::add_encode_command(app, exit_code);
+  tessera::cli::add_decode_command(app, exit_code);
   tessera::cli::add_strip_command(app, exit_code);
+  tessera::cli::add_measure_command(app, exit_code);
+  tessera::cli::add_render_command(app, exit_code);
+  tessera::cli::add_simplify_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

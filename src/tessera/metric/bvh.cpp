@@ -1,0 +1,331 @@
+// Bounding-volume hierarchy over triangles for exact point-to-surface distance.
+//
+// A flat array of axis-aligned boxes built top-down with a binned surface-area heuristic (16 bins on the
+// longest centroid axis; Wald 2007, "On fast construction of SAH-based bounding volume hierarchies"), leaves of
+// at most 4 triangles, children stored next to each other. Queries are the classic best-first descent: keep the
+// best squared distance found so far, skip every box farther than it, and visit the nearer child first. The
+// point-triangle distance is the Voronoi-region test of Ericson ("Real-Time Collision Detection", 2005, 5.1.5),
+// in double. Departures: triangles whose area is numerically zero are flagged at build time and answered with
+// the exact distance to their three segments (a segment of length zero is a point), so slivers, collapsed
+// triangles and point sets (three equal corners) never divide by zero; deep trees are prevented by falling back
+// to a median split below depth 48, which bounds the traversal stack.
+#include "tessera/metric/bvh.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace tessera::metric {
+
+double point_segment_distance2(const Vec3d& p, const Vec3d& a, const Vec3d& b, Vec3d* closest) {
+  const Vec3d ab = b - a;
+  const double l2 = norm2(ab);
+  double t = 0;
+  if (l2 > 0) t = std::clamp(dot(p - a, ab) / l2, 0.0, 1.0);
+  const Vec3d q = a + ab * t;
+  if (closest) *closest = q;
+  return norm2(p - q);
+}
+
+namespace {
+
+// Ericson's closest point on a non-degenerate triangle.
+inline double ericson2(const Vec3d& p, const Vec3d& a, const Vec3d& ab, const Vec3d& ac, Vec3d* closest) {
+  const Vec3d ap = p - a;
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  Vec3d q;
+  if (d1 <= 0 && d2 <= 0) {
+    q = a;
+  } else {
+    const Vec3d bp = ap - ab;
+    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) {
+      q = a + ab;
+    } else {
+      const double vc = d1 * d4 - d3 * d2;
+      if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        q = a + ab * (d1 / (d1 - d3));
+      } else {
+        const Vec3d cp = ap - ac;
+        const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+        if (d6 >= 0 && d5 <= d6) {
+          q = a + ac;
+        } else {
+          const double vb = d5 * d2 - d1 * d6;
+          if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+            q = a + ac * (d2 / (d2 - d6));
+          } else {
+            const double va = d3 * d6 - d5 * d4;
+            if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+              const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+              q = a + ab + (ac - ab) * w;
+            } else {
+              const double denom = 1.0 / (va + vb + vc);
+              q = a + ab * (vb * denom) + ac * (vc * denom);
+            }
+          }
+        }
+      }
+    }
+  }
+  if (closest) *closest = q;
+  return norm2(p - q);
+}
+
+inline bool is_degenerate(const Vec3d& ab, const Vec3d& ac) {
+  const double c2 = norm2(cross(ab, ac));
+  return !(c2 > 1e-20 * norm2(ab) * norm2(ac));  // also true for zero-length edges
+}
+
+inline double degenerate2(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, Vec3d* closest) {
+  Vec3d q0, q1, q2;
+  const double d0 = point_segment_distance2(p, a, b, &q0);
+  const double d1 = point_segment_distance2(p, b, c, &q1);
+  const double d2 = point_segment_distance2(p, c, a, &q2);
+  double d = d0;
+  Vec3d q = q0;
+  if (d1 < d) d = d1, q = q1;
+  if (d2 < d) d = d2, q = q2;
+  if (closest) *closest = q;
+  return d;
+}
+
+inline double box_distance2(const float lo[3], const float hi[3], const Vec3d& p) {
+  // Branch-free: the excess over each slab (max of the two signed gaps and zero), squared.
+  const double ex = std::max(std::max(static_cast<double>(lo[0]) - p.x, p.x - static_cast<double>(hi[0])), 0.0);
+  const double ey = std::max(std::max(static_cast<double>(lo[1]) - p.y, p.y - static_cast<double>(hi[1])), 0.0);
+  const double ez = std::max(std::max(static_cast<double>(lo[2]) - p.z, p.z - static_cast<double>(hi[2])), 0.0);
+  return ex * ex + ey * ey + ez * ez;
+}
+
+struct Box {
+  float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+                 std::numeric_limits<float>::max()};
+  float hi[3] = {-std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
+                 -std::numeric_limits<float>::max()};
+  void grow(const Box& b) {
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], b.lo[k]), hi[k] = std::max(hi[k], b.hi[k]);
+  }
+  void grow(float x, float y, float z) {
+    lo[0] = std::min(lo[0], x), hi[0] = std::max(hi[0], x);
+    lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y);
+    lo[2] = std::min(lo[2], z), hi[2] = std::max(hi[2], z);
+  }
+  double half_area() const {
+    if (lo[0] > hi[0]) return 0;
+    const double dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+    return dx * dy + dy * dz + dz * dx;
+  }
+};
+
+}  // namespace
+
+double point_triangle_distance2(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, Vec3d* closest) {
+  const Vec3d ab = b - a, ac = c - a;
+  if (is_degenerate(ab, ac)) return degenerate2(p, a, b, c, closest);
+  return ericson2(p, a, ab, ac, closest);
+}
+
+double TriangleBvh::tri_distance2(const Tri& t, const Vec3d& p) const {
+  if (t.degenerate) return degenerate2(p, t.a, t.a + t.ab, t.a + t.ac, nullptr);
+  return ericson2(p, t.a, t.ab, t.ac, nullptr);
+}
+
+double TriangleBvh::distance2_to(std::uint32_t t, const Vec3d& p) const { return tri_distance2(tris_[t], p); }
+
+void TriangleBvh::triangle(std::uint32_t t, Vec3d& a, Vec3d& b, Vec3d& c) const {
+  a = tris_[t].a;
+  b = tris_[t].a + tris_[t].ab;
+  c = tris_[t].a + tris_[t].ac;
+}
+
+TriangleBvh TriangleBvh::from_mesh_faces(const Mesh& mesh) {
+  std::vector<Tri> tris;
+  std::size_t count = 0;
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) count += mesh.face_degree(FaceId(static_cast<std::uint32_t>(f))) - 2;
+  tris.reserve(count);
+  const auto pos = mesh.positions();
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    const auto vs = mesh.face(FaceId(static_cast<std::uint32_t>(f)));
+    const Vec3d a(pos[vs[0].value]);
+    for (std::size_t k = 1; k + 1 < vs.size(); ++k) {
+      const Vec3d b(pos[vs[k].value]), c(pos[vs[k + 1].value]);
+      Tri t{a, b - a, c - a, static_cast<std::uint32_t>(f), false};
+      t.degenerate = is_degenerate(t.ab, t.ac);
+      tris.push_back(t);
+    }
+  }
+  TriangleBvh bvh;
+  bvh.build(std::move(tris));
+  return bvh;
+}
+
+TriangleBvh TriangleBvh::from_points(const Mesh& mesh) {
+  std::vector<Tri> tris;
+  tris.reserve(mesh.num_vertices());
+  const auto pos = mesh.positions();
+  for (std::size_t v = 0; v < pos.size(); ++v)
+    tris.push_back(Tri{Vec3d(pos[v]), Vec3d(), Vec3d(), static_cast<std::uint32_t>(v), true});
+  TriangleBvh bvh;
+  bvh.build(std::move(tris));
+  return bvh;
+}
+
+void TriangleBvh::build(std::vector<Tri> tris) {
+  nodes_.clear();
+  tris_.clear();
+  const std::size_t n = tris.size();
+  if (n == 0) return;
+  // Per-triangle boxes (exact: corners are float values) and centroids.
+  std::vector<Box> boxes(n);
+  std::vector<std::array<float, 3>> cent(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3d a = tris[i].a, b = tris[i].a + tris[i].ab, c = tris[i].a + tris[i].ac;
+    Box& bx = boxes[i];
+    for (const Vec3d* q : {&a, &b, &c}) {
+      // Outward rounding keeps the float box around the double triangle.
+      for (int k = 0; k < 3; ++k) {
+        const double x = (*q)[k];
+        float lo = static_cast<float>(x), hi = lo;
+        if (lo > x) lo = std::nextafter(lo, -std::numeric_limits<float>::infinity());
+        if (hi < x) hi = std::nextafter(hi, std::numeric_limits<float>::infinity());
+        bx.lo[k] = std::min(bx.lo[k], lo);
+        bx.hi[k] = std::max(bx.hi[k], hi);
+      }
+    }
+    for (int k = 0; k < 3; ++k) cent[i][k] = 0.5f * (bx.lo[k] + bx.hi[k]);
+  }
+  std::vector<std::uint32_t> idx(n);
+  for (std::size_t i = 0; i < n; ++i) idx[i] = static_cast<std::uint32_t>(i);
+
+  nodes_.reserve(2 * n / 2 + 2);
+  nodes_.push_back(Node{});
+  struct Work {
+    std::uint32_t node, begin, end, depth;
+  };
+  std::vector<Work> stack;
+  stack.push_back({0, 0, static_cast<std::uint32_t>(n), 0});
+  constexpr int kBins = 16;
+  constexpr std::uint32_t kLeaf = 4;
+  while (!stack.empty()) {
+    const Work w = stack.back();
+    stack.pop_back();
+    Box bounds, cb;
+    for (std::uint32_t i = w.begin; i < w.end; ++i) {
+      bounds.grow(boxes[idx[i]]);
+      cb.grow(cent[idx[i]][0], cent[idx[i]][1], cent[idx[i]][2]);
+    }
+    Node& node = nodes_[w.node];
+    std::copy(bounds.lo, bounds.lo + 3, node.lo);
+    std::copy(bounds.hi, bounds.hi + 3, node.hi);
+    const std::uint32_t count = w.end - w.begin;
+    if (count <= kLeaf) {
+      node.first = w.begin;
+      node.count = count;
+      continue;
+    }
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (cb.hi[k] - cb.lo[k] > cb.hi[axis] - cb.lo[axis]) axis = k;
+    const float extent = cb.hi[axis] - cb.lo[axis];
+    std::uint32_t mid = w.begin + count / 2;
+    bool use_median = !(extent > 0) || w.depth >= 48;
+    if (!use_median) {
+      std::array<Box, kBins> bin_box;
+      std::array<std::uint32_t, kBins> bin_count{};
+      const float scale = kBins / extent;
+      auto bin_of = [&](std::uint32_t t) {
+        int b = static_cast<int>((cent[t][axis] - cb.lo[axis]) * scale);
+        return std::clamp(b, 0, kBins - 1);
+      };
+      for (std::uint32_t i = w.begin; i < w.end; ++i) {
+        const int b = bin_of(idx[i]);
+        ++bin_count[b];
+        bin_box[b].grow(boxes[idx[i]]);
+      }
+      std::array<double, kBins> right_cost{};
+      Box acc;
+      std::uint32_t acc_n = 0;
+      for (int b = kBins - 1; b > 0; --b) {
+        acc.grow(bin_box[b]);
+        acc_n += bin_count[b];
+        right_cost[b] = acc.half_area() * acc_n;
+      }
+      Box left;
+      std::uint32_t left_n = 0;
+      double best = std::numeric_limits<double>::infinity();
+      int best_split = -1;
+      for (int b = 1; b < kBins; ++b) {
+        left.grow(bin_box[b - 1]);
+        left_n += bin_count[b - 1];
+        if (left_n == 0 || left_n == count) continue;
+        const double cost = left.half_area() * left_n + right_cost[b];
+        if (cost < best) best = cost, best_split = b;
+      }
+      if (best_split < 0) {
+        use_median = true;
+      } else {
+        auto it = std::partition(idx.begin() + w.begin, idx.begin() + w.end,
+                                 [&](std::uint32_t t) { return bin_of(t) < best_split; });
+        mid = static_cast<std::uint32_t>(it - idx.begin());
+      }
+    }
+    if (use_median) {
+      mid = w.begin + count / 2;
+      std::nth_element(idx.begin() + w.begin, idx.begin() + mid, idx.begin() + w.end,
+                       [&](std::uint32_t x, std::uint32_t y) { return cent[x][axis] < cent[y][axis]; });
+    }
+    const auto left_child = static_cast<std::uint32_t>(nodes_.size());
+    nodes_[w.node].first = left_child;  // `node` may dangle after push_back
+    nodes_[w.node].count = 0;
+    nodes_.push_back(Node{});
+    nodes_.push_back(Node{});
+    stack.push_back({left_child + 1, mid, w.end, w.depth + 1});
+    stack.push_back({left_child, w.begin, mid, w.depth + 1});
+  }
+  tris_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) tris_[i] = tris[idx[i]];
+}
+
+ClosestHit TriangleBvh::closest(const Vec3d& p, std::uint32_t hint) const {
+  ClosestHit best{std::numeric_limits<double>::infinity(), 0};
+  if (hint < tris_.size()) {
+    best.distance2 = tri_distance2(tris_[hint], p);
+    best.triangle = hint;
+  }
+  struct Entry {
+    std::uint32_t node;
+    double d2;
+  };
+  Entry stack[160];
+  int top = 0;
+  const double root_d2 = box_distance2(nodes_[0].lo, nodes_[0].hi, p);
+  if (root_d2 < best.distance2 || hint >= tris_.size()) stack[top++] = {0, root_d2};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.d2 >= best.distance2) continue;
+    const Node& node = nodes_[e.node];
+    if (node.count > 0) {
+      for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
+        const double d2 = tri_distance2(tris_[i], p);
+        if (d2 < best.distance2) best = {d2, i};
+      }
+      continue;
+    }
+    const Node& l = nodes_[node.first];
+    const Node& r = nodes_[node.first + 1];
+    const double dl = box_distance2(l.lo, l.hi, p), dr = box_distance2(r.lo, r.hi, p);
+    // Push the farther child first so the nearer one is visited first.
+    if (dl <= dr) {
+      if (dr < best.distance2) stack[top++] = {node.first + 1, dr};
+      if (dl < best.distance2) stack[top++] = {node.first, dl};
+    } else {
+      if (dl < best.distance2) stack[top++] = {node.first, dl};
+      if (dr < best.distance2) stack[top++] = {node.first + 1, dr};
+    }
+  }
+  return best;
+}
+
+}  // namespace tessera::metric
