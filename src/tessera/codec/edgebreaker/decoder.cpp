@@ -1,8 +1,9 @@
 // Edgebreaker decoder: the single forward pass mirroring encoder.cpp (see there for the method and papers).
 //
-// The boundary of the decoded region is a pool of loop nodes (vertex occurrence, next, prev, the vertex opposite
-// the node's outgoing edge for parallelogram prediction); C/L/R/E are O(1) pointer updates, S/M walk the coded
-// offset, bounded by the loop's tracked size. Vertex ids are final ids from the start (dummy vertices of holes
+// The boundary of the decoded region is a pool of loop nodes (vertex occurrence, next, prev, the corner opposite
+// the node's outgoing edge, a count of conquered triangles for the symbol context); C/L/R/E are O(1) pointer
+// updates, S/M walk the coded offset, bounded by the loop's tracked size. Gluing a new triangle to the loop also
+// fills the opposite-corner table that the geometry pass (prediction.cpp) walks. Vertex ids are final ids from the start (dummy vertices of holes
 // and glued copies of non-manifold vertices are resolved on the fly from the meta section), so faces go straight
 // into the output mesh. Safety: every count is checked against what the section sizes can justify (a binary
 // decision costs at least ~1/640 bit with this coder's probability bounds), every offset against the loop size,
@@ -28,18 +29,20 @@ Error truncated(const char* section) {
 }
 
 struct Pool {
-  std::vector<std::uint32_t> vtx, next, prev, opp;
+  std::vector<std::uint32_t> vtx, next, prev, oc, cnt;
   std::vector<std::uint32_t> free_list;
   std::uint32_t make(std::uint32_t v, std::uint32_t o) {
     if (!free_list.empty()) {
       const std::uint32_t n = free_list.back();
       free_list.pop_back();
       vtx[n] = v;
-      opp[n] = o;
+      oc[n] = o;
+      cnt[n] = 1;
       return n;
     }
     vtx.push_back(v);
-    opp.push_back(o);
+    oc.push_back(o);
+    cnt.push_back(1);
     next.push_back(0);
     prev.push_back(0);
     return static_cast<std::uint32_t>(vtx.size() - 1);
@@ -48,13 +51,12 @@ struct Pool {
 
 }  // namespace
 
-Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const std::uint8_t> conn_bytes,
-                    std::span<const std::uint8_t> geom_bytes, const Quantizer& quant, const DecodeLimits& limits) {
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_bytes,
+                                         std::span<const std::uint8_t> conn_bytes, const DecodeLimits& limits) {
   // --- meta ---
   entropy::RangeDecoder meta(meta_bytes.data(), meta_bytes.size());
   entropy::UIntModel<32, 2> m_count, m_delta, m_id;
   const std::uint64_t conn_budget = justified(conn_bytes.size());
-  const std::uint64_t geom_budget = justified(geom_bytes.size());
   const std::uint64_t meta_budget = justified(meta_bytes.size());
   const std::uint64_t components = m_count.decode(meta);
   const std::uint64_t trav_faces = m_count.decode(meta);
@@ -65,7 +67,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
     return corrupt("meta", fmt::format("{} faces in {} components cannot come from {} bytes", trav_faces,
                                        components, conn_bytes.size()));
   if (trav_vertices > trav_faces + 3 * components) return corrupt("meta", "more vertices than faces allow");
-  if (n_isolated > geom_budget) return corrupt("meta", "isolated vertex count exceeds the geometry section");
+  if (n_isolated > limits.num_vertices) return corrupt("meta", "isolated vertex count exceeds the vertex count");
   const std::uint64_t n_dummies = m_count.decode(meta);
   if (n_dummies > trav_vertices) return corrupt("meta", "dummy count exceeds vertex count");
   std::vector<std::uint32_t> dummies(static_cast<std::size_t>(n_dummies));
@@ -92,35 +94,29 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
   const std::uint64_t n_degenerate = m_count.decode(meta);
   if (meta.overrun()) return truncated("meta");
   if (n_degenerate > meta_budget) return corrupt("meta", "degenerate face count exceeds the meta section");
-  const std::uint64_t final_vertices = trav_vertices - n_dummies - n_glue + n_isolated;
-  if (n_dummies + n_glue > trav_vertices || final_vertices != limits.num_vertices)
-    return corrupt("meta", fmt::format("vertex counts give {} vertices, header says {}",
-                                       static_cast<std::int64_t>(trav_vertices - n_dummies - n_glue + n_isolated),
+  if (n_dummies + n_glue > trav_vertices) return corrupt("meta", "more dummy and glued vertices than vertices");
+  const std::uint64_t mesh_vertices = trav_vertices - n_dummies - n_glue;
+  if (mesh_vertices + n_isolated != limits.num_vertices)
+    return corrupt("meta", fmt::format("vertex counts give {} vertices, header says {}", mesh_vertices + n_isolated,
                                        limits.num_vertices));
   if (limits.num_faces > trav_faces + n_degenerate || n_degenerate > limits.num_faces)
     return corrupt("meta", "face counts disagree with the header");
 
-  Mesh mesh;
-  mesh.reserve_vertices(static_cast<std::size_t>(final_vertices));
+  Connectivity out;
+  out.num_vertices = limits.num_vertices;
+  Mesh& mesh = out.mesh;
   mesh.reserve_faces(static_cast<std::size_t>(limits.num_faces), static_cast<std::size_t>(3 * limits.num_faces));
-  std::vector<IVec3> q;
-  std::vector<std::uint8_t> act;
-  q.reserve(static_cast<std::size_t>(final_vertices));
-  act.reserve(static_cast<std::size_t>(final_vertices));
-  const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
+  out.opposite.reserve(static_cast<std::size_t>(3 * (limits.num_faces - n_degenerate)));
+  auto& opp = out.opposite;
 
   entropy::RangeDecoder conn(conn_bytes.data(), conn_bytes.size());
-  entropy::RangeDecoder geom(geom_bytes.data(), geom_bytes.size());
   SymbolCoder sym;
   OffsetCoder off;
-  GeometryCoder gc;
-  std::uint64_t trav = 0, faces = 0, real_faces = 0;
+  std::uint64_t trav = 0, faces = 0, nfinal = 0;
   std::size_t di = 0, gi = 0;
-  std::uint32_t last_real = kDummy;
-  const std::uint64_t final_mesh_vertices = trav_vertices - n_dummies - n_glue;
 
-  // New vertex in traversal order: returns its final id (or kDummy), decoding its position if it is new.
-  auto visit = [&](PredictionInput pin) -> std::uint32_t {
+  // Next vertex in traversal order: its final id, kDummy, or kNone if the stream contradicts the meta section.
+  auto visit = [&]() -> std::uint32_t {
     const std::uint64_t t = trav++;
     if (di < dummies.size() && dummies[di] == t) {
       ++di;
@@ -129,45 +125,36 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
     }
     if (gi < glue_trav.size() && glue_trav[gi] == t) {
       const std::uint32_t rep = glue_rep[gi++];
-      if (rep >= q.size()) return kNone;
-      return rep;
+      return rep < nfinal ? rep : kNone;
     }
-    if (q.size() >= final_mesh_vertices) return kNone;
-    pin.last = last_real;
-    int ctx = 0;
-    const IVec3 pred = predict(pin, q, act, max_code, ctx);
-    IVec3 pos, r;
-    for (int k = 0; k < 3; ++k) {
-      r[k] = gc.residual[k][ctx].decode(geom);
-      pos[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(pred[k]) + r[k]);
-      if (pos[k] < 0 || pos[k] > max_code) return kNone;
-    }
-    q.push_back(pos);
-    act.push_back(activity_of(r));
-    last_real = static_cast<std::uint32_t>(q.size() - 1);
-    return last_real;
+    if (nfinal >= mesh_vertices) return kNone;
+    return static_cast<std::uint32_t>(nfinal++);
   };
-  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+  // Appends triangle (a, b, c) if real; returns its first corner or kNone.
+  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) -> std::uint32_t {
     ++faces;
-    if (a == kDummy || b == kDummy || c == kDummy) return;
-    ++real_faces;
+    if (a == kDummy || b == kDummy || c == kDummy) return kNone;
+    const std::uint32_t c0 = static_cast<std::uint32_t>(opp.size());
     mesh.add_triangle(a, b, c);
+    opp.push_back(kNone), opp.push_back(kNone), opp.push_back(kNone);
+    return c0;
   };
+  auto link = [&](std::uint32_t x, std::uint32_t y) {
+    if (x != kNone && y != kNone) opp[x] = y, opp[y] = x;
+  };
+  auto corner = [](std::uint32_t c0, std::uint32_t k) { return c0 == kNone ? kNone : c0 + k; };
   const Error bad_vertex = corrupt("connectivity", "vertex stream disagrees with the meta section");
 
   Pool pool;
   std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
   for (std::uint64_t comp = 0; comp < components; ++comp) {
     if (trav + 3 > trav_vertices || faces >= trav_faces) return corrupt("connectivity", "too many components");
-    const std::uint32_t v0 = visit({kDummy, kDummy, kDummy, kDummy});
-    if (v0 == kNone) return bad_vertex;
-    const std::uint32_t v1 = visit({v0, kDummy, kDummy, kDummy});
-    if (v1 == kNone) return bad_vertex;
-    const std::uint32_t v2 = visit({v0, v1, kDummy, kDummy});
-    if (v2 == kNone) return bad_vertex;
-    if (geom.overrun()) return truncated("geometry");
-    emit(v0, v1, v2);
-    const std::uint32_t n0 = pool.make(v0, v2), n1 = pool.make(v1, v0), n2 = pool.make(v2, v1);
+    const std::uint32_t v0 = visit(), v1 = visit(), v2 = visit();
+    if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex;
+    const std::uint32_t f0 = emit(v0, v1, v2);
+    // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
+    const std::uint32_t n0 = pool.make(v0, corner(f0, 2)), n1 = pool.make(v1, corner(f0, 0)),
+                        n2 = pool.make(v2, corner(f0, 1));
     pool.next[n0] = n1, pool.next[n1] = n2, pool.next[n2] = n0;
     pool.prev[n0] = n2, pool.prev[n1] = n0, pool.prev[n2] = n1;
     std::uint32_t gate = n0;
@@ -175,19 +162,21 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
     stack.clear();
     for (;;) {
       if (faces >= trav_faces) return corrupt("connectivity", "more faces than announced");
-      const std::uint32_t s = sym.decode(conn);
-      if (conn.overrun()) return truncated("connectivity");
       const std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n];
+      const std::uint32_t s = sym.decode(conn, pool.cnt[n], pool.cnt[m]);
+      if (conn.overrun()) return truncated("connectivity");
       const std::uint32_t a = pool.vtx[n], b = pool.vtx[m];
+      // T = (b, a, v): corner 0 = b (opposite edge a->v), 1 = a (opposite v->b), 2 = v (opposite the gate).
       switch (s) {
         case kC: {
           if (trav >= trav_vertices) return corrupt("connectivity", "more vertices than announced");
-          const std::uint32_t v = visit({a, b, pool.opp[n], kDummy});
+          const std::uint32_t v = visit();
           if (v == kNone) return bad_vertex;
-          if (geom.overrun()) return truncated("geometry");
-          emit(b, a, v);
-          const std::uint32_t w = pool.make(v, a);
-          pool.opp[n] = b;
+          const std::uint32_t t = emit(b, a, v);
+          link(pool.oc[n], corner(t, 2));
+          const std::uint32_t w = pool.make(v, corner(t, 1));
+          pool.oc[n] = corner(t, 0);
+          ++pool.cnt[n], ++pool.cnt[m];
           pool.next[n] = w, pool.prev[w] = n, pool.next[w] = m, pool.prev[m] = w;
           ++size;
           gate = w;
@@ -195,9 +184,11 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
         }
         case kL: {
           if (size < 3) return corrupt("connectivity", "L on a loop of two");
-          const std::uint32_t v = pool.vtx[p];
-          emit(b, a, v);
-          pool.opp[p] = a;
+          const std::uint32_t t = emit(b, a, pool.vtx[p]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[p], corner(t, 0));
+          pool.oc[p] = corner(t, 1);
+          ++pool.cnt[p], ++pool.cnt[m];
           pool.next[p] = m, pool.prev[m] = p;
           pool.free_list.push_back(n);
           --size;
@@ -207,8 +198,11 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
         case kR: {
           if (size < 3) return corrupt("connectivity", "R on a loop of two");
           const std::uint32_t mm = pool.next[m];
-          emit(b, a, pool.vtx[mm]);
-          pool.opp[n] = b;
+          const std::uint32_t t = emit(b, a, pool.vtx[mm]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[m], corner(t, 1));
+          pool.oc[n] = corner(t, 0);
+          ++pool.cnt[n], ++pool.cnt[mm];
           pool.next[n] = mm, pool.prev[mm] = n;
           pool.free_list.push_back(m);
           --size;
@@ -217,14 +211,17 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
         }
         case kE: {
           if (size != 3) return corrupt("connectivity", "E on a loop that is not a triangle");
-          emit(b, a, pool.vtx[p]);
+          const std::uint32_t t = emit(b, a, pool.vtx[p]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[p], corner(t, 0));
+          link(pool.oc[m], corner(t, 1));
           pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
           size = 0;
           break;
         }
         default: {  // S or M
           std::uint32_t w;
-          std::uint64_t merged_size;
+          std::uint64_t new_size;
           if (s == kS) {
             const int dir = conn.decode(off.dir);
             const std::uint64_t k = static_cast<std::uint64_t>(off.offset.decode(conn)) + 1;
@@ -234,9 +231,8 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
             for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
             // After the splice: B = {w2, m .. prev(w)}, A = {n, w .. p}.
             const std::uint64_t size_b = dir ? size - k : k + 1;
-            const std::uint64_t size_a = size + 1 - size_b;
-            stack.emplace_back(n, size_a);
-            merged_size = size_b;
+            stack.emplace_back(n, size + 1 - size_b);
+            new_size = size_b;
           } else {
             const std::uint64_t j = off.stack_index.decode(conn);
             const int dir = conn.decode(off.dir);
@@ -251,16 +247,18 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
             w = g;
             for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
             stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(idx));
-            merged_size = size + s2 + 1;
+            new_size = size + s2 + 1;
           }
           const std::uint32_t v = pool.vtx[w];
-          emit(b, a, v);
-          const std::uint32_t w2 = pool.make(v, a);
+          const std::uint32_t t = emit(b, a, v);
+          link(pool.oc[n], corner(t, 2));
+          const std::uint32_t w2 = pool.make(v, corner(t, 1));
+          pool.oc[n] = corner(t, 0);
+          ++pool.cnt[w], pool.cnt[w2] = pool.cnt[w], ++pool.cnt[n], ++pool.cnt[m];
           const std::uint32_t pw = pool.prev[w];
-          pool.opp[n] = b;
           pool.next[n] = w, pool.prev[w] = n, pool.next[pw] = w2, pool.prev[w2] = pw;
           pool.next[w2] = m, pool.prev[m] = w2;
-          size = merged_size;
+          size = new_size;
           gate = w2;
           break;
         }
@@ -273,37 +271,40 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
       }
     }
   }
-  if (trav != trav_vertices || faces != trav_faces || di != dummies.size() || gi != glue_trav.size())
+  if (trav != trav_vertices || faces != trav_faces || di != dummies.size() || gi != glue_trav.size() ||
+      nfinal != mesh_vertices)
     return corrupt("connectivity", "decoded counts differ from the meta section");
-  if (q.size() != final_mesh_vertices) return corrupt("connectivity", "decoded vertex count differs");
-
-  for (std::uint64_t i = 0; i < n_isolated; ++i) {
-    const IVec3 pred = q.empty() ? IVec3{max_code / 2, max_code / 2, max_code / 2} : q.back();
-    IVec3 pos;
-    for (int k = 0; k < 3; ++k) {
-      pos[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(pred[k]) + gc.isolated[k].decode(geom));
-      if (pos[k] < 0 || pos[k] > max_code) return corrupt("geometry", "isolated vertex outside the grid");
-    }
-    if (geom.overrun()) return truncated("geometry");
-    q.push_back(pos);
-  }
-  if (geom.overrun()) return truncated("geometry");
-
-  if (real_faces + n_degenerate != limits.num_faces)
-    return corrupt("connectivity", fmt::format("{} faces decoded, header says {}", real_faces + n_degenerate,
+  out.manifold_faces = mesh.num_faces();
+  if (out.manifold_faces + n_degenerate != limits.num_faces)
+    return corrupt("connectivity", fmt::format("{} faces decoded, header says {}", out.manifold_faces + n_degenerate,
                                                limits.num_faces));
   for (std::uint64_t i = 0; i < n_degenerate; ++i) {
     std::uint32_t id[3];
     for (auto& x : id) x = m_id.decode(meta);
     if (meta.overrun()) return truncated("meta");
     for (auto x : id)
-      if (x >= q.size()) return corrupt("meta", "degenerate face references a missing vertex");
+      if (x >= limits.num_vertices) return corrupt("meta", "degenerate face references a missing vertex");
     mesh.add_triangle(id[0], id[1], id[2]);
   }
+  return out;
+}
 
+Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uint8_t> conn,
+                    std::span<const std::uint8_t> geom, const Quantizer& quant, const DecodeLimits& limits) {
+  auto c = decode_connectivity(meta, conn, limits);
+  if (!c.ok()) return c.take_error();
+  const std::size_t n = static_cast<std::size_t>(c->num_vertices);
+  if (n > justified(geom.size())) return corrupt("geometry", "too short for the announced vertex count");
+  entropy::RangeDecoder dec(geom.data(), geom.size());
+  std::vector<IVec3> q;
+  TESSERA_TRY(decode_positions(c->mesh, c->manifold_faces, c->opposite, n,
+                               static_cast<std::int32_t>(quant.max_code()), dec, q));
+  c->opposite.clear();
+  c->opposite.shrink_to_fit();
+  Mesh mesh = std::move(c->mesh);
   auto& pos = mesh.mutable_positions();
-  pos.resize(q.size());
-  for (std::size_t i = 0; i < q.size(); ++i)
+  pos.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(static_cast<std::uint32_t>(q[i][k]), k);
   return mesh;
 }

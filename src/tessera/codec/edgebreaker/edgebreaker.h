@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "tessera/codec/prediction.h"
 #include "tessera/codec/quantization.h"
 #include "tessera/core/mesh.h"
 #include "tessera/core/result.h"
@@ -23,12 +24,17 @@ enum Symbol : std::uint32_t { kC = 0, kL = 1, kR = 2, kE = 3, kS = 4, kM = 5 };
 constexpr std::uint32_t kNumSymbols = 6;
 constexpr std::uint32_t kDummy = 0xFFFFFFFEu;  // final-id placeholder for a hole's dummy vertex
 
-// CLERS(+M) symbols, context = the two previous symbols. Binarised as C? / R? / L? / E? / S-vs-M.
+// CLERS(+M) symbols. Context = the previous symbol and how many conquered triangles the two gate vertex
+// occurrences already have (capped at 11): R closes the fan of the gate's end vertex, L that of its start, so
+// these counts carry the valence information a valence coder would exploit. Binarised as C? / R? / L? / E? / S-M.
+constexpr std::uint32_t kCountCap = 11;
+constexpr std::uint32_t kCountCtx = (kCountCap + 1) * (kCountCap + 1);
 struct SymbolCoder {
-  entropy::BitModel bit[kNumSymbols * kNumSymbols][5];
-  std::uint32_t ctx = kC * kNumSymbols + kC;
-  void encode(entropy::RangeEncoder& enc, std::uint32_t s) {
-    auto* m = bit[ctx];
+  entropy::BitModel bit[kNumSymbols * kCountCtx][5];
+  std::uint32_t prev = kC;
+  static std::uint32_t cap(std::uint32_t c) { return c < kCountCap ? c : kCountCap; }
+  void encode(entropy::RangeEncoder& enc, std::uint32_t s, std::uint32_t ca, std::uint32_t cb) {
+    auto* m = bit[prev * kCountCtx + cap(ca) * (kCountCap + 1) + cap(cb)];
     enc.encode(m[0], s != kC);
     if (s != kC) {
       enc.encode(m[1], s != kR);
@@ -40,10 +46,10 @@ struct SymbolCoder {
         }
       }
     }
-    ctx = (ctx % kNumSymbols) * kNumSymbols + s;
+    prev = s;
   }
-  std::uint32_t decode(entropy::RangeDecoder& dec) {
-    auto* m = bit[ctx];
+  std::uint32_t decode(entropy::RangeDecoder& dec, std::uint32_t ca, std::uint32_t cb) {
+    auto* m = bit[prev * kCountCtx + cap(ca) * (kCountCap + 1) + cap(cb)];
     std::uint32_t s = kC;
     if (dec.decode(m[0])) {
       if (!dec.decode(m[1])) {
@@ -56,7 +62,7 @@ struct SymbolCoder {
         s = dec.decode(m[4]) ? kM : kS;
       }
     }
-    ctx = (ctx % kNumSymbols) * kNumSymbols + s;
+    prev = s;
     return s;
   }
 };
@@ -67,60 +73,6 @@ struct OffsetCoder {
   entropy::UIntModel<32, 2> offset;
   entropy::UIntModel<32, 1> stack_index;
 };
-
-using IVec3 = std::array<std::int32_t, 3>;
-
-constexpr int kActivityContexts = 16;
-
-// Residual coder of quantized positions: one signed model per (axis, neighbour activity).
-struct GeometryCoder {
-  entropy::SIntModel<25, 2> residual[3][kActivityContexts];
-  entropy::SIntModel<25, 2> isolated[3];
-};
-
-// Activity of a vertex: bit length of its largest residual component (capped), used as context by neighbours.
-inline std::uint8_t activity_of(const IVec3& r) {
-  std::uint32_t m = 0;
-  for (int k = 0; k < 3; ++k) m = std::max(m, static_cast<std::uint32_t>(r[k] < 0 ? -static_cast<std::int64_t>(r[k]) : r[k]));
-  return static_cast<std::uint8_t>(std::min(entropy::bit_length(m), kActivityContexts - 1));
-}
-
-// Prediction context shared by encoder and decoder: the final ids of the gate (a, b) and of the vertex
-// opposite the gate (o); any may be kDummy. `last` is the most recently coded real vertex (or kDummy).
-struct PredictionInput {
-  std::uint32_t a, b, o, last;
-};
-
-inline IVec3 clamp_code(const std::array<std::int64_t, 3>& p, std::int32_t max_code) {
-  IVec3 r;
-  for (int k = 0; k < 3; ++k) r[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(p[k], 0, max_code));
-  return r;
-}
-
-// Parallelogram prediction (Touma & Gotsman 1998) a + b - o when the gate triangle is real, the gate midpoint
-// when o is a dummy, a single gate vertex or the last coded vertex otherwise. Returns the context too.
-inline IVec3 predict(const PredictionInput& in, std::span<const IVec3> q, std::span<const std::uint8_t> act,
-                     std::int32_t max_code, int& ctx) {
-  const bool ra = in.a != kDummy, rb = in.b != kDummy, ro = in.o != kDummy;
-  std::array<std::int64_t, 3> p{};
-  if (ra && rb) {
-    ctx = (act[in.a] + act[in.b] + 1) >> 1;
-    if (ro) {
-      for (int k = 0; k < 3; ++k) p[k] = static_cast<std::int64_t>(q[in.a][k]) + q[in.b][k] - q[in.o][k];
-    } else {
-      for (int k = 0; k < 3; ++k) p[k] = (static_cast<std::int64_t>(q[in.a][k]) + q[in.b][k]) >> 1;
-    }
-    return clamp_code(p, max_code);
-  }
-  const std::uint32_t one = ra ? in.a : (rb ? in.b : in.last);
-  if (one == kDummy) {
-    ctx = kActivityContexts - 1;
-    const std::int32_t mid = max_code / 2;
-    return {mid, mid, mid};
-  }
-  ctx = act[one];
-  return q[one];
-}
 
 // --- entry points ---
 
@@ -136,6 +88,19 @@ struct DecodeLimits {
   std::uint64_t num_vertices = 0;  // exact final counts announced by the container header
   std::uint64_t num_faces = 0;
 };
+
+// The decoded topology: `mesh` holds the faces only (non-degenerate faces in traversal order, then the
+// degenerate ones; final vertex ids), `opposite` the opposite corner of every corner of the first
+// `manifold_faces` faces (kNone across a cut or a hole), for the geometry predictor.
+struct Connectivity {
+  Mesh mesh;
+  std::vector<std::uint32_t> opposite;
+  std::uint64_t num_vertices = 0;  // including isolated vertices
+  std::uint64_t manifold_faces = 0;
+};
+
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta, std::span<const std::uint8_t> connectivity,
+                                         const DecodeLimits& limits);
 
 Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uint8_t> connectivity,
                     std::span<const std::uint8_t> geometry, const Quantizer& quant, const DecodeLimits& limits);

@@ -20,7 +20,7 @@ namespace tessera::codec::eb {
 namespace {
 
 struct Loops {
-  std::vector<std::uint32_t> vtx, next, prev, he, loop;
+  std::vector<std::uint32_t> vtx, next, prev, he, loop, cnt;
   std::vector<std::uint32_t> free_list;
   std::vector<std::uint64_t> size;  // per loop id
   std::uint32_t make(std::uint32_t v, std::uint32_t h, std::uint32_t l) {
@@ -31,6 +31,7 @@ struct Loops {
       vtx[n] = v;
       he[n] = h;
       loop[n] = l;
+      cnt[n] = 1;
     } else {
       n = static_cast<std::uint32_t>(vtx.size());
       vtx.push_back(v);
@@ -38,6 +39,7 @@ struct Loops {
       prev.push_back(kNone);
       he.push_back(h);
       loop.push_back(l);
+      cnt.push_back(1);
     }
     return n;
   }
@@ -74,22 +76,17 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
 
   std::vector<std::uint8_t> face_done(nf, 0), visited(cm.num_vertices, 0);
   std::vector<std::uint32_t> final_of(cm.num_vertices, kNone), final_of_original(nv0, kNone);
-  std::vector<IVec3> qf;
-  std::vector<std::uint8_t> act;
-  qf.reserve(nv0);
-  act.reserve(nv0);
   out.final_to_input.reserve(nv0);
   std::vector<std::uint32_t> dummies;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> glue;  // (traversal id, representative final id)
-  std::uint32_t trav = 0, nfinal = 0, last_real = kDummy;
+  std::uint32_t trav = 0, nfinal = 0;
   std::uint64_t trav_faces = 0, components = 0;
 
   entropy::RangeEncoder conn(out.connectivity), geom(out.geometry);
   SymbolCoder sym;
   OffsetCoder off;
-  GeometryCoder gc;
 
-  auto visit = [&](std::uint32_t v, PredictionInput pin) {
+  auto visit = [&](std::uint32_t v) {
     visited[v] = 1;
     const std::uint32_t t = trav++;
     if (v >= cm.num_split) {
@@ -107,17 +104,6 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
     final_of[v] = f;
     final_of_original[orig] = f;
     out.final_to_input.push_back(orig);
-    pin.last = last_real;
-    int ctx = 0;
-    const IVec3 pred = predict(pin, qf, act, max_code, ctx);
-    IVec3 r;
-    for (int k = 0; k < 3; ++k) {
-      r[k] = qin[orig][k] - pred[k];
-      gc.residual[k][ctx].encode(geom, r[k]);
-    }
-    qf.push_back(qin[orig]);
-    act.push_back(activity_of(r));
-    last_real = f;
   };
 
   Loops lp;
@@ -130,9 +116,9 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
     const std::uint32_t c0 = 3 * f0;
     const std::uint32_t v0 = V[c0], v1 = V[c0 + 1], v2 = V[c0 + 2];
     assert(!visited[v0] && !visited[v1] && !visited[v2]);
-    visit(v0, {kDummy, kDummy, kDummy, kDummy});
-    visit(v1, {final_of[v0], kDummy, kDummy, kDummy});
-    visit(v2, {final_of[v0], final_of[v1], kDummy, kDummy});
+    visit(v0);
+    visit(v1);
+    visit(v2);
     face_done[f0] = 1;
     ++trav_faces;
     std::uint32_t L = lp.new_loop(3);
@@ -151,9 +137,10 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
       assert(!face_done[tf]);
       ++trav_faces;
       if (!visited[v]) {
-        sym.encode(conn, kC);
-        visit(v, {final_of[lp.vtx[n]], final_of[lp.vtx[m]], final_of[V[prev_corner(h)]], kDummy});
+        sym.encode(conn, kC, lp.cnt[n], lp.cnt[m]);
+        visit(v);
         const std::uint32_t w = lp.make(v, cv, L);
+        ++lp.cnt[n], ++lp.cnt[m];
         lp.he[n] = nt;
         node_of_he[nt] = n;
         node_of_he[cv] = w;
@@ -165,7 +152,7 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
       }
       const bool lc = face_done[T[nt] / 3] != 0, rc = face_done[T[cv] / 3] != 0;
       if (lc && rc) {
-        sym.encode(conn, kE);
+        sym.encode(conn, kE, lp.cnt[n], lp.cnt[m]);
         assert(lp.next[m] == p);
         face_done[tf] = 1;
         lp.release(n), lp.release(m), lp.release(p);
@@ -176,7 +163,8 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
         continue;
       }
       if (lc) {
-        sym.encode(conn, kL);
+        sym.encode(conn, kL, lp.cnt[n], lp.cnt[m]);
+        ++lp.cnt[p], ++lp.cnt[m];
         assert(node_of_he[T[nt]] == p);
         lp.he[p] = cv;
         node_of_he[cv] = p;
@@ -188,11 +176,12 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
         continue;
       }
       if (rc) {
-        sym.encode(conn, kR);
+        sym.encode(conn, kR, lp.cnt[n], lp.cnt[m]);
         assert(node_of_he[T[cv]] == m);
         lp.he[n] = nt;
         node_of_he[nt] = n;
         const std::uint32_t mm = lp.next[m];
+        ++lp.cnt[n], ++lp.cnt[mm];
         lp.next[n] = mm, lp.prev[mm] = n;
         lp.release(m);
         --lp.size[L];
@@ -223,10 +212,11 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
           bw = lp.prev[bw];
           if (bw == w) break;
         }
-        sym.encode(conn, kS);
+        sym.encode(conn, kS, lp.cnt[n], lp.cnt[m]);
         conn.encode(off.dir, forward ? 0 : 1);
         off.offset.encode(conn, k - 1);
         const std::uint32_t w2 = lp.make(v, cv, L);
+        ++lp.cnt[w], lp.cnt[w2] = lp.cnt[w], ++lp.cnt[n], ++lp.cnt[m];
         const std::uint32_t pw = lp.prev[w];
         lp.he[n] = nt;
         node_of_he[nt] = n;
@@ -263,7 +253,7 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
             if (bw == w) { forward = false; break; }
           }
         }
-        sym.encode(conn, kM);
+        sym.encode(conn, kM, lp.cnt[n], lp.cnt[m]);
         off.stack_index.encode(conn, static_cast<std::uint32_t>(stack.size() - 1 - j));
         conn.encode(off.dir, forward ? 0 : 1);
         off.offset.encode(conn, forward ? k : k - 1);
@@ -277,6 +267,7 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
         lp.size[newL] = s + s2 + 1;
         stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(j));
         const std::uint32_t w2 = lp.make(v, cv, newL);
+        ++lp.cnt[w], lp.cnt[w2] = lp.cnt[w], ++lp.cnt[n], ++lp.cnt[m];
         const std::uint32_t pw = lp.prev[w];
         lp.he[n] = nt;
         node_of_he[nt] = n;
@@ -290,17 +281,11 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
   }
   const std::uint32_t trav_vertices = trav;
 
-  // Isolated vertices: delta from the previous coded vertex.
   for (const std::uint32_t orig : cm.isolated) {
-    const std::uint32_t f = nfinal++;
-    final_of_original[orig] = f;
+    final_of_original[orig] = nfinal++;
     out.final_to_input.push_back(orig);
-    const IVec3 pred = qf.empty() ? IVec3{max_code / 2, max_code / 2, max_code / 2} : qf.back();
-    for (int k = 0; k < 3; ++k) gc.isolated[k].encode(geom, qin[orig][k] - pred[k]);
-    qf.push_back(qin[orig]);
   }
   conn.finish();
-  geom.finish();
 
   // Meta: counts, dummy vertices, glue map, degenerate faces.
   entropy::RangeEncoder meta(out.meta);
@@ -325,6 +310,20 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
   for (const auto& d : cm.degenerate)
     for (int k = 0; k < 3; ++k) m_id.encode(meta, final_of_original[d[k]]);
   meta.finish();
+
+  // Geometry: run the decoder's connectivity pass on our own streams so that both sides predict from exactly the
+  // same corner table, then code the positions in final-id order.
+  DecodeLimits limits{nv0, mesh.num_faces()};
+  auto conn_view = [](const std::string& s) {
+    return std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
+  };
+  auto decoded = decode_connectivity(conn_view(out.meta), conn_view(out.connectivity), limits);
+  assert(decoded.ok());
+  if (!decoded.ok()) return out;
+  std::vector<IVec3> qf(nv0);
+  for (std::uint32_t i = 0; i < nv0; ++i) qf[i] = qin[out.final_to_input[i]];
+  encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code, geom);
+  geom.finish();
   return out;
 }
 

@@ -1,0 +1,83 @@
+// `tessera encode IN -o OUT.tess [--bits Q | --max-error E] [--json]`: compress a triangle mesh to .tess.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "common.h"
+#include "tessera/codec/codec.h"
+#include "tessera/io/mesh_io.h"
+
+namespace tessera::cli {
+
+void add_encode_command(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("encode", "Compress a triangle mesh into a .tess file");
+  struct Args {
+    std::string in, out;
+    int bits = 12;
+    double max_error = -1;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("IN", a->in, "input mesh (.obj .ply .off .stl)")->required();
+  cmd->add_option("-o,--output", a->out, "output .tess file")->required();
+  auto* bits = cmd->add_option("--bits", a->bits, "quantization bits per coordinate (1..24, default 12)")
+                   ->check(CLI::Range(1, 24));
+  auto* err = cmd->add_option("--max-error", a->max_error,
+                              "choose the smallest bits whose per-coordinate error is <= E (absolute units)")
+                  ->check(CLI::PositiveNumber);
+  bits->excludes(err);
+  cmd->add_flag("--json", a->json, "print one JSON object with the sizes");
+  cmd->callback([a, &exit_code] {
+    auto mesh = read_mesh(a->in);
+    if (!mesh) {
+      exit_code = fail(a->in, mesh.error().message);
+      return;
+    }
+    EncodeOptions opt;
+    opt.bits = a->bits;
+    opt.max_error = a->max_error;
+    EncodeStats st;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto enc = encode_mesh(*mesh, opt, &st);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!enc) {
+      exit_code = fail(a->in, enc.error().message);
+      return;
+    }
+    if (auto s = write_file_atomic(a->out, *enc); !s) {
+      exit_code = fail(a->out, s.error().message);
+      return;
+    }
+    const double nv = st.vertices ? static_cast<double>(st.vertices) : 1.0;
+    const double bpv = 8.0 * static_cast<double>(st.bytes) / nv;
+    if (a->json) {
+      Json j;
+      j.begin_object();
+      j.value("vertices", static_cast<unsigned long long>(st.vertices));
+      j.value("faces", static_cast<unsigned long long>(st.faces));
+      j.value("bits", st.bits);
+      j.value("bytes", static_cast<unsigned long long>(st.bytes));
+      j.value("bits_per_vertex", bpv);
+      j.value("connectivity_bits", static_cast<unsigned long long>(st.connectivity_bits));
+      j.value("geometry_bits", static_cast<unsigned long long>(st.geometry_bits));
+      j.value("header_bytes", static_cast<unsigned long long>(st.header_bytes));
+      j.value("max_error", st.max_error);
+      j.value("seconds", seconds);
+      j.end_object();
+      std::fputs((j.str() + "\n").c_str(), stdout);
+    } else {
+      std::fputs(fmt::format("{}: {} vertices, {} faces -> {} bytes at {} bits ({:.2f} bits/vertex: connectivity "
+                             "{:.2f}, geometry {:.2f}), max error {:.3g}, {:.3f} s\n",
+                             a->out, st.vertices, st.faces, st.bytes, st.bits, bpv,
+                             static_cast<double>(st.connectivity_bits) / nv,
+                             static_cast<double>(st.geometry_bits) / nv, st.max_error, seconds)
+                     .c_str(),
+                 stdout);
+    }
+  });
+}
+
+}  // namespace tessera::cli

@@ -1,0 +1,31 @@
+// Geometry coding of quantized positions over a decoded connectivity: multi-parallelogram prediction and
+// context-modelled residuals. Shared bit for bit by encoder and decoder.
+//
+// Contract: vertices are coded in id order; vertex v is predicted from the faces around it whose other two
+// vertices have smaller ids: the mean of every parallelogram x + y - z whose opposite vertex z is also smaller,
+// else the mean of such edges' midpoints, else a smaller neighbour, else vertex v-1. `opposite` must come from
+// decode_connectivity (so both sides see the same corners); a fan walk is bounded, so inconsistent corner data
+// from a corrupt stream yields kCorrupt, never a hang. O(V + F) time, O(V) extra memory.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "tessera/core/mesh.h"
+#include "tessera/core/result.h"
+#include "tessera/entropy/range_coder.h"
+
+namespace tessera::codec {
+
+using IVec3 = std::array<std::int32_t, 3>;
+
+// Encodes q[0..n) (n = q.size()); faces are the first `manifold_faces` faces of `mesh`.
+void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                      std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc);
+// Decodes n positions into q; kCorrupt when a decoded coordinate leaves [0, max_code], kTruncated on overrun.
+Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                        std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q);
+
+}  // namespace tessera::codec
