@@ -40,13 +40,9 @@ test-asan: deps
 	  TESSERA_SANITIZER_BUILD=1 ctest --output-on-failure -j $(JOBS)
 
 test-fuzz: deps
-	@if [ -f fuzz/CMakeLists.txt ]; then \
-	  CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_BUILD_FUZZ=ON -DTESSERA_BUILD_TESTS=OFF && \
-	  cmake --build $(FUZZ_BUILD) -j $(JOBS) && \
-	  for f in $(FUZZ_BUILD)/fuzz/fuzz_*; do [ -x "$$f" ] || continue; echo "== $$f"; \
-	    mkdir -p $(FUZZ_BUILD)/corpus/$$(basename $$f); \
-	    $$f -max_total_time=$${FUZZ_SECONDS:-20} -rss_limit_mb=2048 -timeout=10 $(FUZZ_BUILD)/corpus/$$(basename $$f) fuzz/seeds/$$(basename $$f) 2>&1 | tail -3 || exit 1; done; \
-	else echo "no fuzz targets"; fi
+	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_BUILD_FUZZ=ON -DTESSERA_BUILD_TESTS=OFF
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_all
+	./scripts/fuzz.sh $(FUZZ_BUILD)/fuzz
 
 test: test-unit test-asan test-fuzz
 
