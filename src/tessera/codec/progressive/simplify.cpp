@@ -1,0 +1,691 @@
+// Quadric-error-metric simplification (Garland & Heckbert, "Surface Simplification Using Quadric Error Metrics",
+// SIGGRAPH 1997), full-edge collapses only (no virtual pairs: G&H's non-edge contractions change topology).
+//
+// Each vertex carries the quadric Q = sum of w (n.x + d)^2 over the planes of its incident faces (w = area, or 1
+// when an error bound is requested) plus, for every boundary edge, a penalty plane through the edge perpendicular to
+// its face (G&H section 6; weight boundary_weight x edge length^2). An edge (u, v) costs min_p (Q_u + Q_v)(p): p
+// solves the 3x3 system when it is well conditioned and near the edge, otherwise p is the minimiser on the segment
+// [u, v] (which covers the endpoint and midpoint fallbacks). An edge collapses only if
+//   - the link condition holds (Dey, Edelsbrunner, Guha, Nekhayev 1999, "Topology preserving edge contraction"):
+//     the common neighbours of u and v are exactly the apexes of the faces on uv, with the boundary treated as a
+//     virtual vertex joined to every boundary vertex (so an interior edge between two boundary vertices is refused),
+//     plus the two closed cases where the vertex test is not enough (a tetrahedron, an isolated triangle);
+//   - no surviving face around u or v turns its normal by >= 90 degrees or reaches zero area (G&H section 3.1).
+// Order of collapses, two schemes:
+//   - batched (default; the multiple-pass scheme of meshoptimizer's simplifier): each pass prices every edge,
+//     radix-sorts them by cost and collapses them in that order among the cheapest (faces left to remove) / 2,
+//     skipping edges whose endpoint already changed in the pass, so every price used is exact;
+//   - greedy (G&H's order): one 4-ary heap of edges; an entry records the versions of its two vertices and is
+//     dropped on pop when either changed (lazy invalidation), so a collapse re-prices only the edges around the
+//     surviving vertex; refused edges wait in a retry list re-priced when the heap runs dry.
+// Either way face targets are met whenever the topology allows.
+// Departures from the paper: placements off the edge are clamped to the segment; vertices on non-manifold edges or
+// with several fans are frozen instead of being contracted; adjacency is a per-vertex face list in one flat arena
+// (merged lists are appended, the arena is compacted when it doubles), never a per-element allocation.
+#include "tessera/codec/progressive/simplify.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+namespace tessera {
+namespace {
+
+struct Quadric {
+  double a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0, b0 = 0, b1 = 0, b2 = 0, c = 0;
+
+  void add_plane(const Vec3d& n, double d, double w) {
+    a00 += w * n.x * n.x; a01 += w * n.x * n.y; a02 += w * n.x * n.z;
+    a11 += w * n.y * n.y; a12 += w * n.y * n.z; a22 += w * n.z * n.z;
+    b0 += w * n.x * d; b1 += w * n.y * d; b2 += w * n.z * d;
+    c += w * d * d;
+  }
+  Quadric& operator+=(const Quadric& o) {
+    a00 += o.a00; a01 += o.a01; a02 += o.a02; a11 += o.a11; a12 += o.a12; a22 += o.a22;
+    b0 += o.b0; b1 += o.b1; b2 += o.b2; c += o.c;
+    return *this;
+  }
+  friend Quadric operator+(Quadric a, const Quadric& b) { return a += b; }
+  // A p (the linear part).
+  Vec3d apply(const Vec3d& p) const {
+    return {a00 * p.x + a01 * p.y + a02 * p.z, a01 * p.x + a11 * p.y + a12 * p.z, a02 * p.x + a12 * p.y + a22 * p.z};
+  }
+  double eval(const Vec3d& p) const {
+    const Vec3d ap = apply(p);
+    return dot(p, ap) + 2.0 * (b0 * p.x + b1 * p.y + b2 * p.z) + c;
+  }
+};
+
+struct Placement {
+  double cost;
+  Vec3d p;
+};
+
+// argmin of q over R^3 when well conditioned and within reach of the edge, else over the segment [a, b].
+Placement place(const Quadric& q, const Vec3d& a, const Vec3d& b) {
+  const Vec3d e = b - a;
+  const double len2 = norm2(e);
+  // Cofactors of the symmetric matrix A.
+  const double c00 = q.a11 * q.a22 - q.a12 * q.a12;
+  const double c01 = q.a02 * q.a12 - q.a01 * q.a22;
+  const double c02 = q.a01 * q.a12 - q.a02 * q.a11;
+  const double det = q.a00 * c00 + q.a01 * c01 + q.a02 * c02;
+  const double scale = std::max({std::fabs(q.a00), std::fabs(q.a11), std::fabs(q.a22)});
+  if (scale > 0 && std::fabs(det) > 1e-9 * scale * scale * scale) {
+    const double c11 = q.a00 * q.a22 - q.a02 * q.a02;
+    const double c12 = q.a01 * q.a02 - q.a00 * q.a12;
+    const double c22 = q.a00 * q.a11 - q.a01 * q.a01;
+    const double inv = -1.0 / det;
+    const Vec3d p{inv * (c00 * q.b0 + c01 * q.b1 + c02 * q.b2), inv * (c01 * q.b0 + c11 * q.b1 + c12 * q.b2),
+                  inv * (c02 * q.b0 + c12 * q.b1 + c22 * q.b2)};
+    const Vec3d mid = (a + b) * 0.5;
+    if (is_finite(p) && norm2(p - mid) <= 4.0 * len2) return {std::max(0.0, q.eval(p)), p};
+  }
+  // On the segment: f(t) = t^2 e.Ae + 2t e.(Aa + b) + f(0).
+  const double eae = dot(e, q.apply(e));
+  const double lin = dot(e, q.apply(a) + Vec3d{q.b0, q.b1, q.b2});
+  double t = 0.5;
+  if (eae > 1e-300) t = std::clamp(-lin / eae, 0.0, 1.0);
+  const Vec3d p = a + e * t;
+  return {std::max(0.0, q.eval(p)), p};
+}
+
+struct HeapEntry {
+  float cost;
+  std::uint32_t u, v;    // collapse u and v (v survives)
+  std::uint16_t su, sv;  // low bits of the versions of u and v when priced
+};
+static_assert(sizeof(HeapEntry) == 16);
+
+// 4-ary min-heap of edges (cheapest first, ties by ids for determinism): a node's four children are 64 bytes,
+// one cache line, which roughly halves the cache misses of a binary heap at this size.
+class EdgeHeap {
+ public:
+  bool empty() const { return a_.empty(); }
+  void clear() { a_.clear(); }
+  void reserve(std::size_t n) { a_.reserve(n); }
+  void push_unordered(const HeapEntry& e) { a_.push_back(e); }
+  void build() {
+    if (a_.size() < 2) return;
+    for (std::size_t i = (a_.size() - 2) / 4 + 1; i-- > 0;) sift_down(i);
+  }
+  void push(const HeapEntry& e) {
+    a_.push_back(e);
+    std::size_t i = a_.size() - 1;
+    while (i > 0) {
+      const std::size_t p = (i - 1) / 4;
+      if (!less(e, a_[p])) break;
+      a_[i] = a_[p];
+      i = p;
+    }
+    a_[i] = e;
+  }
+  HeapEntry pop() {
+    const HeapEntry top = a_[0];
+    a_[0] = a_.back();
+    a_.pop_back();
+    if (!a_.empty()) sift_down(0);
+    return top;
+  }
+  const std::vector<HeapEntry>& entries() const { return a_; }
+
+ private:
+  static bool less(const HeapEntry& a, const HeapEntry& b) {
+    if (a.cost != b.cost) return a.cost < b.cost;
+    if (a.u != b.u) return a.u < b.u;
+    return a.v < b.v;
+  }
+  void sift_down(std::size_t i) {
+    const HeapEntry e = a_[i];
+    const std::size_t n = a_.size();
+    for (;;) {
+      const std::size_t c = 4 * i + 1;
+      if (c >= n) break;
+      std::size_t best = c;
+      const std::size_t end = std::min(c + 4, n);
+      for (std::size_t k = c + 1; k < end; ++k)
+        if (less(a_[k], a_[best])) best = k;
+      if (!less(a_[best], e)) break;
+      a_[i] = a_[best];
+      i = best;
+    }
+    a_[i] = e;
+  }
+  std::vector<HeapEntry> a_;
+};
+
+constexpr std::uint8_t kBoundary = 1, kLocked = 2, kDead = 4;
+
+class Simplifier {
+ public:
+  Simplifier(const Mesh& mesh, const SimplifyOptions& opt) : opt_(opt) { load(mesh); }
+
+  Mesh run(const Mesh& input, SimplifyStats& st);
+  void run_greedy(std::uint64_t target, double limit);
+  void run_batched(std::uint64_t target, double limit);
+
+ private:
+  void load(const Mesh& mesh);
+  void classify_and_price();
+  bool link_ok(std::uint32_t u, std::uint32_t v);
+  bool flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const;
+  void collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p);
+  void push_edges_of(std::uint32_t v);
+  void compact_arena();
+  std::uint32_t next_stamp() {
+    if (stamp_ >= std::numeric_limits<std::uint32_t>::max() - 4) {
+      std::fill(mark_.begin(), mark_.end(), 0u);
+      stamp_ = 0;
+    }
+    stamp_ += 2;
+    return stamp_;
+  }
+  // An entry is current while neither endpoint died or changed since it was priced.
+  bool current(const HeapEntry& e) const {
+    return !((flags_[e.u] | flags_[e.v]) & kDead) && static_cast<std::uint16_t>(version_[e.u]) == e.su &&
+           static_cast<std::uint16_t>(version_[e.v]) == e.sv;
+  }
+  bool alive(std::uint32_t f) const { return face_alive_[f] != 0; }
+  bool has_vertex(std::uint32_t f, std::uint32_t v) const {
+    return tri_[3 * f] == v || tri_[3 * f + 1] == v || tri_[3 * f + 2] == v;
+  }
+
+  SimplifyOptions opt_;
+  bool unweighted_ = false;
+  std::vector<Vec3d> pos_;
+  std::vector<Quadric> quad_;
+  std::vector<std::uint32_t> tri_;
+  std::vector<std::uint8_t> face_alive_;
+  std::vector<std::uint8_t> degenerate_;  // faces with a repeated index: kept verbatim, not in adjacency
+  std::vector<std::uint32_t> adj_begin_, adj_count_, arena_;
+  std::size_t arena_limit_ = 0;
+  std::vector<std::uint32_t> version_, mark_;
+  std::vector<std::uint8_t> flags_;
+  std::uint32_t stamp_ = 0;
+  EdgeHeap heap_;
+  std::vector<HeapEntry> retry_;
+  std::uint64_t faces_alive_ = 0;
+  std::uint64_t triangulated_ = 0, collapses_ = 0, rej_link_ = 0, rej_flip_ = 0, rej_locked_ = 0, locked_ = 0;
+  double max_cost_ = 0;
+};
+
+void Simplifier::load(const Mesh& mesh) {
+  unweighted_ = opt_.max_error > 0;
+  const std::size_t nv = mesh.num_vertices();
+  pos_.resize(nv);
+  for (std::size_t i = 0; i < nv; ++i) pos_[i] = Vec3d(mesh.positions()[i]);
+  if (mesh.all_triangles()) {
+    tri_.resize(mesh.num_corners());
+    for (std::size_t i = 0; i < tri_.size(); ++i) tri_[i] = mesh.indices()[i].value;
+  } else {
+    tri_.reserve(3 * (mesh.num_corners() - 2 * mesh.num_faces()));
+    for (std::uint32_t f = 0; f < mesh.num_faces(); ++f) {
+      const auto vs = mesh.face(FaceId(f));
+      if (vs.size() > 3) ++triangulated_;
+      for (std::size_t k = 1; k + 1 < vs.size(); ++k) {
+        tri_.push_back(vs[0].value);
+        tri_.push_back(vs[k].value);
+        tri_.push_back(vs[k + 1].value);
+      }
+    }
+  }
+  const std::size_t nf = tri_.size() / 3;
+  face_alive_.assign(nf, 1);
+  degenerate_.assign(nf, 0);
+  faces_alive_ = nf;
+  flags_.assign(nv, 0);
+  version_.assign(nv, 0);
+  mark_.assign(nv, 0);
+  quad_.assign(nv, Quadric{});
+  // Vertex -> faces (CSR in the arena); degenerate faces are left out and freeze their vertices.
+  adj_begin_.assign(nv + 1, 0);
+  adj_count_.assign(nv, 0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const std::uint32_t a = tri_[3 * f], b = tri_[3 * f + 1], c = tri_[3 * f + 2];
+    if (a == b || b == c || a == c) {
+      degenerate_[f] = 1;
+      flags_[a] |= kLocked; flags_[b] |= kLocked; flags_[c] |= kLocked;
+      continue;
+    }
+    ++adj_count_[a]; ++adj_count_[b]; ++adj_count_[c];
+  }
+  std::uint32_t run = 0;
+  for (std::size_t v = 0; v < nv; ++v) {
+    adj_begin_[v] = run;
+    run += adj_count_[v];
+  }
+  arena_.resize(run);
+  std::fill(adj_count_.begin(), adj_count_.end(), 0u);
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    if (degenerate_[f]) continue;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = tri_[3 * f + k];
+      arena_[adj_begin_[v] + adj_count_[v]++] = f;
+    }
+  }
+  adj_begin_.resize(nv);
+  arena_limit_ = 2 * arena_.size() + 1024;
+}
+
+// Marks boundary / frozen vertices, accumulates face and boundary quadrics, and fills the heap.
+void Simplifier::classify_and_price() {
+  const std::size_t nv = pos_.size();
+  std::vector<std::uint32_t> cnt(nv, 0);  // faces shared with the current vertex, per neighbour
+  std::vector<std::uint32_t> fan_seen;
+  // Face planes.
+  for (std::uint32_t f = 0; f < tri_.size() / 3; ++f) {
+    if (degenerate_[f]) continue;
+    const std::uint32_t a = tri_[3 * f], b = tri_[3 * f + 1], c = tri_[3 * f + 2];
+    const Vec3d n = cross(pos_[b] - pos_[a], pos_[c] - pos_[a]);
+    const double len = norm(n);
+    if (!(len > 0)) continue;
+    const Vec3d un = n / len;
+    const double d = -dot(un, pos_[a]);
+    const double w = unweighted_ ? 1.0 : 0.5 * len;
+    Quadric q;
+    q.add_plane(un, d, w);
+    quad_[a] += q; quad_[b] += q; quad_[c] += q;
+  }
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    const std::uint32_t* fl = arena_.data() + adj_begin_[v];
+    const std::uint32_t k = adj_count_[v];
+    if (k == 0) continue;
+    bool nonmanifold = false;
+    for (std::uint32_t i = 0; i < k; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const std::uint32_t w = tri_[3 * fl[i] + j];
+        if (w != v) ++cnt[w];
+      }
+    std::uint32_t boundary_edges = 0;
+    for (std::uint32_t i = 0; i < k; ++i) {
+      const std::uint32_t f = fl[i];
+      for (int j = 0; j < 3; ++j) {
+        const std::uint32_t w = tri_[3 * f + j];
+        if (w == v) continue;
+        if (cnt[w] > 2) nonmanifold = true;
+        if (cnt[w] == 1) {
+          ++boundary_edges;
+          // Penalty plane once per boundary edge: from the endpoint that starts the half-edge.
+          const std::uint32_t from = tri_[3 * f + (j + 2) % 3];
+          if (from == v) {
+            const Vec3d e = pos_[w] - pos_[v];
+            const Vec3d fn = cross(pos_[tri_[3 * f + 1]] - pos_[tri_[3 * f]], pos_[tri_[3 * f + 2]] - pos_[tri_[3 * f]]);
+            Vec3d n = cross(e, fn);
+            const double len = norm(n);
+            if (len > 0) {
+              n = n / len;
+              const double w8 = opt_.boundary_weight * (unweighted_ ? 1.0 : norm2(e));
+              Quadric q;
+              q.add_plane(n, -dot(n, pos_[v]), w8);
+              quad_[v] += q;
+              quad_[w] += q;
+            }
+          }
+        }
+      }
+    }
+    if (boundary_edges > 0) flags_[v] |= kBoundary;
+    if (!nonmanifold && boundary_edges != 0 && boundary_edges != 2) nonmanifold = true;
+    if (!nonmanifold) {
+      // One fan? Walk across shared edges from the first face in both directions.
+      fan_seen.assign(k, 0);
+      std::uint32_t visited = 1;
+      fan_seen[0] = 1;
+      for (int dir = 0; dir < 2; ++dir) {
+        std::uint32_t cur = 0;
+        // The vertex of face fl[cur] we walk across: the one after v (dir 0) or before v (dir 1).
+        auto across = [&](std::uint32_t face, int d) {
+          const std::uint32_t* t = &tri_[3 * face];
+          const int iv = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+          return t[(iv + (d == 0 ? 1 : 2)) % 3];
+        };
+        std::uint32_t w = across(fl[cur], dir);
+        for (;;) {
+          std::uint32_t nxt = k;
+          for (std::uint32_t i = 0; i < k; ++i)
+            if (i != cur && has_vertex(fl[i], w)) { nxt = i; break; }
+          if (nxt == k || fan_seen[nxt]) break;
+          fan_seen[nxt] = 1;
+          ++visited;
+          // Continue across the other edge of the next face.
+          const std::uint32_t* t = &tri_[3 * fl[nxt]];
+          std::uint32_t other = 0;
+          for (int j = 0; j < 3; ++j)
+            if (t[j] != v && t[j] != w) other = t[j];
+          cur = nxt;
+          w = other;
+        }
+      }
+      if (visited != k) nonmanifold = true;
+    }
+    if (nonmanifold) flags_[v] |= kLocked;
+    for (std::uint32_t i = 0; i < k; ++i)
+      for (int j = 0; j < 3; ++j) cnt[tri_[3 * fl[i] + j]] = 0;
+  }
+  for (std::uint32_t v = 0; v < nv; ++v)
+    if (flags_[v] & kLocked) ++locked_;
+  if (!opt_.greedy) return;
+  // Greedy mode: every edge once, from its lower endpoint, into the heap.
+  heap_.reserve(3 * pos_.size() + 16);
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    const std::uint32_t s = next_stamp();
+    const std::uint32_t* fl = arena_.data() + adj_begin_[v];
+    for (std::uint32_t i = 0; i < adj_count_[v]; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const std::uint32_t w = tri_[3 * fl[i] + j];
+        if (w <= v || mark_[w] == s) continue;
+        mark_[w] = s;
+        if ((flags_[v] | flags_[w]) & kLocked) {
+          ++rej_locked_;
+          continue;
+        }
+        const Placement pl = place(quad_[v] + quad_[w], pos_[v], pos_[w]);
+        heap_.push_unordered({static_cast<float>(pl.cost), v, w, 0, 0});
+      }
+  }
+}
+
+bool Simplifier::link_ok(std::uint32_t u, std::uint32_t v) {
+  const std::uint32_t s = next_stamp();
+  std::uint32_t shared = 0, common = 0, fu = 0, fv = 0;
+  const std::uint32_t* lu = arena_.data() + adj_begin_[u];
+  for (std::uint32_t i = 0; i < adj_count_[u]; ++i) {
+    const std::uint32_t f = lu[i];
+    if (!alive(f)) continue;
+    ++fu;
+    if (has_vertex(f, v)) ++shared;
+    for (int j = 0; j < 3; ++j) mark_[tri_[3 * f + j]] = s;
+  }
+  const std::uint32_t* lv = arena_.data() + adj_begin_[v];
+  for (std::uint32_t i = 0; i < adj_count_[v]; ++i) {
+    const std::uint32_t f = lv[i];
+    if (!alive(f)) continue;
+    ++fv;
+    for (int j = 0; j < 3; ++j) {
+      const std::uint32_t w = tri_[3 * f + j];
+      if (w == u || w == v) continue;
+      if (mark_[w] == s) {
+        ++common;
+        mark_[w] = s + 1;
+      }
+    }
+  }
+  if (shared == 0 || shared > 2 || common != shared) return false;
+  const bool bu = flags_[u] & kBoundary, bv = flags_[v] & kBoundary;
+  if (bu && bv && shared != 1) return false;                 // interior edge between two boundary vertices
+  if (shared == 2 && !bu && !bv && fu == 3 && fv == 3) return false;  // a tetrahedron
+  if (shared == 1 && fu == 1 && fv == 1) return false;       // an isolated triangle
+  return true;
+}
+
+bool Simplifier::flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const {
+  for (int side = 0; side < 2; ++side) {
+    const std::uint32_t moving = side == 0 ? u : v, other = side == 0 ? v : u;
+    const std::uint32_t* l = arena_.data() + adj_begin_[moving];
+    for (std::uint32_t i = 0; i < adj_count_[moving]; ++i) {
+      const std::uint32_t f = l[i];
+      if (!alive(f) || has_vertex(f, other)) continue;
+      const std::uint32_t* t = &tri_[3 * f];
+      const Vec3d a = pos_[t[0]], b = pos_[t[1]], c = pos_[t[2]];
+      const Vec3d n_old = cross(b - a, c - a);
+      const double l_old = norm2(n_old);
+      if (!(l_old > 0)) continue;  // already degenerate: nothing to flip
+      const Vec3d a2 = t[0] == moving ? p : a, b2 = t[1] == moving ? p : b, c2 = t[2] == moving ? p : c;
+      const Vec3d n_new = cross(b2 - a2, c2 - a2);
+      const double l_new = norm2(n_new);
+      if (!(l_new > 1e-12 * l_old)) return true;
+      if (dot(n_old, n_new) <= opt_.max_normal_turn_cos * std::sqrt(l_old * l_new)) return true;
+    }
+  }
+  return false;
+}
+
+void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
+  pos_[v] = p;
+  quad_[v] += quad_[u];
+  flags_[v] |= flags_[u] & kBoundary;
+  flags_[u] |= kDead;
+  ++version_[u];
+  ++version_[v];
+  const std::uint32_t cu = adj_count_[u], cv = adj_count_[v];
+  if (arena_.size() + cu + cv > arena_limit_) compact_arena();
+  const std::size_t base = arena_.size();
+  arena_.resize(base + adj_count_[u] + adj_count_[v]);
+  std::size_t n = base;
+  for (std::uint32_t i = 0; i < adj_count_[u]; ++i) {
+    const std::uint32_t f = arena_[adj_begin_[u] + i];
+    if (!alive(f)) continue;
+    std::uint32_t* t = &tri_[3 * f];
+    if (t[0] == v || t[1] == v || t[2] == v) {
+      face_alive_[f] = 0;
+      --faces_alive_;
+      continue;
+    }
+    for (int j = 0; j < 3; ++j)
+      if (t[j] == u) t[j] = v;
+    arena_[n++] = f;
+  }
+  for (std::uint32_t i = 0; i < adj_count_[v]; ++i) {
+    const std::uint32_t f = arena_[adj_begin_[v] + i];
+    if (alive(f)) arena_[n++] = f;
+  }
+  arena_.resize(n);
+  adj_begin_[v] = static_cast<std::uint32_t>(base);
+  adj_count_[v] = static_cast<std::uint32_t>(n - base);
+  adj_count_[u] = 0;
+  ++collapses_;
+}
+
+void Simplifier::compact_arena() {
+  std::vector<std::uint32_t> fresh;
+  fresh.reserve(arena_.size() / 2 + 1024);
+  for (std::size_t v = 0; v < pos_.size(); ++v) {
+    const std::uint32_t b = adj_begin_[v], c = adj_count_[v];
+    adj_begin_[v] = static_cast<std::uint32_t>(fresh.size());
+    for (std::uint32_t i = 0; i < c; ++i)
+      if (alive(arena_[b + i])) fresh.push_back(arena_[b + i]);
+    adj_count_[v] = static_cast<std::uint32_t>(fresh.size() - adj_begin_[v]);
+  }
+  arena_.swap(fresh);
+  arena_limit_ = std::max<std::size_t>(2 * arena_.size() + 1024, arena_limit_);
+}
+
+void Simplifier::push_edges_of(std::uint32_t v) {
+  const std::uint32_t s = next_stamp();
+  mark_[v] = s;
+  const std::uint32_t* l = arena_.data() + adj_begin_[v];
+  for (std::uint32_t i = 0; i < adj_count_[v]; ++i) {
+    const std::uint32_t* t = &tri_[3 * l[i]];
+    for (int j = 0; j < 3; ++j) {
+      const std::uint32_t w = t[j];
+      if (mark_[w] == s) continue;
+      mark_[w] = s;
+      if (flags_[w] & (kLocked | kDead)) continue;
+      const Placement pl = place(quad_[v] + quad_[w], pos_[v], pos_[w]);
+      heap_.push({static_cast<float>(pl.cost), w, v, static_cast<std::uint16_t>(version_[w]),
+                  static_cast<std::uint16_t>(version_[v])});
+    }
+  }
+}
+
+void Simplifier::run_greedy(std::uint64_t target, double limit) {
+  heap_.build();
+  std::uint64_t collapses_at_refill = 0;
+  for (int round = 0; round < 64 && faces_alive_ > target; ++round) {
+    while (!heap_.empty() && faces_alive_ > target) {
+      const HeapEntry e = heap_.pop();
+      if (!current(e)) continue;
+      const Placement pl = place(quad_[e.u] + quad_[e.v], pos_[e.u], pos_[e.v]);
+      if (pl.cost > limit) {
+        heap_.clear();
+        break;
+      }
+      if (!link_ok(e.u, e.v)) {
+        ++rej_link_;
+        retry_.push_back(e);
+        continue;
+      }
+      if (flips(e.u, e.v, pl.p)) {
+        ++rej_flip_;
+        retry_.push_back(e);
+        continue;
+      }
+      max_cost_ = std::max(max_cost_, pl.cost);
+      collapse(e.u, e.v, pl.p);
+      push_edges_of(e.v);
+    }
+    if (faces_alive_ <= target || collapses_ == collapses_at_refill) break;
+    collapses_at_refill = collapses_;
+    // Re-price the refused edges that are still current; a nearby collapse may have made them legal.
+    heap_.clear();
+    for (const HeapEntry& e : retry_)
+      if (current(e)) heap_.push_unordered(e);
+    retry_.clear();
+    if (heap_.empty()) break;
+    heap_.build();
+  }
+}
+
+// Passes over all edges: price every edge, radix-sort by cost, then collapse in that order among the cheapest
+// (faces still to remove) / 2 edges, skipping edges whose endpoint already changed in this pass (so every price
+// used is exact). A pass that collapses nothing under that cost cut is repeated without the cut; a pass that
+// collapses nothing at all ends the run.
+void Simplifier::run_batched(std::uint64_t target, double limit) {
+  const std::size_t nv = pos_.size();
+  std::vector<std::uint32_t> touched(nv, 0);
+  struct Candidate {
+    std::uint32_t cost_bits, u, v;
+  };
+  std::vector<Candidate> cand, tmp;
+  const std::size_t nf = tri_.size() / 3;
+  for (std::uint32_t pass = 1; faces_alive_ > target; ++pass) {
+    // Every edge from the face where it runs from the lower to the higher id (unique on a consistently oriented
+    // manifold edge); a boundary edge running downwards is taken too (both ends are boundary vertices; interior
+    // edges taken twice this way are refused by the link test). Faces are scanned in memory order.
+    cand.clear();
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (!face_alive_[f] || degenerate_[f]) continue;
+      const std::uint32_t* t = &tri_[3 * f];
+      for (int j = 0; j < 3; ++j) {
+        std::uint32_t u = t[j], v = t[j == 2 ? 0 : j + 1];
+        if (u > v) {
+          if (!(flags_[u] & flags_[v] & kBoundary)) continue;
+          std::swap(u, v);
+        }
+        if ((flags_[u] | flags_[v]) & kLocked) continue;
+        const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
+        if (pl.cost > limit) continue;
+        const float fc = static_cast<float>(pl.cost);
+        std::uint32_t bits;
+        std::memcpy(&bits, &fc, 4);
+        cand.push_back({bits, u, v});
+      }
+    }
+    if (cand.empty()) break;
+    // LSD radix sort on the cost bits (non-negative floats order like their bit patterns); stable, so ties keep
+    // face order and the result is deterministic.
+    tmp.resize(cand.size());
+    for (int shift = 0; shift < 32; shift += 11) {
+      std::uint32_t count[2048 + 1] = {};
+      for (const Candidate& c : cand) ++count[((c.cost_bits >> shift) & 2047) + 1];
+      for (int k = 0; k < 2048; ++k) count[k + 1] += count[k];
+      for (const Candidate& c : cand) tmp[count[(c.cost_bits >> shift) & 2047]++] = c;
+      cand.swap(tmp);
+    }
+    const std::uint64_t need = faces_alive_ - target;
+    const std::size_t cut_index = std::min<std::size_t>(cand.size() - 1, std::max<std::uint64_t>(1, need / 2));
+    const std::uint32_t cut = cand[cut_index].cost_bits;
+    const std::uint64_t collapses_before = collapses_;
+    for (int full = 0; full < 2 && collapses_ == collapses_before; ++full) {
+      for (const Candidate& c : cand) {
+        if (faces_alive_ <= target) break;
+        if (!full && c.cost_bits > cut) break;
+        const std::uint32_t u = c.u, v = c.v;
+        if (touched[u] == pass || touched[v] == pass || ((flags_[u] | flags_[v]) & kDead)) continue;
+        if (!link_ok(u, v)) {
+          ++rej_link_;
+          continue;
+        }
+        const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
+        if (flips(u, v, pl.p)) {
+          ++rej_flip_;
+          continue;
+        }
+        max_cost_ = std::max(max_cost_, pl.cost);
+        collapse(u, v, pl.p);
+        touched[v] = pass;
+      }
+    }
+    if (collapses_ == collapses_before) break;
+  }
+}
+
+Mesh Simplifier::run(const Mesh& input, SimplifyStats& st) {
+  classify_and_price();
+  const std::uint64_t target = opt_.target_faces;
+  const double limit = opt_.max_error > 0 ? opt_.max_error * opt_.max_error : std::numeric_limits<double>::infinity();
+  if (opt_.greedy) run_greedy(target, limit);
+  else run_batched(target, limit);
+  // Output: referenced vertices in input order, surviving faces in input order.
+  const std::size_t nv = pos_.size();
+  std::vector<std::uint32_t> remap(nv, std::numeric_limits<std::uint32_t>::max());
+  const std::size_t nf = tri_.size() / 3;
+  for (std::size_t f = 0; f < nf; ++f)
+    if (face_alive_[f])
+      for (int j = 0; j < 3; ++j) remap[tri_[3 * f + j]] = 0;
+  Mesh out;
+  std::uint32_t next = 0;
+  const bool has_q = input.vertex_quality().size() == nv, has_c = input.vertex_colors().size() == nv;
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (remap[v] != 0) continue;
+    remap[v] = next++;
+    out.add_vertex(Vec3f(pos_[v]));
+    if (has_q) out.vertex_quality().push_back(input.vertex_quality()[v]);
+    if (has_c) out.vertex_colors().push_back(input.vertex_colors()[v]);
+  }
+  out.reserve_faces(faces_alive_, 3 * faces_alive_);
+  for (std::size_t f = 0; f < nf; ++f)
+    if (face_alive_[f]) out.add_triangle(remap[tri_[3 * f]], remap[tri_[3 * f + 1]], remap[tri_[3 * f + 2]]);
+
+  st.output_vertices = out.num_vertices();
+  st.output_faces = out.num_faces();
+  st.triangulated_faces = triangulated_;
+  st.collapses = collapses_;
+  st.rejected_link = rej_link_;
+  st.rejected_flip = rej_flip_;
+  st.rejected_locked = rej_locked_;
+  st.locked_vertices = locked_;
+  st.max_collapse_error = std::sqrt(max_cost_);
+  return out;
+}
+
+}  // namespace
+
+Result<Mesh> simplify(const Mesh& mesh, const SimplifyOptions& options, SimplifyStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  TESSERA_TRY(mesh.validate());
+  if (mesh.num_faces() == 0) return make_error(ErrorCode::kInvalidInput, "simplify: the mesh has no faces");
+  if (!(options.max_error >= 0) || !std::isfinite(options.max_error))
+    return make_error(ErrorCode::kInvalidInput, "simplify: max_error must be a finite number >= 0");
+  if (!(options.boundary_weight >= 0) || !std::isfinite(options.boundary_weight))
+    return make_error(ErrorCode::kInvalidInput, "simplify: boundary_weight must be a finite number >= 0");
+  if (mesh.num_corners() >= std::numeric_limits<std::uint32_t>::max() / 2)
+    return make_error(ErrorCode::kLimit, fmt::format("simplify: {} corners exceed the 32-bit index range",
+                                                     mesh.num_corners()));
+  SimplifyStats st;
+  st.input_vertices = mesh.num_vertices();
+  st.input_faces = mesh.num_faces();
+  Simplifier s(mesh, options);
+  Mesh out = s.run(mesh, st);
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (stats) *stats = st;
+  return out;
+}
+
+}  // namespace tessera
