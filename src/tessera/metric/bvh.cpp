@@ -16,6 +16,10 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 namespace tessera::metric {
 
 double point_segment_distance2(const Vec3d& p, const Vec3d& a, const Vec3d& b, Vec3d* closest) {
@@ -151,8 +155,12 @@ TriangleBvh TriangleBvh::from_mesh_faces(const Mesh& mesh) {
     const Vec3d a(pos[vs[0].value]);
     for (std::size_t k = 1; k + 1 < vs.size(); ++k) {
       const Vec3d b(pos[vs[k].value]), c(pos[vs[k + 1].value]);
-      Tri t{a, b - a, c - a, static_cast<std::uint32_t>(f), false};
+      Tri t{a, b - a, c - a, Vec3d(), static_cast<std::uint32_t>(f), false};
       t.degenerate = is_degenerate(t.ab, t.ac);
+      if (!t.degenerate) {
+        const Vec3d n = cross(t.ab, t.ac);
+        t.n = n / norm(n);
+      }
       tris.push_back(t);
     }
   }
@@ -166,7 +174,7 @@ TriangleBvh TriangleBvh::from_points(const Mesh& mesh) {
   tris.reserve(mesh.num_vertices());
   const auto pos = mesh.positions();
   for (std::size_t v = 0; v < pos.size(); ++v)
-    tris.push_back(Tri{Vec3d(pos[v]), Vec3d(), Vec3d(), static_cast<std::uint32_t>(v), true});
+    tris.push_back(Tri{Vec3d(pos[v]), Vec3d(), Vec3d(), Vec3d(), static_cast<std::uint32_t>(v), true});
   TriangleBvh bvh;
   bvh.build(std::move(tris));
   return bvh;
@@ -286,6 +294,71 @@ void TriangleBvh::build(std::vector<Tri> tris) {
   }
   tris_.resize(n);
   for (std::size_t i = 0; i < n; ++i) tris_[i] = tris[idx[i]];
+  pack();
+}
+
+void TriangleBvh::pack() {
+  packed_.clear();
+  if (nodes_.empty()) return;
+  auto half_area = [](const Node& n) {
+    const double dx = n.hi[0] - n.lo[0], dy = n.hi[1] - n.lo[1], dz = n.hi[2] - n.lo[2];
+    return dx * dy + dy * dz + dz * dx;
+  };
+  // Outward margin for float box tests: covers rounding the query to float and the float subtractions.
+  auto down = [](float x) { return x - (std::abs(x) * 4e-7f + 1e-30f); };
+  auto up = [](float x) { return x + (std::abs(x) * 4e-7f + 1e-30f); };
+  // Collapse the binary tree: each wide node takes up to 4 descendants (opening the largest inner child first).
+  std::vector<std::uint32_t> queue{0};  // binary node of each packed node
+  packed_.push_back(PackedNode{});
+  for (std::size_t qi = 0; qi < queue.size(); ++qi) {
+    std::uint32_t kids[4];
+    int nk = 0;
+    const Node& root = nodes_[queue[qi]];
+    if (root.count > 0) {
+      kids[nk++] = queue[qi];  // a tree that is a single leaf
+    } else {
+      kids[nk++] = root.first;
+      kids[nk++] = root.first + 1;
+      while (nk < 4) {
+        int open = -1;
+        double best_area = -1;
+        for (int k = 0; k < nk; ++k)
+          if (nodes_[kids[k]].count == 0 && half_area(nodes_[kids[k]]) > best_area)
+            best_area = half_area(nodes_[kids[k]]), open = k;
+        if (open < 0) break;
+        const std::uint32_t first = nodes_[kids[open]].first;
+        kids[open] = first;
+        kids[nk++] = first + 1;
+      }
+    }
+    for (int c = 0; c < 4; ++c) {
+      PackedNode& pn = packed_[qi];
+      if (c >= nk) {
+        for (int k = 0; k < 3; ++k) {
+          pn.lo[k][c] = std::numeric_limits<float>::infinity();
+          pn.hi[k][c] = -std::numeric_limits<float>::infinity();
+        }
+        pn.ref[c] = kNoHint;
+        pn.count[c] = 0;
+        continue;
+      }
+      const Node child = nodes_[kids[c]];
+      for (int k = 0; k < 3; ++k) {
+        pn.lo[k][c] = down(child.lo[k]);
+        pn.hi[k][c] = up(child.hi[k]);
+      }
+      pn.count[c] = child.count;
+      if (child.count > 0) {
+        pn.ref[c] = child.first;
+      } else {
+        pn.ref[c] = static_cast<std::uint32_t>(packed_.size());
+        queue.push_back(kids[c]);
+        packed_.push_back(PackedNode{});  // may reallocate: pn is not used after this
+      }
+    }
+  }
+  nodes_.clear();
+  nodes_.shrink_to_fit();
 }
 
 ClosestHit TriangleBvh::closest(const Vec3d& p, std::uint32_t hint) const {
@@ -294,36 +367,75 @@ ClosestHit TriangleBvh::closest(const Vec3d& p, std::uint32_t hint) const {
     best.distance2 = tri_distance2(tris_[hint], p);
     best.triangle = hint;
   }
-  struct Entry {
-    std::uint32_t node;
-    double d2;
+  // Boxes are tested in float against a slightly inflated best distance (boxes carry an outward margin, see
+  // pack()), so a box is skipped only when it is certainly farther than the best triangle so far.
+  auto inflate = [](double d2) {
+    return d2 >= static_cast<double>(std::numeric_limits<float>::max()) ? std::numeric_limits<float>::infinity()
+                                                                         : static_cast<float>(d2 * (1 + 1e-5));
   };
-  Entry stack[160];
+  float bestf = inflate(best.distance2);
+  const float px = static_cast<float>(p.x), py = static_cast<float>(p.y), pz = static_cast<float>(p.z);
+  struct Entry {
+    std::uint32_t ref, count;
+    float d2;
+  };
+  Entry stack[256];
   int top = 0;
-  const double root_d2 = box_distance2(nodes_[0].lo, nodes_[0].hi, p);
-  if (root_d2 < best.distance2 || hint >= tris_.size()) stack[top++] = {0, root_d2};
+  stack[top++] = {0, 0, 0.0f};
   while (top > 0) {
     const Entry e = stack[--top];
-    if (e.d2 >= best.distance2) continue;
-    const Node& node = nodes_[e.node];
-    if (node.count > 0) {
-      for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
-        const double d2 = tri_distance2(tris_[i], p);
-        if (d2 < best.distance2) best = {d2, i};
+    if (e.d2 > bestf) continue;
+    if (e.count > 0) {
+      for (std::uint32_t i = e.ref; i < e.ref + e.count; ++i) {
+        const Tri& t = tris_[i];
+        // The plane distance is a lower bound: a cheap rejection (with a margin far above double rounding, so
+        // the result is bit-identical to testing every triangle).
+        const double h = dot(t.n, p - t.a);
+        if (h * h > best.distance2 * (1 + 1e-12)) continue;
+        const double d2 = tri_distance2(t, p);
+        if (d2 < best.distance2) {
+          best = {d2, i};
+          bestf = inflate(d2);
+        }
       }
       continue;
     }
-    const Node& l = nodes_[node.first];
-    const Node& r = nodes_[node.first + 1];
-    const double dl = box_distance2(l.lo, l.hi, p), dr = box_distance2(r.lo, r.hi, p);
-    // Push the farther child first so the nearer one is visited first.
-    if (dl <= dr) {
-      if (dr < best.distance2) stack[top++] = {node.first + 1, dr};
-      if (dl < best.distance2) stack[top++] = {node.first, dl};
-    } else {
-      if (dl < best.distance2) stack[top++] = {node.first, dl};
-      if (dr < best.distance2) stack[top++] = {node.first + 1, dr};
+    const PackedNode& node = packed_[e.ref];
+    float d[4];
+#if defined(__SSE2__)
+    {
+      const __m128 zero = _mm_setzero_ps();
+      const __m128 vx = _mm_set1_ps(px), vy = _mm_set1_ps(py), vz = _mm_set1_ps(pz);
+      const __m128 ex = _mm_max_ps(_mm_max_ps(_mm_sub_ps(_mm_load_ps(node.lo[0]), vx),
+                                              _mm_sub_ps(vx, _mm_load_ps(node.hi[0]))), zero);
+      const __m128 ey = _mm_max_ps(_mm_max_ps(_mm_sub_ps(_mm_load_ps(node.lo[1]), vy),
+                                              _mm_sub_ps(vy, _mm_load_ps(node.hi[1]))), zero);
+      const __m128 ez = _mm_max_ps(_mm_max_ps(_mm_sub_ps(_mm_load_ps(node.lo[2]), vz),
+                                              _mm_sub_ps(vz, _mm_load_ps(node.hi[2]))), zero);
+      _mm_storeu_ps(d, _mm_add_ps(_mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey)), _mm_mul_ps(ez, ez)));
     }
+#else
+    for (int c = 0; c < 4; ++c) {
+      const float ex = std::max(std::max(node.lo[0][c] - px, px - node.hi[0][c]), 0.0f);
+      const float ey = std::max(std::max(node.lo[1][c] - py, py - node.hi[1][c]), 0.0f);
+      const float ez = std::max(std::max(node.lo[2][c] - pz, pz - node.hi[2][c]), 0.0f);
+      d[c] = ex * ex + ey * ey + ez * ez;
+    }
+#endif
+    // Children within reach, pushed farthest first so that the nearest is visited next.
+    Entry kids[4];
+    int nk = 0;
+    for (int c = 0; c < 4; ++c) {
+      if (!(d[c] <= bestf) || node.ref[c] == kNoHint) continue;
+      Entry k{node.ref[c], node.count[c], d[c]};
+      int j = nk++;
+      while (j > 0 && kids[j - 1].d2 < k.d2) {
+        kids[j] = kids[j - 1];
+        --j;
+      }
+      kids[j] = k;
+    }
+    for (int k = 0; k < nk; ++k) stack[top++] = kids[k];
   }
   return best;
 }

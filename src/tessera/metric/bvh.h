@@ -64,15 +64,25 @@ class TriangleBvh {
     std::uint32_t first;  // leaf: first triangle; inner: index of the left child (right = first + 1)
     std::uint32_t count;  // > 0 for a leaf
   };
+  // Query layout: a 4-wide node holds the boxes of its (up to) four children as structure-of-arrays floats,
+  // slightly enlarged so that a float box test never rejects a box closer than the best distance.
+  struct alignas(64) PackedNode {
+    float lo[3][4], hi[3][4];  // [axis][child]
+    std::uint32_t ref[4];      // count > 0: first triangle; count == 0: packed node index; kNoHint: no child
+    std::uint32_t count[4];
+  };
   struct Tri {
     Vec3d a, ab, ac;      // a, b - a, c - a
+    Vec3d n;              // unit normal (zero when degenerate): |n.(p - a)| is a lower bound of the distance
     std::uint32_t face;   // source face (or vertex)
     bool degenerate;      // zero (or numerically zero) area: use segment distances
   };
   void build(std::vector<Tri> tris);
+  void pack();
   double tri_distance2(const Tri& t, const Vec3d& p) const;
 
-  std::vector<Node> nodes_;
+  std::vector<Node> nodes_;  // build layout (binary tree, children adjacent)
+  std::vector<PackedNode> packed_;
   std::vector<Tri> tris_;
 };
 
