@@ -49,6 +49,20 @@ Result<Mesh> read_obj(std::span<const std::uint8_t> bytes, std::string_view name
   if (bytes.size() >= 3 && std::memcmp(p, "\xEF\xBB\xBF", 3) == 0) p += 3;  // UTF-8 byte order mark
 
   Mesh mesh;
+  {
+    // Pre-pass (memchr over line ends) counting `v ` and `f ` lines, so the arrays are allocated once. The counts
+    // are bounded by the file size, so this never over-allocates from untrusted data.
+    std::size_t nv = 0, nf = 0;
+    for (const char* q = p; q < end;) {
+      if (end - q > 1 && is_hspace(q[1])) {
+        nv += q[0] == 'v';
+        nf += q[0] == 'f';
+      }
+      q = skip_line(q, end);
+    }
+    mesh.reserve_vertices(nv);
+    mesh.reserve_faces(nf, 3 * nf);
+  }
   std::vector<VertexId> face;
   face.reserve(16);
   std::uint64_t forward_max = 0;  // largest positive index that referred past the vertices read so far (+1)
