@@ -12,7 +12,7 @@ DEB_PACKAGES := cmake ninja-build g++ clang libclang-rt-14-dev pkg-config \
 	libcgal-demo assimp-testmodels \
 	libdraco-dev libmeshoptimizer-dev libopenctm-dev libzstd-dev
 
-.PHONY: all deps build test test-unit test-asan test-fuzz demo bench clean
+.PHONY: all deps bench-deps build test test-unit test-asan test-fuzz demo bench clean
 all: build
 
 deps:
@@ -21,6 +21,16 @@ deps:
 	  echo "make deps: installing $$missing"; \
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
 	else echo "make deps: all $(words $(DEB_PACKAGES)) packages present"; fi
+
+# Peers of scripts/compare_meshlab.sh only (MeshLab is large, so `make deps` leaves it out): `make bench-deps`.
+BENCH_PACKAGES := meshlab xvfb xauth
+
+bench-deps: deps
+	@missing=$$(for p in $(BENCH_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "make bench-deps: installing $$missing"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
+	else echo "make bench-deps: all $(words $(BENCH_PACKAGES)) packages present"; fi
 
 $(BUILD)/build.ninja:
 	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTESSERA_WERROR=$(if $(CI),ON,OFF)

@@ -80,9 +80,9 @@ for name in $PAIRS; do
     best_t=1e9; best_t0=1e9
     for _ in $(seq "$REPEAT"); do
       t0=$(now); "$TESSERA" measure "$A" "$B" $TARG --json > "$WORK/t.json"; t1=$(now)
-      best_t=$(awk -v a="$best_t" -v b="$(echo "$t1 - $t0" | bc)" 'BEGIN { print (b < a) ? b : a }')
+      best_t=$(awk -v a="$best_t" -v b="$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')" 'BEGIN { print (b < a) ? b : a }')
       t0=$(now); "$TESSERA" measure "$A" "$B" $TARG --tolerance 0 --json > /dev/null; t1=$(now)
-      best_t0=$(awk -v a="$best_t0" -v b="$(echo "$t1 - $t0" | bc)" 'BEGIN { print (b < a) ? b : a }')
+      best_t0=$(awk -v a="$best_t0" -v b="$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')" 'BEGIN { print (b < a) ? b : a }')
     done
     DIAG=$(awk -F': ' '/"diagonal"/ { gsub(/,/, "", $2); print $2; exit }' "$WORK/t.json")
     MAXD=$(awk -v d="$DIAG" 'BEGIN { printf "%.6f", 2 * d }')
@@ -91,7 +91,7 @@ for name in $PAIRS; do
     best_m=1e9
     for _ in $(seq "$REPEAT"); do
       t0=$(now); meshlabserver -i "$A" -i "$B" -s "$WORK/h.mlx" -l "$WORK/ml.log" > /dev/null 2>&1; t1=$(now)
-      best_m=$(awk -v a="$best_m" -v b="$(echo "$t1 - $t0" | bc)" 'BEGIN { print (b < a) ? b : a }')
+      best_m=$(awk -v a="$best_m" -v b="$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')" 'BEGIN { print (b < a) ? b : a }')
     done
     # MeshLab log: per filter, "Sampled K pts" then the absolute "min : . max . mean : . RMS : ." line.
     mapfile -t ML < <(awk '/Sampled/ { n = $2 } /min :/ && !seen[NR] { if (n != "") { print n, $5, $8, $11; n = "" } }' "$WORK/ml.log")
