@@ -4,8 +4,9 @@
 // edge of an already decoded triangle as x + y - z. Like Draco's multi-parallelogram predictor (and Cohen-Or et
 // al. 2002's averaging over several neighbouring triangles), we decode the whole connectivity first and then
 // average every parallelogram available when vertex v is reached, walking v's fan through the opposite-corner
-// table. Residuals (per axis) go through an Exp-Golomb-style adaptive binarisation whose context is the number
-// of parallelograms averaged (0, 1, 2+) and the mean residual magnitude ("activity") of the neighbours used.
+// table. Residuals (per axis) go through an Exp-Golomb-style adaptive binarisation whose context is the mean
+// bit length of the same axis' residuals at the neighbours used (capped at 7: the corpus meshes are small, and
+// finer or extra contexts, tried: parallelogram count, normal direction, previous axis, all lost to dilution).
 #include "tessera/codec/prediction.h"
 
 #include <algorithm>
@@ -15,19 +16,24 @@ namespace tessera::codec {
 namespace {
 
 constexpr std::uint32_t kNone = 0xFFFFFFFFu;
-constexpr int kActivity = 12;
+constexpr int kActivity = 8;  // context classes of the neighbours' mean residual bit length
 
 inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
 
 struct Models {
-  entropy::SIntModel<25, 2> r[3][3][kActivity];
+  entropy::SIntModel<25, 2> r[3][kActivity];
 };
 
-inline std::uint8_t activity_of(const IVec3& r) {
-  std::uint32_t m = 0;
-  for (int k = 0; k < 3; ++k) m = std::max(m, static_cast<std::uint32_t>(r[k] < 0 ? -static_cast<std::int64_t>(r[k]) : r[k]));
-  return static_cast<std::uint8_t>(std::min(entropy::bit_length(m), kActivity - 1));
+using Act = std::array<std::uint8_t, 3>;
+
+// Per-axis activity of a vertex: bit length of its residual, capped.
+inline Act activity_of(const IVec3& r) {
+  Act a;
+  for (int k = 0; k < 3; ++k)
+    a[k] = static_cast<std::uint8_t>(std::min(
+        entropy::bit_length(static_cast<std::uint32_t>(r[k] < 0 ? -static_cast<std::int64_t>(r[k]) : r[k])), kActivity - 1));
+  return a;
 }
 
 // floor(num / den) for den > 0.
@@ -35,11 +41,11 @@ inline std::int64_t floor_div(std::int64_t num, std::int64_t den) {
   return num >= 0 ? num / den : -((-num + den - 1) / den);
 }
 
-// Runs the prediction over vertices 0..n-1 in order; `code(v, pred, np_ctx, act_ctx)` encodes or decodes
+// Runs the prediction over vertices 0..n-1 in order; `code(v, pred, act_ctx)` encodes or decodes
 // vertex v's residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
 template <class Code>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
-         std::int32_t max_code, const IVec3* q, const std::uint8_t* act, Code&& code) {
+         std::int32_t max_code, const IVec3* q, const Act* act, Code&& code) {
   const VertexId* V = mesh.indices().data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
   std::vector<std::uint32_t> v2c(n, kNone);
@@ -48,7 +54,8 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
   for (std::size_t vi = 0; vi < n; ++vi) {
     const std::uint32_t v = static_cast<std::uint32_t>(vi);
     std::int64_t ps[3] = {0, 0, 0}, ms[3] = {0, 0, 0};
-    std::uint32_t np = 0, nm = 0, nb = kNone, actsum = 0, nact = 0;
+    std::uint32_t np = 0, nm = 0, nb = kNone, nact = 0;
+    std::uint32_t actsum[3] = {0, 0, 0};
     auto visit = [&](std::uint32_t c) {
       const std::uint32_t x = V[next_c(c)].value, y = V[prev_c(c)].value;
       if (x < v && y < v) {
@@ -62,7 +69,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         }
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(q[x][k]) + q[y][k];
         ++nm;
-        actsum += act[x] + act[y];
+        for (int k = 0; k < 3; ++k) actsum[k] += act[x][k] + act[y][k];
         nact += 2;
       } else if (x < v) {
         nb = x;
@@ -97,27 +104,25 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
       }
     }
     IVec3 pred;
-    int np_ctx, act_ctx;
     if (np) {
       for (int k = 0; k < 3; ++k) pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(2 * ps[k] + np, 2 * np), 0, max_code));
-      np_ctx = np >= 2 ? 2 : 1;
     } else if (nm) {
       for (int k = 0; k < 3; ++k) pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(ms[k] + nm, 2 * nm), 0, max_code));
-      np_ctx = 0;
     } else if (nb != kNone) {
       pred = q[nb];
-      np_ctx = 0;
-      actsum = act[nb], nact = 1;
+      for (int k = 0; k < 3; ++k) actsum[k] = act[nb][k];
+      nact = 1;
     } else if (v > 0) {
       pred = q[v - 1];
-      np_ctx = 0;
-      actsum = act[v - 1], nact = 1;
+      for (int k = 0; k < 3; ++k) actsum[k] = act[v - 1][k];
+      nact = 1;
     } else {
       pred = {max_code / 2, max_code / 2, max_code / 2};
-      np_ctx = 0;
     }
-    act_ctx = nact ? static_cast<int>((actsum + nact / 2) / nact) : kActivity - 1;
-    if (!code(v, pred, np_ctx, act_ctx)) return false;
+    std::array<int, 3> act_ctx;
+    for (int k = 0; k < 3; ++k)
+      act_ctx[k] = nact ? std::min(kActivity - 1, static_cast<int>((actsum[k] + nact / 2) / nact)) : kActivity - 1;
+    if (!code(v, pred, act_ctx)) return false;
   }
   return true;
 }
@@ -127,13 +132,13 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
   auto models = std::make_unique<Models>();
-  std::vector<std::uint8_t> act(q.size(), 0);
+  std::vector<Act> act(q.size(), Act{0, 0, 0});
   run(mesh, manifold_faces, opposite, q.size(), max_code, q.data(), act.data(),
-      [&](std::uint32_t v, const IVec3& pred, int np_ctx, int act_ctx) {
+      [&](std::uint32_t v, const IVec3& pred, const std::array<int, 3>& act_ctx) {
         IVec3 r;
         for (int k = 0; k < 3; ++k) {
           r[k] = q[v][k] - pred[k];
-          models->r[k][np_ctx][act_ctx].encode(enc, r[k]);
+          models->r[k][act_ctx[k]].encode(enc, r[k]);
         }
         act[v] = activity_of(r);
         return true;
@@ -144,13 +149,13 @@ Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::spa
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q) {
   auto models = std::make_unique<Models>();
   q.assign(n, IVec3{0, 0, 0});
-  std::vector<std::uint8_t> act(n, 0);
+  std::vector<Act> act(n, Act{0, 0, 0});
   bool out_of_grid = false;
   const bool ok = run(mesh, manifold_faces, opposite, n, max_code, q.data(), act.data(),
-                      [&](std::uint32_t v, const IVec3& pred, int np_ctx, int act_ctx) {
+                      [&](std::uint32_t v, const IVec3& pred, const std::array<int, 3>& act_ctx) {
                         IVec3 r;
                         for (int k = 0; k < 3; ++k) {
-                          r[k] = models->r[k][np_ctx][act_ctx].decode(dec);
+                          r[k] = models->r[k][act_ctx[k]].decode(dec);
                           const std::int64_t x = static_cast<std::int64_t>(pred[k]) + r[k];
                           if (x < 0 || x > max_code) {
                             out_of_grid = true;

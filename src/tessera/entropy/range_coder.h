@@ -2,7 +2,8 @@
 //
 // The coder follows the LZMA range coder design (Igor Pavlov, LZMA SDK): 32-bit range, carry propagation through
 // a cached byte, byte-wise renormalisation when the range drops below 2^24. Departures: probabilities are 16-bit
-// and every BitModel mixes two estimators adapting at different rates (shift 4 and shift 7), which tracks both
+// and every BitModel mixes two estimators adapting at different rates (shift 4 and shift 6, tuned on the
+// dev corpus: its streams are short, so fast adaptation wins), which tracks both
 // fast-changing and stationary statistics (the "two-rate" counters of e.g. Bloom / Mahoney's lpaq family).
 // On top: a bit-length (Elias-gamma / Exp-Golomb style) binarisation of unsigned and signed integers where the
 // length prefix and every mantissa bit have their own adaptive contexts.
@@ -29,14 +30,14 @@ constexpr std::uint32_t kTopValue = 1u << 24;
 struct BitModel {
   std::uint16_t fast = kProbOne / 2;
   std::uint16_t slow = kProbOne / 2;
-  std::uint32_t p0() const { return (static_cast<std::uint32_t>(fast) + slow) >> 1; }  // in [1, 65535]
+  std::uint32_t p0() const { return (static_cast<std::uint32_t>(fast) + slow) >> 1; }  // in [39, 65497]
   void update(int bit) {
     if (bit) {
       fast = static_cast<std::uint16_t>(fast - (fast >> 4));
-      slow = static_cast<std::uint16_t>(slow - (slow >> 7));
+      slow = static_cast<std::uint16_t>(slow - (slow >> 6));
     } else {
       fast = static_cast<std::uint16_t>(fast + ((kProbOne - fast) >> 4));
-      slow = static_cast<std::uint16_t>(slow + ((kProbOne - slow) >> 7));
+      slow = static_cast<std::uint16_t>(slow + ((kProbOne - slow) >> 6));
     }
   }
 };

@@ -19,7 +19,7 @@ namespace tessera::codec::eb {
 namespace {
 
 // Upper bound on the number of binary decisions a range-coded section of `bytes` bytes can yield.
-std::uint64_t justified(std::size_t bytes) { return (static_cast<std::uint64_t>(bytes) + 8) * 5200; }
+std::uint64_t justified(std::size_t bytes) { return (static_cast<std::uint64_t>(bytes) + 8) * 9400; }
 
 Error corrupt(const char* section, std::string what) {
   return make_error(ErrorCode::kCorrupt, fmt::format("{} section: {}", section, what));
