@@ -5,7 +5,7 @@
 #
 # For each pair (a corpus mesh A and a copy B with uniform vertex noise written by bench_measure perturb) and each
 # sample count N, runs
-#   - meshlabserver with two "Hausdorff Distance" filters (A->B and B->A), sampling vertices + edges + faces with
+#   - meshlabserver twice, "Hausdorff Distance" A->B and then B->A, sampling vertices + edges + faces with
 #     SampleNum S = (N - V)/2, so that MeshLab's total V + S (edges) + S (faces) equals tessera's N, and
 #     MaxDist = the diagonal (MeshLab drops samples farther than MaxDist);
 #   - tessera measure --samples N (both directions, certified bounds at the default 1e-4 tolerance), and again
@@ -86,15 +86,23 @@ for name in $PAIRS; do
     done
     DIAG=$(awk -F': ' '/"diagonal"/ { gsub(/,/, "", $2); print $2; exit }' "$WORK/t.json")
     MAXD=$(awk -v d="$DIAG" 'BEGIN { printf "%.6f", 2 * d }')
-    { echo '<!DOCTYPE FilterScript>'; echo '<FilterScript>'; filter 0 1 "$SA" "$MAXD"; filter 1 0 "$SB" "$MAXD"
-      echo '</FilterScript>'; } > "$WORK/h.mlx"
+    # One meshlabserver process per direction (a second Hausdorff filter in the same script re-measures the first
+    # direction in MeshLab 2020.09); the time reported is the sum of both processes.
+    { echo '<!DOCTYPE FilterScript>'; echo '<FilterScript>'; filter 0 1 "$SA" "$MAXD"; echo '</FilterScript>'; } > "$WORK/ab.mlx"
+    { echo '<!DOCTYPE FilterScript>'; echo '<FilterScript>'; filter 0 1 "$SB" "$MAXD"; echo '</FilterScript>'; } > "$WORK/ba.mlx"
     best_m=1e9
     for _ in $(seq "$REPEAT"); do
-      t0=$(now); meshlabserver -i "$A" -i "$B" -s "$WORK/h.mlx" -l "$WORK/ml.log" > /dev/null 2>&1; t1=$(now)
+      t0=$(now)
+      meshlabserver -i "$A" -i "$B" -s "$WORK/ab.mlx" -l "$WORK/ab.log" > /dev/null 2>&1
+      meshlabserver -i "$B" -i "$A" -s "$WORK/ba.mlx" -l "$WORK/ba.log" > /dev/null 2>&1
+      t1=$(now)
       best_m=$(awk -v a="$best_m" -v b="$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')" 'BEGIN { print (b < a) ? b : a }')
     done
-    # MeshLab log: per filter, "Sampled K pts" then the absolute "min : . max . mean : . RMS : ." line.
-    mapfile -t ML < <(awk '/Sampled/ { n = $2 } /min :/ && !seen[NR] { if (n != "") { print n, $5, $8, $11; n = "" } }' "$WORK/ml.log")
+    # MeshLab log: "Sampled K pts ..." then the absolute "min : . max . mean : . RMS : ." line.
+    ML=()
+    for log in "$WORK/ab.log" "$WORK/ba.log"; do
+      ML+=("$(awk '/Sampled/ { n = $2 } /min :/ { if (n != "") { print n, $5, $8, $11; n = "" } }' "$log")")
+    done
     dir=0
     for key in a_to_b b_to_a; do
       read -r mn mmax mmean mrms <<< "${ML[$dir]}"

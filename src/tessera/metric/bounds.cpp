@@ -127,35 +127,61 @@ BoundResult certify_one_sided(const Mesh& a, std::span<const double> vertex_dist
   initial.clear();
   initial.shrink_to_fit();
 
-  while (!heap.empty()) {
-    if (heap.top().upper <= lower + tol) break;
-    if (res.subdivisions >= options.max_subdivisions) break;
-    const BbTri t = heap.top();
-    heap.pop();
-    ++res.subdivisions;
-    // Midpoints m01, m12, m20 with exact distances.
+  // Refinement in batches: the top `kBatch` triangles are split at once, their midpoints measured in parallel,
+  // then the children are bounded against the updated L and pushed back. The batch content depends only on the
+  // heap, so the result does not depend on the thread count.
+  constexpr std::size_t kBatch = 256;
+  std::vector<BbTri> batch;
+  std::vector<BbTri> kids;
+  batch.reserve(kBatch);
+  kids.resize(4 * kBatch);
+  auto split = [&](std::size_t i) {
+    const BbTri& t = batch[i];
     Vec3d m[3];
     double md[3];
     std::uint32_t mt[3];
     for (int e = 0; e < 3; ++e) {
-      const int i = e, j = (e + 1) % 3;
-      m[e] = (t.v[i] + t.v[j]) * 0.5;
-      const ClosestHit h = b.closest(m[e], t.d[i] <= t.d[j] ? t.t[i] : t.t[j]);
+      const int a0 = e, a1 = (e + 1) % 3;
+      m[e] = (t.v[a0] + t.v[a1]) * 0.5;
+      const ClosestHit h = b.closest(m[e], t.d[a0] <= t.d[a1] ? t.t[a0] : t.t[a1]);
       md[e] = std::sqrt(h.distance2);
       mt[e] = h.triangle;
-      lower = std::max(lower, md[e]);
     }
-    const BbTri kids[4] = {
-        {{t.v[0], m[0], m[2]}, {t.d[0], md[0], md[2]}, {t.t[0], mt[0], mt[2]}, t.extra, 0},
-        {{m[0], t.v[1], m[1]}, {md[0], t.d[1], md[1]}, {mt[0], t.t[1], mt[1]}, t.extra, 0},
-        {{m[2], m[1], t.v[2]}, {md[2], md[1], t.d[2]}, {mt[2], mt[1], t.t[2]}, t.extra, 0},
-        {{m[0], m[1], m[2]}, {md[0], md[1], md[2]}, {mt[0], mt[1], mt[2]}, t.extra, 0},
-    };
-    for (BbTri k : kids) {
-      // A child's bound can only be tighter than its parent's, which already holds over the child.
-      k.upper = std::min(upper_bound(k, b), t.upper);
-      if (k.upper <= lower + tol) settled = std::max(settled, k.upper);
-      else heap.push(k);
+    BbTri* k = &kids[4 * i];
+    k[0] = {{t.v[0], m[0], m[2]}, {t.d[0], md[0], md[2]}, {t.t[0], mt[0], mt[2]}, t.extra, 0};
+    k[1] = {{m[0], t.v[1], m[1]}, {md[0], t.d[1], md[1]}, {mt[0], t.t[1], mt[1]}, t.extra, 0};
+    k[2] = {{m[2], m[1], t.v[2]}, {md[2], md[1], t.d[2]}, {mt[2], mt[1], t.t[2]}, t.extra, 0};
+    k[3] = {{m[0], m[1], m[2]}, {md[0], md[1], md[2]}, {mt[0], mt[1], mt[2]}, t.extra, 0};
+    // A child's bound can only be tighter than its parent's, which already holds over the child.
+    for (int c = 0; c < 4; ++c) k[c].upper = std::min(upper_bound(k[c], b), t.upper);
+  };
+  const unsigned bb_threads = std::max(1u, options.threads);
+  while (!heap.empty() && heap.top().upper > lower + tol && res.subdivisions < options.max_subdivisions) {
+    batch.clear();
+    while (!heap.empty() && heap.top().upper > lower + tol && batch.size() < kBatch &&
+           res.subdivisions < options.max_subdivisions) {
+      batch.push_back(heap.top());
+      heap.pop();
+      ++res.subdivisions;
+    }
+    const std::size_t nb = batch.size();
+    const unsigned nt_b = nb >= 64 ? std::min<unsigned>(bb_threads, static_cast<unsigned>(nb / 32)) : 1u;
+    if (nt_b <= 1) {
+      for (std::size_t i = 0; i < nb; ++i) split(i);
+    } else {
+      std::vector<std::thread> pool;
+      for (unsigned w = 1; w < nt_b; ++w)
+        pool.emplace_back([&, w] {
+          for (std::size_t i = w; i < nb; i += nt_b) split(i);
+        });
+      for (std::size_t i = 0; i < nb; i += nt_b) split(i);
+      for (auto& th : pool) th.join();
+    }
+    for (std::size_t i = 0; i < 4 * nb; ++i)
+      for (int j = 0; j < 3; ++j) lower = std::max(lower, kids[i].d[j]);  // midpoints are points of A
+    for (std::size_t i = 0; i < 4 * nb; ++i) {
+      if (kids[i].upper <= lower + tol) settled = std::max(settled, kids[i].upper);
+      else heap.push(kids[i]);
     }
   }
   res.converged = heap.empty() || heap.top().upper <= lower + tol;
