@@ -19,6 +19,7 @@ void add_encode_command(CLI::App& app, int& exit_code) {
     int bits = 12;
     double max_error = -1;
     bool json = false;
+    std::string codec = "edgebreaker";
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("IN", a->in, "input mesh (.obj .ply .off .stl)")->required();
@@ -29,6 +30,10 @@ void add_encode_command(CLI::App& app, int& exit_code) {
                               "choose the smallest bits whose per-coordinate error is <= E (absolute units)")
                   ->check(CLI::PositiveNumber);
   bits->excludes(err);
+  cmd->add_option("--codec", a->codec,
+                  "connectivity coder: edgebreaker (default), strips (generalized triangle strips), gtm (Deering's "
+                  "generalized triangle mesh, 16-entry mesh buffer); all accept any triangle mesh")
+      ->check(CLI::IsMember({"edgebreaker", "strips", "gtm"}));
   cmd->add_flag("--json", a->json, "print one JSON object with the sizes");
   cmd->callback([a, &exit_code] {
     auto mesh = read_mesh(a->in);
@@ -39,6 +44,8 @@ void add_encode_command(CLI::App& app, int& exit_code) {
     EncodeOptions opt;
     opt.bits = a->bits;
     opt.max_error = a->max_error;
+    if (a->codec == "strips") opt.codec = CodecId::kStrips;
+    else if (a->codec == "gtm") opt.codec = CodecId::kGtm;
     EncodeStats st;
     const auto t0 = std::chrono::steady_clock::now();
     auto enc = encode_mesh(*mesh, opt, &st);
@@ -58,6 +65,7 @@ void add_encode_command(CLI::App& app, int& exit_code) {
       j.begin_object();
       j.value("vertices", static_cast<unsigned long long>(st.vertices));
       j.value("faces", static_cast<unsigned long long>(st.faces));
+      j.value("codec", a->codec);
       j.value("bits", st.bits);
       j.value("bytes", static_cast<unsigned long long>(st.bytes));
       j.value("bits_per_vertex", bpv);

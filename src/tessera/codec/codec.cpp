@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "tessera/codec/container.h"
+#include "tessera/codec/direct/direct_codec.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
 #include "tessera/codec/quantization.h"
 
@@ -23,6 +24,34 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     return make_error(ErrorCode::kInvalidInput, fmt::format("bits must be in 1..24 (got {})", bits));
   }
   const codec::Quantizer quant = codec::Quantizer::fit(mesh.positions(), bits);
+  if (options.codec == CodecId::kStrips || options.codec == CodecId::kGtm) {
+    auto ds = codec::direct::encode(mesh, quant,
+                                    options.codec == CodecId::kGtm ? codec::direct::Method::kGtm
+                                                                   : codec::direct::Method::kStrips);
+    if (!ds.ok()) return ds.take_error();
+    codec::ContainerHeader h;
+    h.codec = static_cast<std::uint8_t>(options.codec);
+    h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
+    h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
+    h.bits = static_cast<std::uint8_t>(bits);
+    h.origin = quant.origin;
+    h.side = quant.side;
+    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, ds->connectivity},
+                                            {codec::kSectionGeometry, ds->geometry}};
+    std::string out = codec::write_container(h, sections);
+    if (stats) {
+      stats->vertices = mesh.num_vertices();
+      stats->faces = mesh.num_faces();
+      stats->bits = bits;
+      stats->bytes = out.size();
+      stats->header_bytes = codec::kFixedHeaderBytes + 2 * codec::kSectionEntryBytes;
+      stats->connectivity_bits = 8 * ds->connectivity.size();
+      stats->geometry_bits = 8 * ds->geometry.size();
+      stats->max_error = quant.max_error(mesh.positions());
+      stats->decoded_to_input = std::move(ds->final_to_input);
+    }
+    return out;
+  }
   codec::eb::EncodedStreams streams = codec::eb::encode(mesh, quant);
 
   codec::ContainerHeader h;
@@ -52,6 +81,19 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
 Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
   auto pc = codec::parse_container(bytes, options.verify_checksum);
   if (!pc.ok()) return pc.take_error();
+  if (pc->header.codec == codec::kCodecStrips || pc->header.codec == codec::kCodecGtm) {
+    const auto* c = pc->find(codec::kSectionConnectivity);
+    const auto* g = pc->find(codec::kSectionGeometry);
+    if (!c || !g || pc->sections.size() != 2)
+      return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
+    codec::Quantizer q;
+    q.origin = pc->header.origin;
+    q.side = pc->header.side;
+    q.bits = pc->header.bits;
+    return codec::direct::decode(c->bytes, g->bytes, q, pc->header.num_vertices, pc->header.num_faces,
+                                 pc->header.codec == codec::kCodecGtm ? codec::direct::Method::kGtm
+                                                                      : codec::direct::Method::kStrips);
+  }
   const auto* meta = pc->find(codec::kSectionMeta);
   const auto* conn = pc->find(codec::kSectionConnectivity);
   const auto* geom = pc->find(codec::kSectionGeometry);

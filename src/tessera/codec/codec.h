@@ -19,7 +19,15 @@
 
 namespace tessera {
 
+// Connectivity coder; the value is the .tess header's codec id. Geometry coding is the same for all.
+enum class CodecId : std::uint8_t {
+  kEdgebreaker = 1,  // Edgebreaker CLERS (default)
+  kStrips = 2,       // generalized triangle strips (codec/strips/strip_coder.h)
+  kGtm = 3,          // Deering's generalized triangle mesh (codec/gtm/gtm.h)
+};
+
 struct EncodeOptions {
+  CodecId codec = CodecId::kEdgebreaker;
   int bits = 12;             // 1..24 quantization bits per coordinate
   double max_error = -1.0;   // if > 0: choose the smallest bits whose per-coordinate error <= max_error
 };

@@ -20,6 +20,8 @@ namespace tessera::codec {
 
 constexpr std::uint8_t kFormatVersion = 1;
 constexpr std::uint8_t kCodecEdgebreaker = 1;
+constexpr std::uint8_t kCodecStrips = 2;  // codec/direct: strip_coder connectivity
+constexpr std::uint8_t kCodecGtm = 3;     // codec/direct: Deering generalized triangle mesh
 constexpr std::size_t kFixedHeaderBytes = 40;
 constexpr std::size_t kSectionEntryBytes = 8;
 constexpr std::uint8_t kMaxSections = 16;
