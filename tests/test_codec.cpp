@@ -7,10 +7,14 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "tessera/codec/codec.h"
 #include "tessera/codec/quantization.h"
@@ -231,4 +235,63 @@ TEST(CodecSafety, RandomByteFlipsGiveErrorOrValidMesh) {
   }
   EXPECT_EQ(checksum_rejects, (trials + 3) / 4) << "the CRC must catch every flip";
   (void)decoded;
+}
+
+namespace {
+
+struct RunResult {
+  int status = -1;
+  std::string out;
+};
+
+RunResult run(const std::string& args) {
+  RunResult r;
+  const std::string cmd = std::string(TESSERA_BINARY) + " " + args;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  r.status = pclose(p);
+  return r;
+}
+
+}  // namespace
+
+TEST(CodecCli, EncodeDecodeJsonKeysAndCleanFailure) {
+  const auto tmp = std::filesystem::temp_directory_path() / ("tessera_codec_cli_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(tmp);
+  Mesh m = gen::torus(12, 6);
+  ASSERT_TRUE(write_mesh((tmp / "t.off").string(), m).ok());
+  const std::string in = (tmp / "t.off").string(), tess = (tmp / "t.tess").string(), out = (tmp / "o.ply").string();
+  auto e = run("encode " + in + " -o " + tess + " --bits 10 --json");
+  ASSERT_EQ(e.status, 0) << e.out;
+  for (const char* key : {"\"vertices\"", "\"faces\"", "\"bits\"", "\"bytes\"", "\"bits_per_vertex\"",
+                          "\"connectivity_bits\"", "\"geometry_bits\"", "\"header_bytes\"", "\"max_error\"",
+                          "\"seconds\""})
+    EXPECT_NE(e.out.find(key), std::string::npos) << key << " missing in " << e.out;
+  EXPECT_NE(e.out.find("\"vertices\": 72"), std::string::npos) << e.out;
+  EXPECT_EQ(std::filesystem::file_size(tess), std::stoull(e.out.substr(e.out.find("\"bytes\": ") + 9)));
+  auto d = run("decode " + tess + " -o " + out + " --json --repeat 3");
+  ASSERT_EQ(d.status, 0) << d.out;
+  for (const char* key : {"\"vertices\": 72", "\"faces\": 144", "\"seconds\""})
+    EXPECT_NE(d.out.find(key), std::string::npos) << key << " missing in " << d.out;
+  auto back = read_mesh(out);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->num_faces(), 144u);
+  auto me = run("encode " + in + " -o " + tess + " --max-error 0.01 --json");
+  ASSERT_EQ(me.status, 0);
+  // A corrupt file: non-zero exit, no output file.
+  {
+    std::FILE* f = std::fopen(tess.c_str(), "r+b");
+    ASSERT_NE(f, nullptr);
+    std::fseek(f, 50, SEEK_SET);
+    std::fputc(0x5A, f);
+    std::fclose(f);
+  }
+  const std::string out2 = (tmp / "o2.ply").string();
+  auto bad = run("decode " + tess + " -o " + out2 + " 2>/dev/null");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_FALSE(std::filesystem::exists(out2));
+  std::filesystem::remove_all(tmp);
 }
