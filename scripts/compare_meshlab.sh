@@ -92,6 +92,7 @@ for name in $PAIRS; do
     { echo '<!DOCTYPE FilterScript>'; echo '<FilterScript>'; filter 0 1 "$SB" "$MAXD"; echo '</FilterScript>'; } > "$WORK/ba.mlx"
     best_m=1e9
     for _ in $(seq "$REPEAT"); do
+      rm -f "$WORK/ab.log" "$WORK/ba.log"  # meshlabserver appends to its log
       t0=$(now)
       meshlabserver -i "$A" -i "$B" -s "$WORK/ab.mlx" -l "$WORK/ab.log" > /dev/null 2>&1
       meshlabserver -i "$B" -i "$A" -s "$WORK/ba.mlx" -l "$WORK/ba.log" > /dev/null 2>&1

@@ -404,6 +404,9 @@ TEST(Measure, BadInputIsACleanError) {
   bad_index.add_triangle(0, 1, 999);
   EXPECT_EQ(measure_distance(good, bad_index).error().code, ErrorCode::kInvalidInput);
   EXPECT_EQ(one_sided_distance(Mesh{}, good, {}, 1.0).error().code, ErrorCode::kInvalidInput);
+  MeasureOptions huge;
+  huge.samples = 1ull << 40;
+  EXPECT_EQ(measure_distance(good, good, huge).error().code, ErrorCode::kLimit);
 }
 
 // --- colour map and renderer ---

@@ -129,6 +129,17 @@ DirectionReport run_direction(const Mesh& from, const TriangleBvh& to, const Mea
   return rep;
 }
 
+// Samples are held in memory (24 bytes each): refuse counts that cannot fit rather than fail half-way.
+constexpr std::uint64_t kMaxSamples = 400'000'000;
+
+Status check_samples(const MeasureOptions& o, const Mesh& m) {
+  const std::uint64_t n = o.samples == 0 ? default_sample_count(m) : o.samples;
+  if (n > kMaxSamples)
+    return make_error(ErrorCode::kLimit, fmt::format("{} samples per direction requested; the limit is {}", n,
+                                                     kMaxSamples));
+  return {};
+}
+
 Status check_mesh(const Mesh& m, const char* name) {
   Status s = m.validate();
   if (!s.ok()) return make_error(s.error().code, fmt::format("mesh {}: {}", name, s.error().message));
@@ -146,6 +157,7 @@ Result<DirectionReport> one_sided_distance(const Mesh& from, const Mesh& to, con
                                            double diagonal, std::vector<float>* vertex_distance) {
   TESSERA_TRY(check_mesh(from, "from"));
   TESSERA_TRY(check_mesh(to, "to"));
+  TESSERA_TRY(check_samples(options, from));
   const TriangleBvh bvh = target_bvh(to);
   return run_direction(from, bvh, options, diagonal, vertex_distance);
 }
@@ -155,6 +167,8 @@ Result<HausdorffReport> measure_distance(const Mesh& a, const Mesh& b, const Mea
   TESSERA_TRY(check_mesh(b, "B"));
   if (b.num_faces() == 0)
     return make_error(ErrorCode::kInvalidInput, "mesh B has no faces (only A may be a point cloud)");
+  TESSERA_TRY(check_samples(options, a));
+  if (options.both_directions) TESSERA_TRY(check_samples(options, b));
   HausdorffReport rep;
   rep.diagonal = a.bounding_box().diagonal();
   TriangleBvh bvh_a, bvh_b;

@@ -5,7 +5,7 @@
 // - A and B are checked first (Mesh::validate: finite coordinates, indices in range); an empty A, an A or B
 //   without vertices, or a B without faces is an Error{kInvalidInput}. A may be a point cloud (no faces): it is
 //   sampled at its vertices, its bounds are exact (L = U = max vertex distance), and B->A is measured against
-//   A's point set.
+//   A's point set. More than 400 M samples per direction is an Error{kLimit} (samples are kept in memory).
 // - Each direction samples the "from" mesh with sample_surface (every vertex, edges, faces; N = options.samples,
 //   default 10 x its faces) and takes the exact distance of every sample to the other surface (BVH).
 //   mean / rms / min are over samples, all weighted equally (as Metro and MeshLab do). max is the largest
