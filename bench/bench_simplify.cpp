@@ -4,12 +4,16 @@
 // For every triangle mesh of the corpus folder: meshopt_simplify runs first with target_index_count = 3F/ratio and
 // no error limit (target_error = 1, i.e. the whole extent; default options, so its borders may collapse only along
 // themselves); tessera then runs with target_faces = the face count meshopt actually reached, so both results have
-// the same number of faces (within the one face a boundary collapse may leave). Reported: faces, time (best of
-// --runs), million input triangles per second, and the sampled symmetric Hausdorff distance of each result to the
+// the same number of faces (within the one face a boundary collapse may leave). Reported: faces, wall and thread
+// CPU time (best of --runs each; the CPU time is what the Mtri/s figure uses, being less sensitive to a loaded
+// machine), million input triangles per second, whether genus / boundary loops / components / non-manifold
+// elements stayed as in the input, and the sampled symmetric Hausdorff distance of each result to the
 // original (max, and the mean of the two one-sided means) relative to the original's bounding-box diagonal,
 // measured by the metric module (metric::measure_distance, 10 samples per face in each direction).
 //
 // Usage: bench_simplify [DIR] [--ratio R (default 10)] [--runs N (default 3)] [--meshes a,b] [--csv FILE]
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -27,6 +31,7 @@
 
 #include "tessera/codec/progressive/simplify.h"
 #include "tessera/core/mesh.h"
+#include "tessera/core/topology.h"
 #include "tessera/io/mesh_io.h"
 #include "tessera/metric/hausdorff.h"
 
@@ -38,11 +43,17 @@ namespace {
 struct Row {
   std::string mesh, method;
   std::uint64_t in_faces = 0, faces = 0;
-  double seconds = 0, mtri = 0, h_max = 0, h_mean = 0;
+  double seconds = 0, cpu_seconds = 0, mtri = 0, h_max = 0, h_mean = 0;
+  std::string topology;
 };
 
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+double cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 bool error_of(const Mesh& original, const Mesh& simplified, double& hmax, double& hmean) {
@@ -57,6 +68,24 @@ bool error_of(const Mesh& original, const Mesh& simplified, double& hmax, double
   hmax = r->hausdorff / d;
   hmean = 0.5 * (r->a_to_b.mean + r->b_to_a.mean) / d;
   return true;
+}
+
+// "kept" when genus, boundary loops and components equal the original's, else what changed.
+std::string topology_change(const TopologyReport& a, const Mesh& m) {
+  auto r = analyze_topology(m);
+  if (!r.ok()) return "?";
+  std::string s;
+  if (r->genus != a.genus) s += "genus " + std::to_string(a.genus) + "->" + std::to_string(r->genus) + " ";
+  if (r->boundary_loops != a.boundary_loops)
+    s += "loops " + std::to_string(a.boundary_loops) + "->" + std::to_string(r->boundary_loops) + " ";
+  if (r->components != a.components)
+    s += "parts " + std::to_string(a.components) + "->" + std::to_string(r->components) + " ";
+  if (r->nonmanifold_edges + r->nonmanifold_vertices != a.nonmanifold_edges + a.nonmanifold_vertices)
+    s += "non-manifold " + std::to_string(a.nonmanifold_edges + a.nonmanifold_vertices) + "->" +
+         std::to_string(r->nonmanifold_edges + r->nonmanifold_vertices) + " ";
+  if (s.empty()) return "kept";
+  s.pop_back();
+  return s;
 }
 
 }  // namespace
@@ -108,6 +137,8 @@ int main(int argc, char** argv) {
       continue;
     }
     const Mesh& mesh = *m;
+    auto in_topo = analyze_topology(mesh);
+    if (!in_topo.ok()) continue;
     const std::string name = p.stem().string();
     const std::uint64_t F = mesh.num_faces();
     const std::size_t target_idx = 3 * static_cast<std::size_t>(double(F) / ratio);
@@ -118,55 +149,59 @@ int main(int argc, char** argv) {
     // meshoptimizer
     std::vector<unsigned> dst(idx.size());
     std::size_t n_idx = 0;
-    double best = std::numeric_limits<double>::infinity();
+    double best = std::numeric_limits<double>::infinity(), best_cpu = best;
     for (int r = 0; r < runs; ++r) {
-      const double t0 = now();
+      const double t0 = now(), c0 = cpu_now();
       float err = 0;
       n_idx = meshopt_simplify(dst.data(), idx.data(), idx.size(), vp, mesh.num_vertices(), sizeof(Vec3f), target_idx,
                                1.0f, 0, &err);
       best = std::min(best, now() - t0);
+      best_cpu = std::min(best_cpu, cpu_now() - c0);
     }
     Mesh mo;
     for (std::size_t v = 0; v < mesh.num_vertices(); ++v) mo.add_vertex(mesh.positions()[v]);
     for (std::size_t i = 0; i + 2 < n_idx; i += 3) mo.add_triangle(dst[i], dst[i + 1], dst[i + 2]);
-    Row rm{name, "meshopt_simplify", F, mo.num_faces(), best, double(F) / best * 1e-6, 0, 0};
+    Row rm{name, "meshopt_simplify", F, mo.num_faces(), best, best_cpu, double(F) / best_cpu * 1e-6, 0, 0, {}};
     error_of(mesh, mo, rm.h_max, rm.h_mean);
+    rm.topology = topology_change(*in_topo, mo);
 
     // tessera, at meshopt's face count
     SimplifyOptions so;
     so.target_faces = mo.num_faces();
     Mesh out;
-    best = std::numeric_limits<double>::infinity();
+    best = best_cpu = std::numeric_limits<double>::infinity();
     for (int r = 0; r < runs; ++r) {
-      const double t0 = now();
+      const double t0 = now(), c0 = cpu_now();
       auto s = simplify(mesh, so, nullptr);
       best = std::min(best, now() - t0);
+      best_cpu = std::min(best_cpu, cpu_now() - c0);
       if (!s.ok()) {
         std::fprintf(stderr, "bench_simplify: %s: %s\n", name.c_str(), s.error().message.c_str());
         break;
       }
       out = std::move(s).value();
     }
-    Row rt{name, "tessera", F, out.num_faces(), best, double(F) / best * 1e-6, 0, 0};
+    Row rt{name, "tessera", F, out.num_faces(), best, best_cpu, double(F) / best_cpu * 1e-6, 0, 0, {}};
     error_of(mesh, out, rt.h_max, rt.h_mean);
+    rt.topology = topology_change(*in_topo, out);
     rows.push_back(rt);
     rows.push_back(rm);
     std::fprintf(stderr, "%s done\n", name.c_str());
   }
   std::printf("Simplification to 1/%g of the faces (Hausdorff relative to the bbox diagonal, sampled both ways)\n\n",
               ratio);
-  std::printf("| mesh | input faces | method | faces | time ms | Mtri/s | Hausdorff max | Hausdorff mean |\n");
-  std::printf("|---|---:|---|---:|---:|---:|---:|---:|\n");
+  std::printf("| mesh | input faces | method | faces | wall ms | cpu ms | Mtri/s (cpu) | Hausdorff max | Hausdorff mean | topology |\n");
+  std::printf("|---|---:|---|---:|---:|---:|---:|---:|---:|---|\n");
   for (const Row& r : rows)
-    std::printf("| %s | %llu | %s | %llu | %.1f | %.2f | %.3e | %.3e |\n", r.mesh.c_str(),
+    std::printf("| %s | %llu | %s | %llu | %.1f | %.1f | %.2f | %.3e | %.3e | %s |\n", r.mesh.c_str(),
                 static_cast<unsigned long long>(r.in_faces), r.method.c_str(), static_cast<unsigned long long>(r.faces),
-                1e3 * r.seconds, r.mtri, r.h_max, r.h_mean);
+                1e3 * r.seconds, 1e3 * r.cpu_seconds, r.mtri, r.h_max, r.h_mean, r.topology.c_str());
   if (!csv.empty()) {
     std::ofstream o(csv);
-    o << "mesh,input_faces,method,faces,seconds,mtri_per_s,hausdorff_max_rel,hausdorff_mean_rel\n";
+    o << "mesh,input_faces,method,faces,seconds,cpu_seconds,mtri_per_s_cpu,hausdorff_max_rel,hausdorff_mean_rel,topology\n";
     for (const Row& r : rows)
-      o << r.mesh << ',' << r.in_faces << ',' << r.method << ',' << r.faces << ',' << r.seconds << ',' << r.mtri
-        << ',' << r.h_max << ',' << r.h_mean << '\n';
+      o << r.mesh << ',' << r.in_faces << ',' << r.method << ',' << r.faces << ',' << r.seconds << ',' << r.cpu_seconds << ',' << r.mtri
+        << ',' << r.h_max << ',' << r.h_mean << ',' << r.topology << '\n';
   }
   return 0;
 }

@@ -1,9 +1,9 @@
 // Quadric-error-metric simplification (Garland & Heckbert, "Surface Simplification Using Quadric Error Metrics",
 // SIGGRAPH 1997), full-edge collapses only (no virtual pairs: G&H's non-edge contractions change topology).
 //
-// Each vertex carries the quadric Q = sum of w (n.x + d)^2 over the planes of its incident faces (w = area, or 1
-// when an error bound is requested) plus, for every boundary edge, a penalty plane through the edge perpendicular to
-// its face (G&H section 6; weight boundary_weight x edge length^2). An edge (u, v) costs min_p (Q_u + Q_v)(p): p
+// Each vertex carries the quadric Q = sum of w (n.x + d)^2 over the planes of its incident faces (w = area + 0.3 x
+// the mean face area, or 1 when an error bound is requested) plus, for every boundary edge, a penalty plane through
+// the edge perpendicular to its face (G&H section 6; weight boundary_weight x edge length^2). An edge (u, v) costs min_p (Q_u + Q_v)(p): p
 // solves the 3x3 system when it is well conditioned and near the edge, otherwise p is the minimiser on the segment
 // [u, v] (which covers the endpoint and midpoint fallbacks). An edge collapses only if
 //   - the link condition holds (Dey, Edelsbrunner, Guha, Nekhayev 1999, "Topology preserving edge contraction"):
@@ -196,8 +196,11 @@ class Simplifier {
     return tri_[3 * f] == v || tri_[3 * f + 1] == v || tri_[3 * f + 2] == v;
   }
 
+  static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
   SimplifyOptions opt_;
   bool unweighted_ = false;
+  std::vector<std::uint32_t> inner_, orig_;  // input id -> internal id (kNone if unused), internal -> input
+  std::vector<std::uint32_t> face_orig_;     // internal face -> input triangle index
   std::vector<Vec3d> pos_;
   std::vector<Quadric> quad_;
   std::vector<std::uint32_t> tri_;
@@ -217,9 +220,6 @@ class Simplifier {
 
 void Simplifier::load(const Mesh& mesh) {
   unweighted_ = opt_.max_error > 0;
-  const std::size_t nv = mesh.num_vertices();
-  pos_.resize(nv);
-  for (std::size_t i = 0; i < nv; ++i) pos_[i] = Vec3d(mesh.positions()[i]);
   if (mesh.all_triangles()) {
     tri_.resize(mesh.num_corners());
     for (std::size_t i = 0; i < tri_.size(); ++i) tri_[i] = mesh.indices()[i].value;
@@ -235,6 +235,62 @@ void Simplifier::load(const Mesh& mesh) {
       }
     }
   }
+  // Faces in Morton order of their centroids (input files are often scrambled: on the bunny, consecutive faces
+  // are ~10^4 vertex ids apart), then internal vertex ids in order of first use by a face: the per-pass scans in
+  // face order then touch vertex data almost sequentially. Unreferenced vertices get no internal id (they are not
+  // in the output). Output faces go back to input order through face_orig_.
+  {
+    const std::size_t nf = tri_.size() / 3;
+    const Box3 box = mesh.bounding_box();
+    const Vec3d lo(box.min);
+    const Vec3d ext = Vec3d(box.max) - lo;
+    const double inv = 1.0 / std::max({ext.x, ext.y, ext.z, 1e-30});
+    auto spread = [](std::uint32_t x) {  // 10 bits -> every third of 30
+      x &= 1023u;
+      x = (x | (x << 16)) & 0x030000FFu;
+      x = (x | (x << 8)) & 0x0300F00Fu;
+      x = (x | (x << 4)) & 0x030C30C3u;
+      x = (x | (x << 2)) & 0x09249249u;
+      return x;
+    };
+    std::vector<std::uint64_t> keys(nf), tmp(nf);
+    for (std::size_t f = 0; f < nf; ++f) {
+      Vec3d c{0, 0, 0};
+      for (int j = 0; j < 3; ++j) c += Vec3d(mesh.positions()[tri_[3 * f + j]]);
+      const Vec3d q = (c * (1.0 / 3.0) - lo) * (1023.0 * inv);
+      const auto qi = [](double t) { return static_cast<std::uint32_t>(std::clamp(t, 0.0, 1023.0)); };
+      const std::uint32_t code = spread(qi(q.x)) | (spread(qi(q.y)) << 1) | (spread(qi(q.z)) << 2);
+      keys[f] = (std::uint64_t(code) << 32) | f;
+    }
+    for (int shift = 32; shift < 62; shift += 10) {  // stable LSD radix on the 30 code bits
+      std::uint32_t count[1024 + 1] = {};
+      for (std::uint64_t k : keys) ++count[((k >> shift) & 1023) + 1];
+      for (int b = 0; b < 1024; ++b) count[b + 1] += count[b];
+      for (std::uint64_t k : keys) tmp[count[(k >> shift) & 1023]++] = k;
+      keys.swap(tmp);
+    }
+    std::vector<std::uint32_t> sorted(tri_.size());
+    face_orig_.resize(nf);
+    for (std::size_t i = 0; i < nf; ++i) {
+      const std::uint32_t f = static_cast<std::uint32_t>(keys[i]);
+      face_orig_[i] = f;
+      for (int j = 0; j < 3; ++j) sorted[3 * i + j] = tri_[3 * f + j];
+    }
+    tri_.swap(sorted);
+  }
+  inner_.assign(mesh.num_vertices(), kNone);
+  orig_.clear();
+  orig_.reserve(mesh.num_vertices());
+  for (std::uint32_t& x : tri_) {
+    if (inner_[x] == kNone) {
+      inner_[x] = static_cast<std::uint32_t>(orig_.size());
+      orig_.push_back(x);
+    }
+    x = inner_[x];
+  }
+  const std::size_t nv = orig_.size();
+  pos_.resize(nv);
+  for (std::size_t i = 0; i < nv; ++i) pos_[i] = Vec3d(mesh.positions()[orig_[i]]);
   const std::size_t nf = tri_.size() / 3;
   face_alive_.assign(nf, 1);
   degenerate_.assign(nf, 0);
@@ -278,7 +334,17 @@ void Simplifier::classify_and_price() {
   const std::size_t nv = pos_.size();
   std::vector<std::uint32_t> cnt(nv, 0);  // faces shared with the current vertex, per neighbour
   std::vector<std::uint32_t> fan_seen;
-  // Face planes.
+  // Face planes, weighted by area plus 0.3 x the mean face area (pure area weighting lets many small faces on a
+  // thin feature be outvoted; the floor lowered the max Hausdorff error on 9 of the 11 dev meshes, see bench/).
+  double total_area = 0;
+  std::size_t counted = 0;
+  for (std::uint32_t f = 0; f < tri_.size() / 3; ++f) {
+    if (degenerate_[f]) continue;
+    const std::uint32_t a = tri_[3 * f], b = tri_[3 * f + 1], c = tri_[3 * f + 2];
+    total_area += 0.5 * norm(cross(pos_[b] - pos_[a], pos_[c] - pos_[a]));
+    ++counted;
+  }
+  const double area_floor = counted ? 0.3 * total_area / double(counted) : 0.0;
   for (std::uint32_t f = 0; f < tri_.size() / 3; ++f) {
     if (degenerate_[f]) continue;
     const std::uint32_t a = tri_[3 * f], b = tri_[3 * f + 1], c = tri_[3 * f + 2];
@@ -287,7 +353,7 @@ void Simplifier::classify_and_price() {
     if (!(len > 0)) continue;
     const Vec3d un = n / len;
     const double d = -dot(un, pos_[a]);
-    const double w = unweighted_ ? 1.0 : 0.5 * len;
+    const double w = unweighted_ ? 1.0 : 0.5 * len + area_floor;
     Quadric q;
     q.add_plane(un, d, w);
     quad_[a] += q; quad_[b] += q; quad_[c] += q;
@@ -634,24 +700,31 @@ Mesh Simplifier::run(const Mesh& input, SimplifyStats& st) {
   else run_batched(target, limit);
   // Output: referenced vertices in input order, surviving faces in input order.
   const std::size_t nv = pos_.size();
-  std::vector<std::uint32_t> remap(nv, std::numeric_limits<std::uint32_t>::max());
+  std::vector<std::uint32_t> remap(nv, kNone);
   const std::size_t nf = tri_.size() / 3;
   for (std::size_t f = 0; f < nf; ++f)
     if (face_alive_[f])
       for (int j = 0; j < 3; ++j) remap[tri_[3 * f + j]] = 0;
   Mesh out;
   std::uint32_t next = 0;
-  const bool has_q = input.vertex_quality().size() == nv, has_c = input.vertex_colors().size() == nv;
-  for (std::size_t v = 0; v < nv; ++v) {
-    if (remap[v] != 0) continue;
+  const std::size_t n_in = input.num_vertices();
+  const bool has_q = input.vertex_quality().size() == n_in, has_c = input.vertex_colors().size() == n_in;
+  out.reserve_vertices(nv);
+  for (std::size_t ov = 0; ov < n_in; ++ov) {  // input order
+    const std::uint32_t v = inner_[ov];
+    if (v == kNone || remap[v] != 0) continue;
     remap[v] = next++;
     out.add_vertex(Vec3f(pos_[v]));
-    if (has_q) out.vertex_quality().push_back(input.vertex_quality()[v]);
-    if (has_c) out.vertex_colors().push_back(input.vertex_colors()[v]);
+    if (has_q) out.vertex_quality().push_back(input.vertex_quality()[ov]);
+    if (has_c) out.vertex_colors().push_back(input.vertex_colors()[ov]);
   }
   out.reserve_faces(faces_alive_, 3 * faces_alive_);
-  for (std::size_t f = 0; f < nf; ++f)
+  std::vector<std::uint32_t> face_at(nf);  // input face order -> internal face
+  for (std::uint32_t f = 0; f < nf; ++f) face_at[face_orig_[f]] = f;
+  for (std::size_t i = 0; i < nf; ++i) {
+    const std::uint32_t f = face_at[i];
     if (face_alive_[f]) out.add_triangle(remap[tri_[3 * f]], remap[tri_[3 * f + 1]], remap[tri_[3 * f + 2]]);
+  }
 
   st.output_vertices = out.num_vertices();
   st.output_faces = out.num_faces();

@@ -1,5 +1,6 @@
-// Mesh simplification by quadric error metrics (Garland & Heckbert 1997): repeated full-edge collapses, cheapest
-// first, each placing the merged vertex where the sum of its two quadrics is smallest.
+// Mesh simplification by quadric error metrics (Garland & Heckbert 1997): repeated full-edge collapses in
+// cheapest-first order (exact with `greedy`, by passes otherwise), each placing the merged vertex where the sum of
+// its two quadrics is smallest.
 //
 // Contract:
 // - Input: mesh.validate() must succeed (else kInvalidInput) and the mesh must have at least one face
@@ -10,7 +11,7 @@
 //   error would exceed max_error (absolute distance, model units). Both may be set; the first reached wins.
 //   With max_error > 0 quadrics are unweighted, so the reported error sqrt(Q(p)) bounds the distance of every new
 //   vertex to every original face plane it accumulated (a conservative proxy for the Hausdorff distance, not a
-//   certificate); otherwise they are area-weighted (better placement on irregular meshes).
+//   certificate); otherwise they are weighted by face area plus a floor of 0.3 x the mean face area.
 // - Preserved: topology (the link condition: genus, components and boundary loops of every manifold part never
 //   change), boundaries (penalty planes through each boundary edge keep boundary vertices on the boundary; an
 //   interior edge joining two boundary vertices never collapses), orientation (no face normal turns by 90 degrees
