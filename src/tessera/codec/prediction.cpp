@@ -45,7 +45,7 @@ inline std::int64_t floor_div(std::int64_t num, std::int64_t den) {
 // vertex v's residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
 template <class Code>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
-         std::int32_t max_code, const IVec3* q, const Act* act, Code&& code) {
+         std::int32_t max_code, bool single, const IVec3* q, const Act* act, Code&& code) {
   const VertexId* V = mesh.indices().data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
   std::vector<std::uint32_t> v2c(n, kNone);
@@ -53,7 +53,8 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
   std::uint64_t budget = 2ull * nc + 16;
   for (std::size_t vi = 0; vi < n; ++vi) {
     const std::uint32_t v = static_cast<std::uint32_t>(vi);
-    std::int64_t ps[3] = {0, 0, 0}, ms[3] = {0, 0, 0};
+    std::int64_t ps[3] = {0, 0, 0}, ms[3] = {0, 0, 0}, p1[3] = {0, 0, 0};
+    std::uint32_t first_corner = kNone;  // smallest corner giving a parallelogram: v's creation triangle
     std::uint32_t np = 0, nm = 0, nb = kNone, nact = 0;
     std::uint32_t actsum[3] = {0, 0, 0};
     auto visit = [&](std::uint32_t c) {
@@ -64,6 +65,10 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
           const std::uint32_t z = V[oc].value;
           if (z < v) {
             for (int k = 0; k < 3; ++k) ps[k] += static_cast<std::int64_t>(q[x][k]) + q[y][k] - q[z][k];
+            if (c < first_corner) {
+              first_corner = c;
+              for (int k = 0; k < 3; ++k) p1[k] = static_cast<std::int64_t>(q[x][k]) + q[y][k] - q[z][k];
+            }
             ++np;
           }
         }
@@ -104,7 +109,9 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
       }
     }
     IVec3 pred;
-    if (np) {
+    if (np && single) {
+      for (int k = 0; k < 3; ++k) pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(p1[k], 0, max_code));
+    } else if (np) {
       for (int k = 0; k < 3; ++k) pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(2 * ps[k] + np, 2 * np), 0, max_code));
     } else if (nm) {
       for (int k = 0; k < 3; ++k) pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(ms[k] + nm, 2 * nm), 0, max_code));
@@ -129,11 +136,14 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
 
 }  // namespace
 
-void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                      std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
+namespace {
+
+void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                 std::span<const IVec3> q, std::int32_t max_code, bool single, entropy::RangeEncoder& enc) {
   auto models = std::make_unique<Models>();
   std::vector<Act> act(q.size(), Act{0, 0, 0});
-  run(mesh, manifold_faces, opposite, q.size(), max_code, q.data(), act.data(),
+  enc.encode_direct(single ? 1u : 0u, 1);
+  run(mesh, manifold_faces, opposite, q.size(), max_code, single, q.data(), act.data(),
       [&](std::uint32_t v, const IVec3& pred, const std::array<int, 3>& act_ctx) {
         IVec3 r;
         for (int k = 0; k < 3; ++k) {
@@ -145,13 +155,35 @@ void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<
       });
 }
 
+}  // namespace
+
+std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                             std::span<const IVec3> q, std::int32_t max_code) {
+  // Try both predictors (mean of all parallelograms; the creation triangle's alone) and keep the smaller.
+  std::string best;
+  for (bool single : {false, true}) {
+    std::string out;
+    entropy::RangeEncoder enc(out);
+    encode_mode(mesh, manifold_faces, opposite, q, max_code, single, enc);
+    enc.finish();
+    if (best.empty() || out.size() < best.size()) best = std::move(out);
+  }
+  return best;
+}
+
+void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                      std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, enc);
+}
+
 Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q) {
   auto models = std::make_unique<Models>();
   q.assign(n, IVec3{0, 0, 0});
   std::vector<Act> act(n, Act{0, 0, 0});
   bool out_of_grid = false;
-  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, q.data(), act.data(),
+  const bool single = dec.decode_direct(1) != 0;
+  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, q.data(), act.data(),
                       [&](std::uint32_t v, const IVec3& pred, const std::array<int, 3>& act_ctx) {
                         IVec3 r;
                         for (int k = 0; k < 3; ++k) {

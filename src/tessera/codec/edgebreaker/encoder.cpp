@@ -82,7 +82,7 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
   std::uint32_t trav = 0, nfinal = 0;
   std::uint64_t trav_faces = 0, components = 0;
 
-  entropy::RangeEncoder conn(out.connectivity), geom(out.geometry);
+  entropy::RangeEncoder conn(out.connectivity);
   SymbolCoder sym;
   OffsetCoder off;
 
@@ -322,8 +322,7 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
   if (!decoded.ok()) return out;
   std::vector<IVec3> qf(nv0);
   for (std::uint32_t i = 0; i < nv0; ++i) qf[i] = qin[out.final_to_input[i]];
-  encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code, geom);
-  geom.finish();
+  out.geometry = encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code);
   return out;
 }
 
