@@ -200,6 +200,36 @@ TEST(Simplify, NonManifoldAndOddInput) {
     EXPECT_EQ(b.nonmanifold_vertices, a.nonmanifold_vertices);
     EXPECT_EQ(b.components, a.components);
   }
+  // A sphere glued to a reversed copy of itself: every edge has four faces, nothing may move.
+  Mesh twice = gen::icosphere(2);
+  const std::size_t nf = twice.num_faces();
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    const auto t = twice.triangle(FaceId(f));
+    twice.add_triangle(t[0], t[2], t[1]);
+  }
+  EXPECT_EQ(run(twice, 10).num_faces(), twice.num_faces());
+  // Moebius strip: stays one non-orientable strip with one boundary loop.
+  Mesh mb;
+  const int n = 60;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * 3.14159265358979323846 * i / n;
+    for (int s = -1; s <= 1; s += 2) {
+      const double w = 0.3 * s;
+      mb.add_vertex(Vec3f(Vec3d((1 + w * std::cos(t / 2)) * std::cos(t), (1 + w * std::cos(t / 2)) * std::sin(t),
+                                w * std::sin(t / 2))));
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    std::uint32_t a = 2 * i, b = 2 * i + 1, c = 2 * ((i + 1) % n), e = 2 * ((i + 1) % n) + 1;
+    if (i == n - 1) std::swap(c, e);
+    mb.add_triangle(a, c, e);
+    mb.add_triangle(a, e, b);
+  }
+  const TopologyReport rm = topo(run(mb, 10));
+  EXPECT_FALSE(rm.orientable);
+  EXPECT_EQ(rm.boundary_loops, 1u);
+  EXPECT_EQ(rm.components, 1u);
+  EXPECT_EQ(rm.faces, 10u);
   // Triangle soup: every triangle is its own component, nothing can collapse.
   const Mesh soup = gen::triangle_soup(200);
   EXPECT_EQ(run(soup, 10).num_faces(), 200u);
