@@ -63,17 +63,19 @@ int main(int argc, char** argv) {
 
   double load[1] = {0};
   if (getloadavg(load, 1) == 1) std::printf("load average at start: %.2f\n\n", load[0]);
-  std::printf("| format | file MB | write MB/s | read MB/s | read Mfaces/s | read MB/s (CPU time) |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|\n");
+  std::printf("| format | file MB | write MB/s | read MB/s | read Mfaces/s | write MB/s (CPU time) | "
+              "read MB/s (CPU time) |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
   int failures = 0;
   for (const Case& c : cases) {
     const std::string path = (dir / (std::string("bench.") + c.ext)).string();
-    double best_write = 1e30, best_read = 1e30, best_read_cpu = 1e30;
+    double best_write = 1e30, best_read = 1e30, best_read_cpu = 1e30, best_write_cpu = 1e30;
     std::size_t faces_read = 0;
     for (int run = 0; run < 3; ++run) {
-      const double t0 = now();
+      const double t0 = now(), c0 = cpu_now();
       Status s = write_mesh(path, mesh, c.options);
-      const double t1 = now();
+      const double t1 = now(), c1 = cpu_now();
+      best_write_cpu = std::min(best_write_cpu, c1 - c0);
       if (!s.ok()) {
         std::fprintf(stderr, "bench_io: %s\n", s.error().message.c_str());
         return 1;
@@ -92,8 +94,8 @@ int main(int argc, char** argv) {
       if (back->num_faces() != mesh.num_faces() || back->num_vertices() != mesh.num_vertices()) ++failures;
     }
     const double mb = static_cast<double>(std::filesystem::file_size(path)) / 1e6;
-    std::printf("| %s | %.1f | %.0f | %.0f | %.2f | %.0f |\n", c.label, mb, mb / best_write, mb / best_read,
-                static_cast<double>(faces_read) / 1e6 / best_read, mb / best_read_cpu);
+    std::printf("| %s | %.1f | %.0f | %.0f | %.2f | %.0f | %.0f |\n", c.label, mb, mb / best_write, mb / best_read,
+                static_cast<double>(faces_read) / 1e6 / best_read, mb / best_write_cpu, mb / best_read_cpu);
     std::fflush(stdout);
     std::filesystem::remove(path);
   }

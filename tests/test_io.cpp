@@ -919,6 +919,17 @@ TEST(IoCli, ConvertCorpusFile) {
   auto back = read_mesh(stl);
   ASSERT_TRUE(back.ok());
   expect_stl_equivalent(*orig, *back, "cli stl");
+  // stdin -> stdout.
+  const std::string piped = (dir / "piped.ply").string();
+  const std::string cmd = std::string("'") + TESSERA_BINARY + "' convert --from off --to ply - - <'" +
+                          corpus("bones.off") + "' >'" + piped + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  back = read_mesh(piped);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  expect_identical(*orig, *back, "stdin/stdout");
+  r = tessera::testing::run_tessera("convert - '" + (dir / "x.obj").string() + "'", ply);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(r.err, "tessera: <stdin>: reading stdin needs --from FORMAT\n");
   fs::remove_all(dir);
 }
 

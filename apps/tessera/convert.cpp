@@ -39,6 +39,14 @@ void add_convert_command(CLI::App& app, int& exit_code) {
   cmd->callback([opts, &exit_code] {
     ReadOptions ro;
     if (!opts->from.empty()) ro.format = parse_format(opts->from);
+    if (opts->in == "-" && !ro.format) {
+      exit_code = fail("<stdin>", "reading stdin needs --from FORMAT");
+      return;
+    }
+    if (opts->out == "-" && opts->to.empty()) {
+      exit_code = fail("<stdout>", "writing stdout needs --to FORMAT");
+      return;
+    }
     auto mesh = read_mesh(opts->in, ro);
     if (!mesh.ok()) {
       exit_code = fail("", mesh.error());

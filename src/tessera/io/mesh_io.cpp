@@ -161,7 +161,7 @@ Result<MeshFormat> format_from_path(std::string_view path) {
   if (dot == std::string_view::npos || dot + 1 == base.size())
     return make_error(ErrorCode::kUnsupported,
                       fmt::format("{}: no file extension to tell the format (expected .obj, .ply, .off or .stl)",
-                                  path == "-" ? std::string_view("<stdin>") : path));
+                                  path == "-" ? std::string_view("-") : path));
   const std::string ext = lower(base.substr(dot + 1));
   if (ext == "obj") return MeshFormat::kObj;
   if (ext == "ply") return MeshFormat::kPly;
