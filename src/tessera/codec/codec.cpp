@@ -52,7 +52,9 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     }
     return out;
   }
-  codec::eb::EncodedStreams streams = codec::eb::encode(mesh, quant);
+  auto encoded = codec::eb::encode(mesh, quant);
+  if (!encoded.ok()) return encoded.take_error();
+  codec::eb::EncodedStreams& streams = *encoded;
 
   codec::ContainerHeader h;
   h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());

@@ -82,7 +82,7 @@ struct EncodedStreams {
 };
 
 // Encodes a triangle mesh (all faces triangles, validated) with positions quantized by `quant`.
-EncodedStreams encode(const Mesh& mesh, const Quantizer& quant);
+Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant);
 
 struct DecodeLimits {
   std::uint64_t num_vertices = 0;  // exact final counts announced by the container header

@@ -59,7 +59,7 @@ struct Loops {
 
 }  // namespace
 
-EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
+Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
   EncodedStreams out;
   const ClosedMesh cm = build_closed_mesh(mesh);
   const std::uint32_t nv0 = static_cast<std::uint32_t>(mesh.num_vertices());
@@ -318,8 +318,9 @@ EncodedStreams encode(const Mesh& mesh, const Quantizer& quant) {
     return std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
   };
   auto decoded = decode_connectivity(conn_view(out.meta), conn_view(out.connectivity), limits);
-  assert(decoded.ok());
-  if (!decoded.ok()) return out;
+  if (!decoded.ok())
+    return make_error(ErrorCode::kInternal, "encoder self-check: own connectivity does not decode: " +
+                                                decoded.error().message);
   std::vector<IVec3> qf(nv0);
   for (std::uint32_t i = 0; i < nv0; ++i) qf[i] = qin[out.final_to_input[i]];
   out.geometry = encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code);
