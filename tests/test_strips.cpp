@@ -73,7 +73,8 @@ TEST(Strips, GridRowIsOneStrip) {
     ASSERT_TRUE(s.ok());
     EXPECT_EQ(s->num_strips(), 1u) << k;
     EXPECT_EQ(s->triangles, std::uint64_t(2 * k));
-    EXPECT_LE(s->indices.size(), std::size_t(2 * k + 2 + s->swaps));
+    EXPECT_EQ(s->swaps, 0u) << k;  // a row of cells with parallel diagonals is a plain zig-zag strip
+    EXPECT_EQ(s->indices.size(), std::size_t(2 * k + 2)) << k;
     expect_valid(m);
   }
 }

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cassert>
+#include <concepts>
 
 #include <fmt/format.h>
 
@@ -78,6 +79,23 @@ Result<Topology> topology(const std::vector<Tri>& tris, std::uint64_t nv) {
   return t;
 }
 
+// codec::encode_positions either returns the finished stream or (older signature) writes to a RangeEncoder;
+// accept both so this file builds while prediction.h evolves.
+template <class M, class O, class Q>
+std::string encode_geometry(const M& mesh, std::uint64_t faces, O opp, Q q, std::int32_t max_code) {
+  if constexpr (requires {
+                  { encode_positions(mesh, faces, opp, q, max_code) } -> std::same_as<std::string>;
+                }) {
+    return encode_positions(mesh, faces, opp, q, max_code);
+  } else {
+    std::string out;
+    entropy::RangeEncoder enc(out);
+    encode_positions(mesh, faces, opp, q, max_code, enc);
+    enc.finish();
+    return out;
+  }
+}
+
 }  // namespace
 
 Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, Method method) {
@@ -110,10 +128,8 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, Method method) 
     const Vec3f p = mesh.position(VertexId(out.final_to_input[i]));
     for (int k = 0; k < 3; ++k) q[i][k] = static_cast<std::int32_t>(quant.quantize(p[k], k));
   }
-  entropy::RangeEncoder enc(out.geometry);
-  encode_positions(topo->mesh, topo->manifold_faces, topo->opposite, q, static_cast<std::int32_t>(quant.max_code()),
-                   enc);
-  enc.finish();
+  out.geometry = encode_geometry(topo->mesh, topo->manifold_faces, std::span<const std::uint32_t>(topo->opposite),
+                                 std::span<const IVec3>(q), static_cast<std::int32_t>(quant.max_code()));
   return out;
 }
 
