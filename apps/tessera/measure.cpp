@@ -50,9 +50,9 @@ void json_direction(Json& j, const char* key, const metric::DirectionReport& d) 
 int run_measure(const MeasureArgs& args) {
   const auto t0 = std::chrono::steady_clock::now();
   Result<Mesh> a = read_mesh(args.a);
-  if (!a.ok()) return fail(args.a, a.error());
+  if (!a.ok()) return fail("", a.error());  // io messages name the file
   Result<Mesh> b = read_mesh(args.b);
-  if (!b.ok()) return fail(args.b, b.error());
+  if (!b.ok()) return fail("", b.error());
   if (Status s = a->validate(); !s.ok()) return fail(args.a, s.error());
   if (Status s = b->validate(); !s.ok()) return fail(args.b, s.error());
   if (a->num_vertices() == 0) return fail(args.a, "mesh has no vertices");
@@ -81,7 +81,7 @@ int run_measure(const MeasureArgs& args) {
     const double hi = args.range.empty() ? rep.a_to_b.max : args.range[1];
     Mesh colored = std::move(*a);
     metric::apply_quality_colors(colored, rep.a_vertex_distance, lo, hi);
-    if (Status s = write_mesh(args.color, colored); !s.ok()) return fail(args.color, s.error());
+    if (Status s = write_mesh(args.color, colored); !s.ok()) return fail("", s.error());
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

@@ -28,12 +28,12 @@ int run_render(const RenderArgs& args) {
   else if (args.view == "iso") opt.view = metric::View::kIso;
   else return fail("--view", "expected x, y, z or iso");
   Result<Mesh> mesh = read_mesh(args.in);
-  if (!mesh.ok()) return fail(args.in, mesh.error());
+  if (!mesh.ok()) return fail("", mesh.error());  // io messages name the file
   Result<metric::Image> img = metric::render_mesh(*mesh, opt);
   if (!img.ok()) return fail(args.in, img.error());
   Result<std::string> png = metric::encode_png(*img);
   if (!png.ok()) return fail(args.out, png.error());
-  if (Status s = write_file_atomic(args.out, *png); !s.ok()) return fail(args.out, s.error());
+  if (Status s = write_file_atomic(args.out, *png); !s.ok()) return fail("", s.error());
   return 0;
 }
 
