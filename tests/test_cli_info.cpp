@@ -85,9 +85,9 @@ TEST(CliInfo, CorpusInAllFormatsMatchesIndependentCount) {
   const fs::path data = TESSERA_DATA_DIR;
   if (!fs::exists(data / "bunny00.off")) GTEST_SKIP() << "dev corpus missing";
   const fs::path dir = temp_dir();
-  const bool sanitizer = std::getenv("TESSERA_SANITIZER_BUILD") != nullptr;
-  std::vector<std::string> names = {"elephant-with-holes", "bones", "cheese", "knot1", "horizons", "mushroom"};
-  if (!sanitizer) names.push_back("bunny00");
+  // Many boundary loops, many components, high genus, a torus, two components with boundary, a disk.
+  // (The bunny is covered by test_topology; here each mesh costs four CLI runs and four map-based counts.)
+  const std::vector<std::string> names = {"elephant-with-holes", "bones", "cheese", "knot1", "horizons", "mushroom"};
   for (const auto& name : names) {
     auto mesh = read_mesh((data / (name + ".off")).string());
     ASSERT_TRUE(mesh.ok()) << mesh.error().message;
