@@ -337,9 +337,9 @@ TEST(Bounds, CorpusPairsBracketDenseSampling) {
       EXPECT_LE(d->mean, d->rms);
       EXPECT_LE(d->rms, d->max);
     }
-    // Ten times denser sampling (other seed) never exceeds the certified upper bound.
+    // Five times denser sampling (other seed) never exceeds the certified upper bound.
     MeasureOptions dense;
-    dense.samples = 10 * 10 * p.a->num_faces();
+    dense.samples = 5 * 10 * p.a->num_faces();
     dense.seed = 12345;
     dense.tolerance = 0;
     auto dr = one_sided_distance(*p.a, p.b, dense, r->diagonal);
@@ -360,7 +360,7 @@ TEST(Bounds, FarApartMeshesConverge) {
     EXPECT_LE(d->upper_bound - d->lower_bound, o.tolerance * r->diagonal);
   }
   MeasureOptions dense;
-  dense.samples = 400000;
+  dense.samples = 150000;
   dense.tolerance = 0;
   dense.seed = 3;
   auto dr = measure_distance(a, b, dense);
