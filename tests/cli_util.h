@@ -5,7 +5,6 @@
 
 #include <cstdio>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 
@@ -37,11 +36,31 @@ inline RunResult run_tessera(const std::string& args, const std::string& tmp_pre
   return r;
 }
 
-// Value text of "key": <value> in a flat-enough JSON document (first occurrence), or "" when absent.
+// Value text of "key": <value> in a JSON document (first occurrence; strings keep their quotes), or "" when
+// absent. Hand-rolled rather than std::regex: GCC 12 reports false -Wmaybe-uninitialized inside <regex> under
+// sanitizer builds.
 inline std::string json_field(const std::string& json, const std::string& key) {
-  const std::regex re("\"" + key + "\"\\s*:\\s*(\"[^\"]*\"|[-+0-9.eE]+|true|false|null)");
-  std::smatch m;
-  return std::regex_search(json, m, re) ? m[1].str() : std::string();
+  const std::string needle = "\"" + key + "\"";
+  for (std::size_t pos = json.find(needle); pos != std::string::npos; pos = json.find(needle, pos + 1)) {
+    std::size_t i = pos + needle.size();
+    while (i < json.size() && (json[i] == ' ' || json[i] == '\n' || json[i] == '\t')) ++i;
+    if (i >= json.size() || json[i] != ':') continue;
+    ++i;
+    while (i < json.size() && (json[i] == ' ' || json[i] == '\n' || json[i] == '\t')) ++i;
+    if (i >= json.size()) return {};
+    if (json[i] == '"') {
+      const std::size_t end = json.find('"', i + 1);
+      return end == std::string::npos ? std::string() : json.substr(i, end - i + 1);
+    }
+    std::size_t end = i;
+    while (end < json.size() && json[end] != ',' && json[end] != '}' && json[end] != ']' && json[end] != '\n' &&
+           json[end] != ' ')
+      ++end;
+    const std::string v = json.substr(i, end - i);
+    if (v.empty() || v[0] == '{' || v[0] == '[') return {};
+    return v;
+  }
+  return {};
 }
 
 }  // namespace tessera::testing
