@@ -23,6 +23,7 @@
 
 #include <fmt/format.h>
 
+#include "tessera/codec/strips/strip_registers.h"
 #include "tessera/codec/strips/stripify.h"
 #include "tessera/entropy/bytes.h"
 #include "tessera/entropy/range_coder.h"
@@ -30,37 +31,11 @@
 namespace tessera::gtm {
 namespace {
 
-using Tri = std::array<std::uint32_t, 3>;
-constexpr std::uint32_t kNone = 0xFFFFFFFFu;
-
-bool same_oriented(const Tri& x, const Tri& y) {
-  for (int r = 0; r < 3; ++r)
-    if (x[0] == y[r] && x[1] == y[(r + 1) % 3] && x[2] == y[(r + 2) % 3]) return true;
-  return false;
-}
-
-// Registers of the generalized strip: a oldest, b middle, c newest; triangle (a,b,c) or (b,a,c) when flipped.
-struct Regs {
-  std::uint32_t a = kNone, b = kNone, c = kNone;
-  bool flip = false;
-  Tri tri() const { return flip ? Tri{b, a, c} : Tri{a, b, c}; }
-  Regs replace_oldest(std::uint32_t d) const { return {b, c, d, !flip}; }
-  Regs replace_middle(std::uint32_t d) const { return {a, c, d, flip}; }
-};
-
-// The third vertex of t once one copy of p and one of q are removed, or kNone when t lacks them.
-std::uint32_t remaining(const Tri& t, std::uint32_t p, std::uint32_t q) {
-  int used[3] = {0, 0, 0};
-  for (std::uint32_t want : {p, q}) {
-    bool found = false;
-    for (int k = 0; k < 3 && !found; ++k)
-      if (!used[k] && t[k] == want) used[k] = found = true;
-    if (!found) return kNone;
-  }
-  for (int k = 0; k < 3; ++k)
-    if (!used[k]) return t[k];
-  return kNone;
-}
+using strips::detail::kNone;
+using strips::detail::Regs;
+using strips::detail::Tri;
+using strips::detail::remaining;
+using strips::detail::same_oriented;
 
 // Continuation of `r` drawing t: 2 = replace oldest, 3 = replace middle, 0 = none.
 int continuation(const Regs& r, const Tri& t, std::uint32_t& d) {

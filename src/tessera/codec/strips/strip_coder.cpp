@@ -6,8 +6,8 @@
 // adaptive swap bit (replace oldest = the plain strip step, replace middle = a swap, as in Deering's generalized
 // strips) and one reference. Departures: references are not raw indices but an adaptive choice of new vertex
 // (implicit number) / position in a 32-entry move-to-front cache of recently referenced vertices / first-use
-// distance, and every field is range coded with context models (tessera::entropy). The strip register logic is
-// the one of gtm.cpp, repeated here so that the two coders stay independent.
+// distance, and every field is range coded with context models (tessera::entropy).
+// The strip registers are shared with gtm.cpp (strip_registers.h).
 #include "tessera/codec/strips/strip_coder.h"
 
 #include <algorithm>
@@ -16,6 +16,7 @@
 
 #include <fmt/format.h>
 
+#include "tessera/codec/strips/strip_registers.h"
 #include "tessera/codec/strips/stripify.h"
 #include "tessera/entropy/bytes.h"
 #include "tessera/entropy/range_coder.h"
@@ -23,35 +24,12 @@
 namespace tessera::strips {
 namespace {
 
-using Tri = std::array<std::uint32_t, 3>;
-constexpr std::uint32_t kNone = 0xFFFFFFFFu;
+using detail::kNone;
+using detail::Regs;
+using detail::Tri;
+using detail::remaining;
+using detail::same_oriented;
 constexpr int kCacheSize = 32;
-
-bool same_oriented(const Tri& x, const Tri& y) {
-  for (int r = 0; r < 3; ++r)
-    if (x[0] == y[r] && x[1] == y[(r + 1) % 3] && x[2] == y[(r + 2) % 3]) return true;
-  return false;
-}
-
-struct Regs {
-  std::uint32_t a = kNone, b = kNone, c = kNone;
-  bool flip = false;
-  Tri tri() const { return flip ? Tri{b, a, c} : Tri{a, b, c}; }
-  Regs step(bool swap, std::uint32_t d) const { return swap ? Regs{a, c, d, flip} : Regs{b, c, d, !flip}; }
-};
-
-std::uint32_t remaining(const Tri& t, std::uint32_t p, std::uint32_t q) {
-  bool used[3] = {false, false, false};
-  for (std::uint32_t want : {p, q}) {
-    bool found = false;
-    for (int k = 0; k < 3 && !found; ++k)
-      if (!used[k] && t[k] == want) used[k] = found = true;
-    if (!found) return kNone;
-  }
-  for (int k = 0; k < 3; ++k)
-    if (!used[k]) return t[k];
-  return kNone;
-}
 
 // 1 = plain step, 2 = swap, 0 = t does not continue r.
 int continuation(const Regs& r, const Tri& t, std::uint32_t& d) {
