@@ -295,3 +295,20 @@ TEST(CodecCli, EncodeDecodeJsonKeysAndCleanFailure) {
   EXPECT_FALSE(std::filesystem::exists(out2));
   std::filesystem::remove_all(tmp);
 }
+
+// The committed fuzz seeds must still be valid streams of the current format (else the fuzzer starts from
+// garbage and never reaches the section decoders). Regenerate with fuzz/seeds/make_decode_seeds.sh.
+TEST(CodecSafety, FuzzSeedsDecode) {
+  const std::filesystem::path dir = std::filesystem::path(TESSERA_SOURCE_DIR) / "fuzz/seeds/fuzz_decode";
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".tess") continue;
+    auto bytes = read_file(entry.path().string());
+    ASSERT_TRUE(bytes.ok()) << bytes.error().message;
+    const auto* p = reinterpret_cast<const std::uint8_t*>(bytes->data());
+    auto m = decode_mesh(std::span<const std::uint8_t>(p, bytes->size()));
+    EXPECT_TRUE(m.ok()) << entry.path() << ": " << (m.ok() ? "" : m.error().message);
+    ++n;
+  }
+  EXPECT_GE(n, 5);
+}
