@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -30,10 +31,14 @@ void add_encode_command(CLI::App& app, int& exit_code) {
                               "choose the smallest bits whose per-coordinate error is <= E (absolute units)")
                   ->check(CLI::PositiveNumber);
   bits->excludes(err);
-  cmd->add_option("--codec", a->codec,
-                  "connectivity coder: edgebreaker (default), strips (generalized triangle strips), gtm (Deering's "
-                  "generalized triangle mesh, 16-entry mesh buffer); all accept any triangle mesh")
-      ->check(CLI::IsMember({"edgebreaker", "strips", "gtm"}));
+  std::string codec_help = "connectivity coder (all accept any triangle mesh):";
+  std::vector<std::string> codec_names;
+  for (const auto& c : available_codecs()) {
+    codec_help += fmt::format(" {} = {};", c.name, c.summary);
+    codec_names.emplace_back(c.name);
+  }
+  codec_help.back() = '.';
+  cmd->add_option("--codec", a->codec, codec_help)->check(CLI::IsMember(codec_names));
   cmd->add_flag("--json", a->json, "print one JSON object with the sizes");
   cmd->callback([a, &exit_code] {
     auto mesh = read_mesh(a->in);
@@ -44,8 +49,7 @@ void add_encode_command(CLI::App& app, int& exit_code) {
     EncodeOptions opt;
     opt.bits = a->bits;
     opt.max_error = a->max_error;
-    if (a->codec == "strips") opt.codec = CodecId::kStrips;
-    else if (a->codec == "gtm") opt.codec = CodecId::kGtm;
+    opt.codec = find_codec(a->codec)->id;  // CLI::IsMember guarantees a known name
     EncodeStats st;
     const auto t0 = std::chrono::steady_clock::now();
     auto enc = encode_mesh(*mesh, opt, &st);
@@ -74,6 +78,7 @@ void add_encode_command(CLI::App& app, int& exit_code) {
       j.value("header_bytes", static_cast<unsigned long long>(st.header_bytes));
       j.value("max_error", st.max_error);
       j.value("seconds", seconds);
+      for (const auto& [key, value] : st.extra) j.value(key.c_str(), value);
       j.end_object();
       std::fputs((j.str() + "\n").c_str(), stdout);
     } else {

@@ -11,6 +11,28 @@
 
 namespace tessera {
 
+namespace {
+constexpr CodecInfo kCodecs[] = {
+    {CodecId::kEdgebreaker, "edgebreaker", "Edgebreaker CLERS with context-coded symbols (default)"},
+    {CodecId::kStrips, "strips", "generalized triangle strips with a vertex cache"},
+    {CodecId::kGtm, "gtm", "Deering's generalized triangle mesh, 16-entry mesh buffer"},
+};
+}  // namespace
+
+std::span<const CodecInfo> available_codecs() { return kCodecs; }
+
+const CodecInfo* find_codec(std::string_view name) {
+  for (const auto& c : kCodecs)
+    if (name == c.name) return &c;
+  return nullptr;
+}
+
+const char* codec_name(CodecId id) {
+  for (const auto& c : kCodecs)
+    if (c.id == id) return c.name;
+  return "unknown";
+}
+
 Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, EncodeStats* stats) {
   TESSERA_TRY(mesh.validate());
   if (!mesh.all_triangles())
@@ -52,6 +74,10 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     }
     return out;
   }
+  // Each further codec adds its branch above this line.
+  if (options.codec != CodecId::kEdgebreaker)
+    return make_error(ErrorCode::kUnsupported,
+                      fmt::format("codec id {} is not available in this build", static_cast<int>(options.codec)));
   auto encoded = codec::eb::encode(mesh, quant);
   if (!encoded.ok()) return encoded.take_error();
   codec::eb::EncodedStreams& streams = *encoded;
@@ -80,35 +106,51 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
   return out;
 }
 
+namespace {
+
+Result<Mesh> decode_direct(const codec::ParsedContainer& pc) {
+  const auto* c = pc.find(codec::kSectionConnectivity);
+  const auto* g = pc.find(codec::kSectionGeometry);
+  if (!c || !g || pc.sections.size() != 2)
+    return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
+  codec::Quantizer q;
+  q.origin = pc.header.origin;
+  q.side = pc.header.side;
+  q.bits = pc.header.bits;
+  return codec::direct::decode(c->bytes, g->bytes, q, pc.header.num_vertices, pc.header.num_faces,
+                               pc.header.codec == codec::kCodecGtm ? codec::direct::Method::kGtm
+                                                                   : codec::direct::Method::kStrips);
+}
+
+Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
+  const auto* meta = pc.find(codec::kSectionMeta);
+  const auto* conn = pc.find(codec::kSectionConnectivity);
+  const auto* geom = pc.find(codec::kSectionGeometry);
+  if (!meta || !conn || !geom || pc.sections.size() != 3)
+    return make_error(ErrorCode::kCorrupt, "section table: need exactly the meta, connectivity and geometry sections");
+  codec::Quantizer quant;
+  quant.origin = pc.header.origin;
+  quant.side = pc.header.side;
+  quant.bits = pc.header.bits;
+  codec::eb::DecodeLimits limits;
+  limits.num_vertices = pc.header.num_vertices;
+  limits.num_faces = pc.header.num_faces;
+  return codec::eb::decode(meta->bytes, conn->bytes, geom->bytes, quant, limits);
+}
+
+}  // namespace
+
 Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
   auto pc = codec::parse_container(bytes, options.verify_checksum);
   if (!pc.ok()) return pc.take_error();
-  if (pc->header.codec == codec::kCodecStrips || pc->header.codec == codec::kCodecGtm) {
-    const auto* c = pc->find(codec::kSectionConnectivity);
-    const auto* g = pc->find(codec::kSectionGeometry);
-    if (!c || !g || pc->sections.size() != 2)
-      return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
-    codec::Quantizer q;
-    q.origin = pc->header.origin;
-    q.side = pc->header.side;
-    q.bits = pc->header.bits;
-    return codec::direct::decode(c->bytes, g->bytes, q, pc->header.num_vertices, pc->header.num_faces,
-                                 pc->header.codec == codec::kCodecGtm ? codec::direct::Method::kGtm
-                                                                      : codec::direct::Method::kStrips);
+  switch (pc->header.codec) {
+    case codec::kCodecEdgebreaker: return decode_edgebreaker(*pc);
+    case codec::kCodecStrips:
+    case codec::kCodecGtm: return decode_direct(*pc);
+    default:
+      return make_error(ErrorCode::kUnsupported,
+                        fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));
   }
-  const auto* meta = pc->find(codec::kSectionMeta);
-  const auto* conn = pc->find(codec::kSectionConnectivity);
-  const auto* geom = pc->find(codec::kSectionGeometry);
-  if (!meta || !conn || !geom || pc->sections.size() != 3)
-    return make_error(ErrorCode::kCorrupt, "section table: need exactly the meta, connectivity and geometry sections");
-  codec::Quantizer quant;
-  quant.origin = pc->header.origin;
-  quant.side = pc->header.side;
-  quant.bits = pc->header.bits;
-  codec::eb::DecodeLimits limits;
-  limits.num_vertices = pc->header.num_vertices;
-  limits.num_faces = pc->header.num_faces;
-  return codec::eb::decode(meta->bytes, conn->bytes, geom->bytes, quant, limits);
 }
 
 }  // namespace tessera

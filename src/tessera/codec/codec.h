@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "tessera/core/mesh.h"
@@ -24,7 +26,21 @@ enum class CodecId : std::uint8_t {
   kEdgebreaker = 1,  // Edgebreaker CLERS (default)
   kStrips = 2,       // generalized triangle strips (codec/strips/strip_coder.h)
   kGtm = 3,          // Deering's generalized triangle mesh (codec/gtm/gtm.h)
+  kShelling = 4,     // De Floriani, Magillo & Puppo shelling order (codec/shelling/) — reserved until it lands
+  kSurgery = 5,      // Taubin & Rossignac topological surgery (codec/surgery/) — reserved until it lands
+  kGuided = 6,       // geometry-guided connectivity, seed 001 (codec/guided/) — reserved until it lands
+  kProgressive = 7,  // progressive stream: base mesh + refinement batches (codec/progressive/) — reserved
 };
+
+// The codecs `tessera encode --codec` and `tessera compare` offer, with their CLI names, in display order.
+struct CodecInfo {
+  CodecId id;
+  const char* name;
+  const char* summary;
+};
+std::span<const CodecInfo> available_codecs();
+const CodecInfo* find_codec(std::string_view name);  // nullptr if unknown
+const char* codec_name(CodecId id);                  // "unknown" if not in available_codecs()
 
 struct EncodeOptions {
   CodecId codec = CodecId::kEdgebreaker;
@@ -43,6 +59,8 @@ struct EncodeStats {
   // Decoded vertex i is input vertex decoded_to_input[i] (filled only when stats are requested); decoded faces
   // are the input's non-degenerate faces in traversal order followed by the degenerate ones.
   std::vector<std::uint32_t> decoded_to_input;
+  // Codec-specific figures (e.g. the guided codec's E_G), reported by `tessera encode --json` as extra keys.
+  std::vector<std::pair<std::string, double>> extra;
 };
 
 struct DecodeOptions {

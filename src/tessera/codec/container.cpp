@@ -81,7 +81,7 @@ Result<ParsedContainer> parse_container(std::span<const std::uint8_t> bytes, boo
   if (h.version != kFormatVersion)
     return make_error(ErrorCode::kUnsupported, fmt::format("header byte 4: format version {} (this build reads {})",
                                                            h.version, kFormatVersion));
-  if (h.codec != kCodecEdgebreaker && h.codec != kCodecStrips && h.codec != kCodecGtm)
+  if (h.codec < 1 || h.codec > kMaxCodecId)
     return make_error(ErrorCode::kUnsupported, fmt::format("header byte 5: unknown codec id {}", h.codec));
   if (h.flags != 0) return make_error(ErrorCode::kUnsupported, fmt::format("header byte 6: unknown flags {:#x}", h.flags));
   if (bits < 1 || bits > 24) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 16: bits {} not in 1..24", bits));
