@@ -18,6 +18,7 @@
 
 #include "tessera/codec/codec.h"
 #include "tessera/codec/quantization.h"
+#include "tessera/codec/verify.h"
 #include "tessera/core/generators.h"
 #include "tessera/io/mesh_io.h"
 
@@ -27,23 +28,6 @@ namespace {
 
 std::span<const std::uint8_t> as_bytes(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
-
-// Lexicographically smallest rotation (keeps orientation).
-std::array<std::uint32_t, 3> canon(std::uint32_t a, std::uint32_t b, std::uint32_t c) {
-  std::array<std::uint32_t, 3> r0{a, b, c}, r1{b, c, a}, r2{c, a, b};
-  return std::min({r0, r1, r2});
-}
-
-std::vector<std::array<std::uint32_t, 3>> canonical_faces(const Mesh& m, const std::vector<std::uint32_t>* map) {
-  std::vector<std::array<std::uint32_t, 3>> out;
-  for (std::size_t f = 0; f < m.num_faces(); ++f) {
-    auto t = m.triangle(FaceId(static_cast<std::uint32_t>(f)));
-    auto id = [&](VertexId v) { return map ? (*map)[v.value] : v.value; };
-    out.push_back(canon(id(t[0]), id(t[1]), id(t[2])));
-  }
-  std::sort(out.begin(), out.end());
-  return out;
 }
 
 // Encodes, decodes and checks decoded == input up to the reported renumbering. Returns the stats.
@@ -58,31 +42,11 @@ EncodeStats round_trip(const Mesh& in, int bits = 12) {
   auto dec = decode_mesh(as_bytes(*enc));
   EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
   if (!dec.ok()) return st;
-  const Mesh& out = *dec;
-  EXPECT_EQ(out.num_vertices(), in.num_vertices());
-  EXPECT_EQ(out.num_faces(), in.num_faces());
-  EXPECT_TRUE(out.all_triangles());
-  const auto& map = st.decoded_to_input;
-  EXPECT_EQ(map.size(), in.num_vertices());
-  if (map.size() != in.num_vertices() || out.num_vertices() != in.num_vertices()) return st;
-  std::vector<std::uint8_t> seen(in.num_vertices(), 0);
-  for (auto v : map) {
-    EXPECT_LT(v, in.num_vertices());
-    if (v < in.num_vertices()) {
-      EXPECT_FALSE(seen[v]) << "input vertex " << v << " decoded twice";
-      seen[v] = 1;
-    }
+  auto check = codec::verify_round_trip(in, *dec, st.decoded_to_input, st.bits);
+  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
+  if (check.ok()) {
+    EXPECT_LE(st.max_error, check->tolerance);
   }
-  const auto q = codec::Quantizer::fit(in.positions(), bits);
-  const double tol = q.step() / 2 * (1 + 1e-6) + 1e-6 * std::max(1.0, static_cast<double>(q.side));
-  double worst = 0;
-  for (std::size_t i = 0; i < out.num_vertices(); ++i) {
-    const Vec3f a = out.position(VertexId(static_cast<std::uint32_t>(i))), b = in.position(VertexId(map[i]));
-    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(static_cast<double>(a[k]) - b[k]));
-  }
-  EXPECT_LE(worst, tol);
-  EXPECT_LE(st.max_error, tol);
-  EXPECT_EQ(canonical_faces(out, &map), canonical_faces(in, nullptr));
   return st;
 }
 

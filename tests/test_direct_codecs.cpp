@@ -14,6 +14,7 @@
 
 #include "tessera/codec/codec.h"
 #include "tessera/codec/quantization.h"
+#include "tessera/codec/verify.h"
 #include "tessera/core/generators.h"
 #include "tessera/io/mesh_io.h"
 
@@ -23,19 +24,6 @@ namespace {
 
 std::span<const std::uint8_t> as_bytes(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
-
-std::vector<std::array<std::uint32_t, 3>> faces(const Mesh& m, const std::vector<std::uint32_t>* map) {
-  std::vector<std::array<std::uint32_t, 3>> out;
-  for (std::size_t f = 0; f < m.num_faces(); ++f) {
-    const auto t = m.triangle(FaceId(static_cast<std::uint32_t>(f)));
-    std::array<std::uint32_t, 3> a;
-    for (int k = 0; k < 3; ++k) a[k] = map ? (*map)[t[k].value] : t[k].value;
-    std::rotate(a.begin(), std::min_element(a.begin(), a.end()), a.end());
-    out.push_back(a);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
 }
 
 EncodeStats round_trip(const Mesh& in, CodecId codec, int bits = 12) {
@@ -50,28 +38,11 @@ EncodeStats round_trip(const Mesh& in, CodecId codec, int bits = 12) {
   auto dec = decode_mesh(as_bytes(*enc));
   EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
   if (!dec.ok()) return st;
-  EXPECT_EQ(dec->num_vertices(), in.num_vertices());
-  EXPECT_EQ(dec->num_faces(), in.num_faces());
-  const auto& map = st.decoded_to_input;
-  EXPECT_EQ(map.size(), in.num_vertices());
-  if (map.size() != in.num_vertices() || dec->num_vertices() != in.num_vertices()) return st;
-  std::vector<std::uint8_t> seen(in.num_vertices(), 0);
-  for (auto v : map) {
-    EXPECT_LT(v, in.num_vertices());
-    if (v < in.num_vertices()) {
-      EXPECT_FALSE(seen[v]);
-      seen[v] = 1;
-    }
+  auto check = codec::verify_round_trip(in, *dec, st.decoded_to_input, st.bits);
+  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
+  if (check.ok()) {
+    EXPECT_LE(st.max_error, check->tolerance);
   }
-  EXPECT_EQ(faces(*dec, &map), faces(in, nullptr));
-  const auto q = codec::Quantizer::fit(in.positions(), bits);
-  const double tol = q.step() / 2 * (1 + 1e-6) + 1e-6 * std::max(1.0, static_cast<double>(q.side));
-  double worst = 0;
-  for (std::size_t i = 0; i < dec->num_vertices(); ++i) {
-    const Vec3f a = dec->position(VertexId(static_cast<std::uint32_t>(i))), b = in.position(VertexId(map[i]));
-    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(static_cast<double>(a[k]) - b[k]));
-  }
-  EXPECT_LE(worst, tol);
   return st;
 }
 
