@@ -55,7 +55,7 @@ void add_decode_command(CLI::App& app, int& exit_code) {
       j.value("faces", static_cast<unsigned long long>(mesh->num_faces()));
       j.value("seconds", best);
       j.end_object();
-      std::fputs((j.str() + "\n").c_str(), stdout);
+      std::fputs(j.str().c_str(), stdout);
     } else {
       std::fputs(fmt::format("{}: {} vertices, {} faces decoded in {:.4f} s ({:.1f} M triangles/s)\n", a->out,
                              mesh->num_vertices(), mesh->num_faces(), best,

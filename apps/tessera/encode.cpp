@@ -80,7 +80,7 @@ void add_encode_command(CLI::App& app, int& exit_code) {
       j.value("seconds", seconds);
       for (const auto& [key, value] : st.extra) j.value(key.c_str(), value);
       j.end_object();
-      std::fputs((j.str() + "\n").c_str(), stdout);
+      std::fputs(j.str().c_str(), stdout);
     } else {
       std::fputs(fmt::format("{}: {} vertices, {} faces -> {} bytes at {} bits ({:.2f} bits/vertex: connectivity "
                              "{:.2f}, geometry {:.2f}), max error {:.3g}, {:.3f} s\n",

@@ -96,7 +96,7 @@ void add_strip_command(CLI::App& app, int& exit_code) {
           .value("swaps", st.swaps)
           .value("dropped_degenerate", st.dropped_degenerate)
           .end_object();
-      if (opts->out != "-") std::fputs((j.str() + "\n").c_str(), stdout);
+      if (opts->out != "-") std::fputs(j.str().c_str(), stdout);
       else std::fputs((j.str() + "\n").c_str(), stderr);
     } else {
       std::string msg = fmt::format(
