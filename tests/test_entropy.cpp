@@ -169,3 +169,33 @@ TEST(Bytes, WriterReaderRoundTripAndBounds) {
   EXPECT_FALSE(r.u8(a));
   EXPECT_EQ(r.remaining(), 0u);
 }
+
+TEST(Bytes, VarintRoundTripTruncationAndOverflow) {
+  const std::vector<std::uint64_t> values = {0, 1, 127, 128, 300, 16383, 16384, 0xFFFFFFFFull, 1ull << 35,
+                                             0xFFFFFFFFFFFFFFFFull};
+  std::string s;
+  ByteWriter w(s);
+  for (auto v : values) w.varint(v);
+  EXPECT_EQ(s.size(), 1u + 1 + 1 + 2 + 2 + 2 + 3 + 5 + 6 + 10);
+  const auto* data = reinterpret_cast<const std::uint8_t*>(s.data());
+  ByteReader r({data, s.size()});
+  for (auto v : values) {
+    std::uint64_t got = 7;
+    ASSERT_TRUE(r.varint(got));
+    EXPECT_EQ(got, v);
+  }
+  std::uint64_t x = 42;
+  EXPECT_FALSE(r.varint(x));
+  EXPECT_EQ(x, 42u);
+  // Every strict prefix of the last (10-byte) varint is truncated and leaves the position alone.
+  for (std::size_t n = 0; n < 10; ++n) {
+    ByteReader p({data + s.size() - 10, n});
+    EXPECT_FALSE(p.varint(x));
+    EXPECT_EQ(p.offset(), 0u);
+  }
+  // 11 continuation bytes, or a 10th byte with bits above 2^64: rejected.
+  const std::vector<std::uint8_t> overlong(11, 0x80), too_big = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF,
+                                                                 0xFF, 0xFF, 0xFF, 0xFF, 0x02};
+  EXPECT_FALSE(ByteReader(overlong).varint(x));
+  EXPECT_FALSE(ByteReader(too_big).varint(x));
+}

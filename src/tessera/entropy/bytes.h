@@ -1,6 +1,6 @@
 // Byte-level I/O for container headers: little-endian fixed-width fields and LEB128 varints, plus CRC-32.
 //
-// ByteReader never reads outside its span: every get_* returns false (and leaves the output untouched) when the
+// ByteReader never reads outside its span: every read returns false (and leaves the output untouched) when the
 // remaining bytes do not suffice, so callers map that to ErrorCode::kTruncated.
 #pragma once
 
@@ -66,6 +66,24 @@ class ByteReader {
     if (!u32(v)) return false;
     std::memcpy(&f, &v, 4);
     return true;
+  }
+  // LEB128 as ByteWriter::varint writes it. False (position unchanged) if the bytes end first or the value
+  // does not fit in 64 bits (more than 10 bytes, or high bits set in the 10th).
+  bool varint(std::uint64_t& v) {
+    std::uint64_t x = 0;
+    std::size_t p = pos_;
+    for (int shift = 0; shift < 64; shift += 7) {
+      if (p >= s_.size()) return false;
+      const std::uint8_t b = s_[p++];
+      if (shift == 63 && (b & 0x7E)) return false;
+      x |= static_cast<std::uint64_t>(b & 0x7F) << shift;
+      if (!(b & 0x80)) {
+        v = x;
+        pos_ = p;
+        return true;
+      }
+    }
+    return false;
   }
 
  private:

@@ -435,19 +435,10 @@ void write_gtm(const GtmProgram& p, std::string& out) {
 Result<GtmDecoded> read_gtm(std::span<const std::uint8_t> bytes, std::uint64_t max_triangles,
                             std::uint64_t max_vertices) {
   // Header: two LEB128 varints (triangles, vertices).
-  std::size_t pos = 0;
-  auto varint = [&](std::uint64_t& v) {
-    v = 0;
-    for (int shift = 0; shift < 64; shift += 7) {
-      if (pos >= bytes.size()) return false;
-      const std::uint8_t b = bytes[pos++];
-      v |= static_cast<std::uint64_t>(b & 0x7F) << shift;
-      if (!(b & 0x80)) return true;
-    }
-    return false;
-  };
+  entropy::ByteReader header(bytes);
   std::uint64_t nt = 0, nv = 0;
-  if (!varint(nt) || !varint(nv)) return make_error(ErrorCode::kTruncated, "gtm: header ends early");
+  if (!header.varint(nt) || !header.varint(nv)) return make_error(ErrorCode::kTruncated, "gtm: header ends early");
+  const std::size_t pos = header.offset();
   if (nt > max_triangles)
     return make_error(ErrorCode::kCorrupt, fmt::format("gtm: {} triangles declared, at most {} allowed", nt,
                                                        max_triangles));

@@ -189,19 +189,11 @@ Result<std::string> encode_strip_connectivity(const Mesh& mesh, std::vector<std:
 
 Result<DecodedStrips> decode_strip_connectivity(std::span<const std::uint8_t> bytes, std::uint64_t max_triangles,
                                                 std::uint64_t max_vertices) {
-  std::size_t pos = 0;
-  auto varint = [&](std::uint64_t& v) {
-    v = 0;
-    for (int shift = 0; shift < 64; shift += 7) {
-      if (pos >= bytes.size()) return false;
-      const std::uint8_t b = bytes[pos++];
-      v |= static_cast<std::uint64_t>(b & 0x7F) << shift;
-      if (!(b & 0x80)) return true;
-    }
-    return false;
-  };
+  entropy::ByteReader header(bytes);
   std::uint64_t nt = 0, nv = 0, nr = 0;
-  if (!varint(nt) || !varint(nv) || !varint(nr)) return make_error(ErrorCode::kTruncated, "strips: header ends early");
+  if (!header.varint(nt) || !header.varint(nv) || !header.varint(nr))
+    return make_error(ErrorCode::kTruncated, "strips: header ends early");
+  const std::size_t pos = header.offset();
   if (nt > max_triangles || nt > 2048 * (bytes.size() - pos + 1))
     return make_error(ErrorCode::kCorrupt, fmt::format("strips: {} triangles declared", nt));
   if (nv > max_vertices || nv > 3 * nt)
