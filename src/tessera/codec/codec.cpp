@@ -8,6 +8,7 @@
 #include "tessera/codec/direct/direct_codec.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
 #include "tessera/codec/quantization.h"
+#include "tessera/codec/surgery/surgery.h"
 
 namespace tessera {
 
@@ -16,6 +17,7 @@ constexpr CodecInfo kCodecs[] = {
     {CodecId::kEdgebreaker, "edgebreaker", "Edgebreaker CLERS with context-coded symbols (default)"},
     {CodecId::kStrips, "strips", "generalized triangle strips with a vertex cache"},
     {CodecId::kGtm, "gtm", "Deering's generalized triangle mesh, 16-entry mesh buffer"},
+    {CodecId::kSurgery, "surgery", "Taubin-Rossignac topological surgery, vertex-tree predicted geometry"},
 };
 }  // namespace
 
@@ -74,6 +76,44 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     }
     return out;
   }
+  if (options.codec == CodecId::kSurgery) {
+    auto ss = codec::surgery::encode(mesh, quant, stats != nullptr);
+    if (!ss.ok()) return ss.take_error();
+    codec::ContainerHeader h;
+    h.codec = codec::kCodecSurgery;
+    h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
+    h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
+    h.bits = static_cast<std::uint8_t>(bits);
+    h.origin = quant.origin;
+    h.side = quant.side;
+    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, ss->connectivity},
+                                            {codec::kSectionGeometry, ss->geometry}};
+    std::string out = codec::write_container(h, sections);
+    if (stats) {
+      stats->vertices = mesh.num_vertices();
+      stats->faces = mesh.num_faces();
+      stats->bits = bits;
+      stats->bytes = out.size();
+      stats->header_bytes = codec::kFixedHeaderBytes + 2 * codec::kSectionEntryBytes;
+      stats->connectivity_bits = 8 * ss->connectivity.size();
+      stats->geometry_bits = 8 * ss->geometry.size();
+      stats->max_error = quant.max_error(mesh.positions());
+      stats->decoded_to_input = std::move(ss->final_to_input);
+      const double nv = mesh.num_vertices() ? static_cast<double>(mesh.num_vertices()) : 1.0;
+      stats->extra = {{"vst_bits_per_vertex", static_cast<double>(ss->vst_bits) / nv},
+                      {"jump_bits_per_vertex", static_cast<double>(ss->jump_bits) / nv},
+                      {"triangle_tree_bits_per_vertex", static_cast<double>(ss->tree_bits) / nv},
+                      {"marching_bits_per_vertex", static_cast<double>(ss->marching_bits) / nv},
+                      {"meta_bits_per_vertex", static_cast<double>(ss->meta_bits) / nv},
+                      {"parallelogram_geometry_bits_per_vertex", static_cast<double>(ss->parallelogram_bits) / nv},
+                      {"predictor_order", static_cast<double>(ss->predictor_order)},
+                      {"pieces", static_cast<double>(ss->components)},
+                      {"jump_edges", static_cast<double>(ss->jump_edges)},
+                      {"vst_runs", static_cast<double>(ss->vst_runs)},
+                      {"triangle_runs", static_cast<double>(ss->triangle_runs)}};
+    }
+    return out;
+  }
   // Each further codec adds its branch above this line.
   if (options.codec != CodecId::kEdgebreaker)
     return make_error(ErrorCode::kUnsupported,
@@ -122,6 +162,18 @@ Result<Mesh> decode_direct(const codec::ParsedContainer& pc) {
                                                                    : codec::direct::Method::kStrips);
 }
 
+Result<Mesh> decode_surgery(const codec::ParsedContainer& pc) {
+  const auto* c = pc.find(codec::kSectionConnectivity);
+  const auto* g = pc.find(codec::kSectionGeometry);
+  if (!c || !g || pc.sections.size() != 2)
+    return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
+  codec::Quantizer q;
+  q.origin = pc.header.origin;
+  q.side = pc.header.side;
+  q.bits = pc.header.bits;
+  return codec::surgery::decode(c->bytes, g->bytes, q, pc.header.num_vertices, pc.header.num_faces);
+}
+
 Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
   const auto* meta = pc.find(codec::kSectionMeta);
   const auto* conn = pc.find(codec::kSectionConnectivity);
@@ -147,6 +199,7 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
     case codec::kCodecEdgebreaker: return decode_edgebreaker(*pc);
     case codec::kCodecStrips:
     case codec::kCodecGtm: return decode_direct(*pc);
+    case codec::kCodecSurgery: return decode_surgery(*pc);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));
