@@ -180,7 +180,7 @@ Result<DecodedConnectivity> read_connectivity(std::span<const std::uint8_t> byte
   }
   const std::uint64_t n_degenerate = md.m_count.decode(dec);
   if (dec.overrun()) return truncated();
-  if (n_degenerate > num_faces) return corrupt("more degenerate faces than faces");
+  if (n_degenerate > num_faces || n_degenerate > budget) return corrupt("more degenerate faces than faces");
   const std::uint64_t mesh_vertices = trav - n_dummies - n_glue;
   if (mesh_vertices + n_isolated != num_vertices)
     return corrupt(fmt::format("vertex counts give {} vertices, header says {}", mesh_vertices + n_isolated,
@@ -242,6 +242,7 @@ Result<DecodedConnectivity> read_connectivity(std::span<const std::uint8_t> byte
       pa = a;
     }
   }
+  if (num_faces - n_degenerate > closed_faces) return corrupt("fewer triangles than the header says");
   // --- triangle trees (run structure; single-child nodes get their side from the marching bits) ---
   int last_end = 0;
   std::uint64_t marching = 0;
@@ -303,7 +304,7 @@ Result<DecodedConnectivity> read_connectivity(std::span<const std::uint8_t> byte
   Mesh& mesh = out.mesh;
   mesh.reserve_vertices(static_cast<std::size_t>(num_vertices));
   for (std::uint64_t v = 0; v < num_vertices; ++v) mesh.add_vertex({0, 0, 0});
-  mesh.reserve_faces(static_cast<std::size_t>(num_faces), static_cast<std::size_t>(3 * num_faces));
+  mesh.reserve_faces(static_cast<std::size_t>(num_faces), static_cast<std::size_t>(3 * num_faces));  // <= closed_faces
   std::uint32_t offset = 0;
   for (std::size_t ci = 0; ci < comps.size(); ++ci) {
     const ComponentSymbols& c = comps[ci];

@@ -68,7 +68,7 @@ std::uint32_t magnitude(const IVec3& r) {
 
 void put_svarint(std::string& out, std::int32_t v) {
   entropy::ByteWriter w(out);
-  w.varint((static_cast<std::uint64_t>(static_cast<std::uint32_t>(v)) << 1) ^ (v < 0 ? ~std::uint64_t{0} : 0));
+  w.varint((static_cast<std::uint32_t>(v) << 1) ^ static_cast<std::uint32_t>(v >> 31));  // zigzag
 }
 
 std::string encode_with(std::span<const IVec3> q, const Ancestry& a, std::int32_t max_code, int order,
