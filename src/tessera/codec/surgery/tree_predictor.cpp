@@ -83,7 +83,7 @@ std::string encode_with(std::span<const IVec3> q, const Ancestry& a, std::int32_
   for (std::size_t v = 0; v < q.size(); ++v) {
     const IVec3 p = predict(q, a, v, order, coeffs, max_code);
     const int ctx = context_of(a, v, mag);
-    IVec3 r;
+    IVec3 r{};
     for (int axis = 0; axis < 3; ++axis) {
       r[axis] = q[v][axis] - p[axis];
       models->axis[ctx][axis].encode(enc, r[axis]);
@@ -226,7 +226,7 @@ Status decode_tree_geometry(std::span<const std::uint8_t> bytes, const Ancestry&
       if (a.anc[v][i] >= v) return corrupt("ancestor decoded after its descendant");
     const IVec3 p = predict(q, a, v, order, coeffs, max_code);
     const int ctx = context_of(a, v, mag);
-    IVec3 r;
+    IVec3 r{};
     for (int axis = 0; axis < 3; ++axis) {
       r[axis] = models->axis[ctx][axis].decode(dec);
       const std::int64_t x = static_cast<std::int64_t>(p[axis]) + r[axis];
