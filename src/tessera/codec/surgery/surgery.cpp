@@ -9,6 +9,8 @@
 // vertex (dummies and glued copies skipped), then isolated vertices.
 #include "tessera/codec/surgery/surgery.h"
 
+#include <chrono>
+
 #include <fmt/format.h>
 
 #include "tessera/codec/edgebreaker/closed_mesh.h"
@@ -96,7 +98,11 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, bool compare_pa
   const Ancestry anc = make_ancestry(dc->parent, dc->final_of, nv0);
   const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
   out.geometry = encode_tree_geometry(q, anc, max_code, &out.predictor_order);
-  if (compare_parallelogram) out.parallelogram_bits = parallelogram_bits(*dc, q, max_code);
+  if (compare_parallelogram) {
+    const auto t0 = std::chrono::steady_clock::now();
+    out.parallelogram_bits = parallelogram_bits(*dc, q, max_code);
+    out.parallelogram_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   return out;
 }
 

@@ -36,6 +36,7 @@ struct Streams {
   std::uint64_t components = 0, jump_edges = 0, vst_runs = 0, triangle_runs = 0;
   int predictor_order = 0;            // K chosen for the tree predictor
   std::uint64_t parallelogram_bits = 0;  // size of codec/prediction.h's geometry stream (if requested)
+  double parallelogram_seconds = 0;      // time spent on that comparison (part of the encode time)
 };
 
 // compare_parallelogram: also run the shared multi-parallelogram coder on the decoded connectivity and report
