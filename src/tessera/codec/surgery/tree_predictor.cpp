@@ -9,8 +9,9 @@
 // done on the quantized positions, one coefficient set per order k = 2..K (vertices with fewer than K ancestors
 // use the set of their own depth); K in 1..4 is chosen by coding the residuals with each and keeping the
 // smallest. Dummy vertices (closed holes) have no position and are skipped in the ancestor chain. Residuals
-// (integer position minus the rounded prediction) are coded per axis with the SIntModel of entropy/range_coder.h
-// in a context of the parent's residual magnitude.
+// (integer position minus the rounded prediction) are coded per axis: the magnitude with an adaptive Exp-Golomb
+// UIntModel (entropy/range_coder.h) in a context of the parent's residual magnitude, the sign in a context of the
+// sign of the parent's residual on the same axis.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -26,9 +27,27 @@ namespace {
 constexpr int kCtx = 13;  // 12 magnitude classes of the parent's residual + "no ancestor"
 constexpr std::int32_t kCoeffLimit = 1 << 24;
 
+// Magnitude in a context of the parent's residual magnitude; sign in a context of the parent's residual sign on
+// the same axis (a spiral that curves keeps erring on the same side).
 struct ResidualModels {
-  entropy::SIntModel<26, 2> axis[kCtx][3];
+  entropy::UIntModel<26, 2> mag[kCtx][3];
+  entropy::BitModel sign[3][3];
+  void encode(entropy::RangeEncoder& enc, int ctx, int sctx, int axis, std::int32_t r) {
+    const std::uint32_t u = r < 0 ? 0u - static_cast<std::uint32_t>(r) : static_cast<std::uint32_t>(r);
+    mag[ctx][axis].encode(enc, u);
+    if (u) enc.encode(sign[sctx][axis], r < 0);
+  }
+  std::int32_t decode(entropy::RangeDecoder& dec, int ctx, int sctx, int axis) {
+    const std::int64_t u = mag[ctx][axis].decode(dec);
+    if (!u) return 0;
+    return static_cast<std::int32_t>(dec.decode(sign[sctx][axis]) ? -u : u);
+  }
 };
+int sign_class(const Ancestry& a, std::size_t v, const std::vector<IVec3>& res, int axis) {
+  if (a.count[v] == 0) return 1;
+  const std::int32_t r = res[a.anc[v][0]][axis];
+  return r < 0 ? 0 : r == 0 ? 1 : 2;
+}
 
 int context_of(const Ancestry& a, std::size_t v, const std::vector<std::uint32_t>& mag) {
   if (a.count[v] == 0) return kCtx - 1;
@@ -80,15 +99,17 @@ std::string encode_with(std::span<const IVec3> q, const Ancestry& a, std::int32_
   entropy::RangeEncoder enc(out);
   auto models = std::make_unique<ResidualModels>();
   std::vector<std::uint32_t> mag(q.size(), 0);
+  std::vector<IVec3> res(q.size(), IVec3{0, 0, 0});
   for (std::size_t v = 0; v < q.size(); ++v) {
     const IVec3 p = predict(q, a, v, order, coeffs, max_code);
     const int ctx = context_of(a, v, mag);
     IVec3 r{};
     for (int axis = 0; axis < 3; ++axis) {
       r[axis] = q[v][axis] - p[axis];
-      models->axis[ctx][axis].encode(enc, r[axis]);
+      models->encode(enc, ctx, sign_class(a, v, res, axis), axis, r[axis]);
     }
     mag[v] = magnitude(r);
+    res[v] = r;
   }
   enc.finish();
   return out;
@@ -221,6 +242,7 @@ Status decode_tree_geometry(std::span<const std::uint8_t> bytes, const Ancestry&
   auto models = std::make_unique<ResidualModels>();
   q.assign(n, {0, 0, 0});
   std::vector<std::uint32_t> mag(n, 0);
+  std::vector<IVec3> res(n, IVec3{0, 0, 0});
   for (std::size_t v = 0; v < n; ++v) {
     for (int i = 0; i < a.count[v]; ++i)
       if (a.anc[v][i] >= v) return corrupt("ancestor decoded after its descendant");
@@ -228,13 +250,14 @@ Status decode_tree_geometry(std::span<const std::uint8_t> bytes, const Ancestry&
     const int ctx = context_of(a, v, mag);
     IVec3 r{};
     for (int axis = 0; axis < 3; ++axis) {
-      r[axis] = models->axis[ctx][axis].decode(dec);
+      r[axis] = models->decode(dec, ctx, sign_class(a, v, res, axis), axis);
       const std::int64_t x = static_cast<std::int64_t>(p[axis]) + r[axis];
       if (x < 0 || x > max_code) return corrupt("decoded coordinate out of range");
       q[v][axis] = static_cast<std::int32_t>(x);
     }
     if (dec.overrun()) return truncated();
     mag[v] = magnitude(r);
+    res[v] = r;
   }
   return {};
 }
