@@ -21,15 +21,16 @@ namespace {
 Error corrupt(std::string what) { return make_error(ErrorCode::kCorrupt, "connectivity section: " + what); }
 }  // namespace
 
-Result<std::vector<std::uint32_t>> bounding_loop(const ComponentSymbols& s) {
-  const std::uint32_t nv = static_cast<std::uint32_t>(s.child_count.size());
-  const std::uint32_t nj = static_cast<std::uint32_t>(s.jumps.size());
+Result<std::vector<std::uint32_t>> bounding_loop(std::span<const std::uint32_t> child_count,
+                                                 std::span<const Jump> jumps) {
+  const std::uint32_t nv = static_cast<std::uint32_t>(child_count.size());
+  const std::uint32_t nj = static_cast<std::uint32_t>(jumps.size());
   if (nv == 0) return corrupt("empty vertex tree");
   // Edge ids: tree edge to child w is w (1..nv-1), jump j is nv + j. End 0 is at the parent / at a, end 1 at
   // the child / at b. Base stub list of v: parent end, then the child ends in preorder.
   std::vector<std::uint32_t> deg(nv, 0);
-  for (std::uint32_t v = 0; v < nv; ++v) deg[v] = (v ? 1u : 0u) + s.child_count[v];
-  for (const Jump& j : s.jumps) {
+  for (std::uint32_t v = 0; v < nv; ++v) deg[v] = (v ? 1u : 0u) + child_count[v];
+  for (const Jump& j : jumps) {
     if (j.a >= nv || j.b >= nv) return corrupt("jump edge end out of range");
     ++deg[j.a];
     ++deg[j.b];
@@ -41,7 +42,7 @@ Result<std::vector<std::uint32_t>> bounding_loop(const ComponentSymbols& s) {
   std::vector<std::uint32_t> end_at(nstubs, kNone);  // stub -> edge end id (2 * edge + end)
   // Jump ends first, at their slots.
   for (std::uint32_t k = 0; k < nj; ++k) {
-    const Jump& j = s.jumps[k];
+    const Jump& j = jumps[k];
     for (int e = 0; e < 2; ++e) {
       const std::uint32_t v = e ? j.b : j.a, slot = e ? j.slot_b : j.slot_a;
       if (slot >= deg[v]) return corrupt("jump edge slot out of range");
@@ -60,14 +61,14 @@ Result<std::vector<std::uint32_t>> bounding_loop(const ComponentSymbols& s) {
   };
   {
     std::vector<std::pair<std::uint32_t, std::uint32_t>> st;  // (vertex, children left)
-    st.emplace_back(0u, s.child_count[0]);
+    st.emplace_back(0u, child_count[0]);
     for (std::uint32_t w = 1; w < nv; ++w) {
       while (!st.empty() && st.back().second == 0) st.pop_back();
       if (st.empty()) return corrupt("vertex tree has more than one root");
       const std::uint32_t p = st.back().first;
       --st.back().second;
       if (!place(p, 2 * w) || !place(w, 2 * w + 1)) return corrupt("vertex tree stubs overflow");
-      st.emplace_back(w, s.child_count[w]);
+      st.emplace_back(w, child_count[w]);
     }
   }
   std::vector<std::uint32_t> stub_of_end(2 * (nv + nj), kNone), owner(nstubs, 0);

@@ -193,10 +193,11 @@ Result<DecodedConnectivity> read_connectivity(std::span<const std::uint8_t> byte
     }
     if (dec.overrun()) return truncated();
   }
-  // --- vertex trees ---
-  std::vector<ComponentSymbols> comps(static_cast<std::size_t>(ncomp));
-  std::uint64_t total = 0;
-  for (ComponentSymbols& c : comps) {
+  // --- vertex trees (flat arrays for all pieces: per-piece overhead stays a few offsets) ---
+  if (3 * ncomp > trav) return corrupt("more pieces than their vertices allow");
+  std::vector<std::uint32_t> children;
+  std::vector<std::size_t> vbegin{0};
+  for (std::uint64_t ci = 0; ci < ncomp; ++ci) {
     std::uint64_t pending = 1;
     while (pending > 0) {
       --pending;
@@ -205,69 +206,73 @@ Result<DecodedConnectivity> read_connectivity(std::span<const std::uint8_t> byte
       std::uint64_t k = 0;
       if (branch) k = 2 + static_cast<std::uint64_t>(md.vst_branch.decode(dec));
       if (dec.overrun()) return truncated();
-      if (total + len + 1 > trav || k > trav) return corrupt("vertex trees have more vertices than the meta section");
-      c.child_count.insert(c.child_count.end(), static_cast<std::size_t>(len), 1u);
-      c.child_count.push_back(static_cast<std::uint32_t>(k));
-      total += len + 1;
+      if (children.size() + len + 1 > trav || k > trav)
+        return corrupt("vertex trees have more vertices than the meta section");
+      children.insert(children.end(), static_cast<std::size_t>(len), 1u);
+      children.push_back(static_cast<std::uint32_t>(k));
       pending += k;
     }
+    vbegin.push_back(children.size());
   }
-  if (total != trav) return corrupt("vertex trees have fewer vertices than the meta section");
+  if (children.size() != trav) return corrupt("vertex trees have fewer vertices than the meta section");
   // --- jump edges ---
   const std::uint64_t real_faces = num_faces - n_degenerate;
   const std::uint64_t face_budget = 4 * real_faces;  // real faces plus at most one dummy face per boundary edge
   std::uint64_t closed_faces = 0;
-  std::vector<std::uint64_t> polygon(comps.size());
-  for (std::size_t ci = 0; ci < comps.size(); ++ci) {
-    ComponentSymbols& c = comps[ci];
+  std::vector<Jump> jumps;
+  std::vector<std::size_t> jbegin{0};
+  for (std::uint64_t ci = 0; ci < ncomp; ++ci) {
     const std::uint64_t nj = md.j_count.decode(dec);
     if (dec.overrun()) return truncated();
     if (nj > face_budget || nj > budget) return corrupt("more jump edges than the section can code");
-    const std::uint64_t n = 2 * (c.child_count.size() - 1 + nj);
+    const std::int64_t nv = static_cast<std::int64_t>(vbegin[ci + 1] - vbegin[ci]);
+    const std::uint64_t n = 2 * (static_cast<std::uint64_t>(nv) - 1 + nj);
     if (n < 3 || closed_faces + (n - 2) > face_budget)
       return corrupt("pieces have more triangles than the header allows");
     closed_faces += n - 2;
-    polygon[ci] = n;
-    c.jumps.resize(static_cast<std::size_t>(nj));
-    const std::int64_t nv = static_cast<std::int64_t>(c.child_count.size());
     std::uint64_t pa = 0;
-    for (Jump& j : c.jumps) {
+    for (std::uint64_t i = 0; i < nj; ++i) {
       const std::uint64_t a = pa + md.j_a.decode(dec);
       const std::uint32_t sa = md.j_slot.decode(dec);
       const std::int64_t b = static_cast<std::int64_t>(a) + md.j_b.decode(dec);
       const std::uint32_t sb = md.j_slot.decode(dec);
       if (dec.overrun()) return truncated();
       if (a >= static_cast<std::uint64_t>(nv) || b < 0 || b >= nv) return corrupt("jump edge end out of range");
-      j = {static_cast<std::uint32_t>(a), sa, static_cast<std::uint32_t>(b), sb};
+      jumps.push_back({static_cast<std::uint32_t>(a), sa, static_cast<std::uint32_t>(b), sb});
       pa = a;
     }
+    jbegin.push_back(jumps.size());
   }
   if (num_faces - n_degenerate > closed_faces) return corrupt("fewer triangles than the header says");
+  auto polygon = [&](std::uint64_t ci) {
+    return 2 * (vbegin[ci + 1] - vbegin[ci] - 1 + jbegin[ci + 1] - jbegin[ci]);
+  };
   // --- triangle trees (run structure; single-child nodes get their side from the marching bits) ---
   int last_end = 0;
-  std::uint64_t marching = 0;
-  for (std::size_t ci = 0; ci < comps.size(); ++ci) {
-    ComponentSymbols& c = comps[ci];
-    const std::uint64_t nt = polygon[ci] - 2;
-    std::uint64_t pending = 1;
+  std::vector<std::uint8_t> kinds;
+  std::vector<std::size_t> tbegin{0};
+  for (std::uint64_t ci = 0; ci < ncomp; ++ci) {
+    const std::uint64_t nt = polygon(ci) - 2;
+    std::uint64_t pending = 1, have = 0;
     while (pending > 0) {
       --pending;
       const std::uint64_t len = md.tri_len[last_end].decode(dec);
       const bool branch = dec.decode(md.tri_term[len_ctx(len)]);
       if (dec.overrun()) return truncated();
-      if (c.tri_kind.size() + len + 1 > nt) return corrupt("triangle tree has more triangles than its polygon");
-      c.tri_kind.insert(c.tri_kind.end(), static_cast<std::size_t>(len), kLeft);
-      c.tri_kind.push_back(branch ? kBranch : kLeaf);
-      marching += len;
+      if (have + len + 1 > nt) return corrupt("triangle tree has more triangles than its polygon");
+      kinds.insert(kinds.end(), static_cast<std::size_t>(len), kLeft);
+      kinds.push_back(branch ? kBranch : kLeaf);
+      have += len + 1;
       last_end = branch;
       pending += branch ? 2 : 0;
     }
-    if (c.tri_kind.size() != nt) return corrupt("triangle tree has fewer triangles than its polygon");
+    if (have != nt) return corrupt("triangle tree has fewer triangles than its polygon");
+    tbegin.push_back(kinds.size());
   }
   // --- marching bits ---
-  for (ComponentSymbols& c : comps) {
+  {
     int p1 = 2, p2 = 2;
-    for (std::uint8_t& k : c.tri_kind) {
+    for (std::uint8_t& k : kinds) {
       if (k != kLeft) {
         p1 = p2 = 2;
         continue;
@@ -305,23 +310,24 @@ Result<DecodedConnectivity> read_connectivity(std::span<const std::uint8_t> byte
   mesh.reserve_vertices(static_cast<std::size_t>(num_vertices));
   for (std::uint64_t v = 0; v < num_vertices; ++v) mesh.add_vertex({0, 0, 0});
   mesh.reserve_faces(static_cast<std::size_t>(num_faces), static_cast<std::size_t>(3 * num_faces));  // <= closed_faces
-  std::uint32_t offset = 0;
-  for (std::size_t ci = 0; ci < comps.size(); ++ci) {
-    const ComponentSymbols& c = comps[ci];
+  for (std::uint64_t ci = 0; ci < ncomp; ++ci) {
+    const std::span<const std::uint32_t> cc(children.data() + vbegin[ci], vbegin[ci + 1] - vbegin[ci]);
+    const std::uint32_t offset = static_cast<std::uint32_t>(vbegin[ci]);
     {  // vertex-tree parents
       std::vector<std::pair<std::uint32_t, std::uint32_t>> st;
-      for (std::uint32_t w = 0; w < c.child_count.size(); ++w) {
+      for (std::uint32_t w = 0; w < cc.size(); ++w) {
         while (!st.empty() && st.back().second == 0) st.pop_back();
         if (!st.empty()) {
           out.parent[offset + w] = offset + st.back().first;
           --st.back().second;
         }
-        st.emplace_back(w, c.child_count[w]);
+        st.emplace_back(w, cc[w]);
       }
     }
-    auto loop = bounding_loop(c);
+    auto loop = bounding_loop(cc, std::span<const Jump>(jumps.data() + jbegin[ci], jbegin[ci + 1] - jbegin[ci]));
     if (!loop.ok()) return loop.take_error();
-    auto tris = triangulate(c.tri_kind, static_cast<std::uint32_t>(polygon[ci]));
+    auto tris = triangulate(std::span<const std::uint8_t>(kinds.data() + tbegin[ci], tbegin[ci + 1] - tbegin[ci]),
+                            static_cast<std::uint32_t>(polygon(ci)));
     if (!tris.ok()) return tris.take_error();
     for (const auto& t : *tris) {
       std::uint32_t f[3];
@@ -334,7 +340,6 @@ Result<DecodedConnectivity> read_connectivity(std::span<const std::uint8_t> byte
       if (mesh.num_faces() + n_degenerate >= num_faces) return corrupt("more faces than the header says");
       mesh.add_triangle(f[0], f[1], f[2]);
     }
-    offset += static_cast<std::uint32_t>(c.child_count.size());
   }
   out.manifold_faces = mesh.num_faces();
   if (out.manifold_faces + n_degenerate != num_faces)

@@ -48,7 +48,8 @@ Result<Cut> cut_closed_mesh(const eb::ClosedMesh& cm);
 // --- bounding_loop.cpp (both sides) ---
 // Component-local vertex of each polygon position (size 2 * (V - 1 + jumps)); kCorrupt if the symbols do not
 // describe one closed walk.
-Result<std::vector<std::uint32_t>> bounding_loop(const ComponentSymbols& s);
+Result<std::vector<std::uint32_t>> bounding_loop(std::span<const std::uint32_t> child_count,
+                                                 std::span<const Jump> jumps);
 // Triangles (polygon positions a < m < b, oriented a -> m -> b) of the triangle tree over a polygon of n sides.
 Result<std::vector<std::array<std::uint32_t, 3>>> triangulate(std::span<const std::uint8_t> kinds, std::uint32_t n);
 
