@@ -54,6 +54,12 @@ TEST(Surgery, ClosedSurfacesOfAnyGenus) {
   EXPECT_EQ(extra(st, "jump_edges"), 0);
   st = round_trip(gen::torus(30, 12));
   EXPECT_EQ(extra(st, "jump_edges"), 2);
+  // The reported split covers the connectivity section exactly.
+  const double split = extra(st, "vst_bits_per_vertex") + extra(st, "jump_bits_per_vertex") +
+                       extra(st, "triangle_tree_bits_per_vertex") + extra(st, "marching_bits_per_vertex") +
+                       extra(st, "meta_bits_per_vertex");
+  EXPECT_NEAR(split * double(st.vertices), double(st.connectivity_bits), 1e-6);
+  EXPECT_GT(extra(st, "parallelogram_geometry_bits_per_vertex"), 0);
   for (int g = 0; g <= 5; ++g) {
     SCOPED_TRACE(g);
     st = round_trip(gen::genus_surface(g, 3));
