@@ -16,6 +16,7 @@ constexpr CodecInfo kCodecs[] = {
     {CodecId::kEdgebreaker, "edgebreaker", "Edgebreaker CLERS with context-coded symbols (default)"},
     {CodecId::kStrips, "strips", "generalized triangle strips with a vertex cache"},
     {CodecId::kGtm, "gtm", "Deering's generalized triangle mesh, 16-entry mesh buffer"},
+    {CodecId::kShelling, "shelling", "De Floriani-Magillo-Puppo shelling order, 2-bit SKIP/VERTEX/LEFT/RIGHT codes"},
 };
 }  // namespace
 
@@ -46,10 +47,11 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     return make_error(ErrorCode::kInvalidInput, fmt::format("bits must be in 1..24 (got {})", bits));
   }
   const codec::Quantizer quant = codec::Quantizer::fit(mesh.positions(), bits);
-  if (options.codec == CodecId::kStrips || options.codec == CodecId::kGtm) {
-    auto ds = codec::direct::encode(mesh, quant,
-                                    options.codec == CodecId::kGtm ? codec::direct::Method::kGtm
-                                                                   : codec::direct::Method::kStrips);
+  if (options.codec == CodecId::kStrips || options.codec == CodecId::kGtm || options.codec == CodecId::kShelling) {
+    const auto method = options.codec == CodecId::kGtm        ? codec::direct::Method::kGtm
+                        : options.codec == CodecId::kShelling ? codec::direct::Method::kShelling
+                                                              : codec::direct::Method::kStrips;
+    auto ds = codec::direct::encode(mesh, quant, method);
     if (!ds.ok()) return ds.take_error();
     codec::ContainerHeader h;
     h.codec = static_cast<std::uint8_t>(options.codec);
@@ -71,6 +73,7 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
       stats->geometry_bits = 8 * ds->geometry.size();
       stats->max_error = quant.max_error(mesh.positions());
       stats->decoded_to_input = std::move(ds->final_to_input);
+      stats->extra = std::move(ds->extra);
     }
     return out;
   }
@@ -117,9 +120,10 @@ Result<Mesh> decode_direct(const codec::ParsedContainer& pc) {
   q.origin = pc.header.origin;
   q.side = pc.header.side;
   q.bits = pc.header.bits;
-  return codec::direct::decode(c->bytes, g->bytes, q, pc.header.num_vertices, pc.header.num_faces,
-                               pc.header.codec == codec::kCodecGtm ? codec::direct::Method::kGtm
-                                                                   : codec::direct::Method::kStrips);
+  const auto method = pc.header.codec == codec::kCodecGtm        ? codec::direct::Method::kGtm
+                      : pc.header.codec == codec::kCodecShelling ? codec::direct::Method::kShelling
+                                                                 : codec::direct::Method::kStrips;
+  return codec::direct::decode(c->bytes, g->bytes, q, pc.header.num_vertices, pc.header.num_faces, method);
 }
 
 Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
@@ -146,7 +150,8 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
   switch (pc->header.codec) {
     case codec::kCodecEdgebreaker: return decode_edgebreaker(*pc);
     case codec::kCodecStrips:
-    case codec::kCodecGtm: return decode_direct(*pc);
+    case codec::kCodecGtm:
+    case codec::kCodecShelling: return decode_direct(*pc);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));

@@ -26,7 +26,7 @@ enum class CodecId : std::uint8_t {
   kEdgebreaker = 1,  // Edgebreaker CLERS (default)
   kStrips = 2,       // generalized triangle strips (codec/strips/strip_coder.h)
   kGtm = 3,          // Deering's generalized triangle mesh (codec/gtm/gtm.h)
-  kShelling = 4,     // De Floriani, Magillo & Puppo shelling order (codec/shelling/) — reserved until it lands
+  kShelling = 4,     // De Floriani, Magillo & Puppo shelling order (codec/shelling/shelling.h)
   kSurgery = 5,      // Taubin & Rossignac topological surgery (codec/surgery/) — reserved until it lands
   kGuided = 6,       // geometry-guided connectivity, seed 001 (codec/guided/) — reserved until it lands
   kProgressive = 7,  // progressive stream: base mesh + refinement batches (codec/progressive/) — reserved

@@ -1,4 +1,4 @@
-// Glue between the direct connectivity coders (strips/strip_coder, gtm/gtm) and the .tess geometry coder.
+// Glue between the direct connectivity coders (strips/strip_coder, gtm/gtm, shelling/shelling) and the .tess geometry coder.
 //
 // Both sides run the connectivity decoder, order the faces non-degenerate first, build a CornerTable over those
 // (boundary, non-manifold and inconsistently oriented edges have no opposite) and code the quantized positions in
@@ -15,6 +15,7 @@
 
 #include "tessera/codec/gtm/gtm.h"
 #include "tessera/codec/prediction.h"
+#include "tessera/codec/shelling/shelling.h"
 #include "tessera/codec/strips/strip_coder.h"
 #include "tessera/core/corner_table.h"
 #include "tessera/entropy/range_coder.h"
@@ -36,7 +37,12 @@ struct Decoded {
 Result<Decoded> decode_connectivity(std::span<const std::uint8_t> bytes, std::uint64_t nv, std::uint64_t nf,
                                     Method method) {
   Decoded d;
-  if (method == Method::kGtm) {
+  if (method == Method::kShelling) {
+    auto r = shelling::decode_shelling(bytes, nf, nv);
+    if (!r.ok()) return make_error(r.error().code, "connectivity section: " + r.error().message);
+    d.triangles = std::move(r->triangles);
+    d.vertices = r->vertices;
+  } else if (method == Method::kGtm) {
     auto r = gtm::read_gtm(bytes, nf, nv);
     if (!r.ok()) return make_error(r.error().code, "connectivity section: " + r.error().message);
     d.triangles = std::move(r->triangles);
@@ -101,7 +107,17 @@ std::string encode_geometry(const M& mesh, std::uint64_t faces, O opp, Q q, std:
 Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, Method method) {
   Streams out;
   std::vector<std::uint32_t> order;
-  if (method == Method::kGtm) {
+  if (method == Method::kShelling) {
+    auto e = shelling::encode_shelling(mesh);
+    if (!e.ok()) return e.take_error();
+    out.connectivity = std::move(e->bytes);
+    order = std::move(e->vertex_order);
+    const auto& s = e->stats;
+    out.extra = {{"shelling_codes", double(s.codes)},     {"shelling_skip", double(s.skip)},
+                 {"shelling_vertex", double(s.vertex)},   {"shelling_left", double(s.left)},
+                 {"shelling_right", double(s.right)},     {"shelling_escapes", double(s.escapes)},
+                 {"shelling_restarts", double(s.restarts)}, {"shelling_seeds", double(s.seeds)}};
+  } else if (method == Method::kGtm) {
     auto p = gtm::build_gtm(mesh);
     if (!p.ok()) return p.take_error();
     gtm::write_gtm(*p, out.connectivity);

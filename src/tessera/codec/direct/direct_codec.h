@@ -1,4 +1,4 @@
-// The seeds' direct connectivity coders as .tess codecs (`--codec strips`, `--codec gtm`): their connectivity
+// The seeds' direct connectivity coders as .tess codecs (`--codec strips`, `--codec gtm`, `--codec shelling`): their connectivity
 // stream, then the single-rate codec's quantized multi-parallelogram geometry (codec/prediction.h) over the
 // decoded triangles. Sections: connectivity (the coder's stream) and geometry; no meta section.
 //
@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tessera/codec/quantization.h"
@@ -19,11 +20,12 @@
 
 namespace tessera::codec::direct {
 
-enum class Method : std::uint8_t { kStrips, kGtm };
+enum class Method : std::uint8_t { kStrips, kGtm, kShelling };
 
 struct Streams {
   std::string connectivity, geometry;
   std::vector<std::uint32_t> final_to_input;
+  std::vector<std::pair<std::string, double>> extra;  // coder-specific figures for EncodeStats::extra
 };
 
 Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, Method method);
