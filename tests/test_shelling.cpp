@@ -87,14 +87,15 @@ Mesh tetrahedron() {
 }
 
 TEST(Shelling, TetrahedronCodesByHand) {
-  // Seed (0,2,1); its first edge 0->2 sees vertex 3: VERTEX. The next edge 2->1 closes with 3 on its left:
-  // LEFT. The polygon is then the triangle 0,3,1, closed by one LEFT. No SKIP, no escape.
+  // Seed (0,2,1); its edges are stacked 0->2, 2->1, 1->0. Edge 1->0 sees vertex 3: VERTEX, stacking 1->3 and
+  // 3->0. Edge 3->0 sees (2,0,3), which closes with 2 after the edge's end: RIGHT, leaving the cycle 2,1,3 whose
+  // edge 3->2 sees the last triangle (1,2,3): a LEFT that closes the cycle. No SKIP, no escape.
   const auto s = coder_stats(tetrahedron());
   EXPECT_EQ(s.seeds, 1u);
   EXPECT_EQ(s.codes, 3u);
   EXPECT_EQ(s.vertex, 1u);
-  EXPECT_EQ(s.left, 2u);
-  EXPECT_EQ(s.right, 0u);
+  EXPECT_EQ(s.left, 1u);
+  EXPECT_EQ(s.right, 1u);
   EXPECT_EQ(s.skip, 0u);
   EXPECT_EQ(s.escapes, 0u);
 }

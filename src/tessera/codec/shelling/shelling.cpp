@@ -8,7 +8,7 @@
 // once and every edge examined once. The encoder only takes shelling moves (the union stays a disk: a VERTEX
 // whose vertex is already on the polygon is deferred with SKIP, and such a triangle is emitted later by LEFT /
 // RIGHT from its other edge, which is examined when it appears).
-// Departures: (1) the polygon is a set of node cycles sharing one FIFO queue of edges to examine, and a VERTEX
+// Departures: (1) the polygon is a set of node cycles sharing one stack of edges to examine, and a VERTEX
 // may name an already known vertex (an escape: its first-use number, and which of its polygon nodes the new
 // triangle attaches to, or none): attaching to a node splits a cycle or merges two, which is how handles (genus),
 // pinched and non-manifold vertices and touching components are coded, so the paper's "cut into simply
@@ -35,7 +35,7 @@ namespace {
 using Tri = std::array<std::uint32_t, 3>;
 constexpr std::uint32_t kNil = 0xFFFFFFFFu;
 constexpr int kPrevCodes = 5;  // SKIP, VERTEX, LEFT, RIGHT, "after a restart or seed"
-constexpr int kBuckets = 4;
+constexpr int kBuckets = 6;
 
 // Boundary of the emitted triangles: node n stands for the directed edge v(n) -> v(next(n)); the emitted
 // triangle owning that edge lies on its left, the triangle still to come on its right. Shared bit for bit by the
@@ -64,14 +64,15 @@ class Polygon {
     nodes_[n].queued = true;
     queue_.push_back(n);
   }
+  // The most recently queued live node (LIFO: the growth follows the edges it has just created, which keeps
+  // the codes regular; FIFO rings cost ~10% more on the dev corpus), or kNil when none is left.
   std::uint32_t pop() {
-    while (head_ < queue_.size()) {
-      const std::uint32_t n = queue_[head_++];
+    while (!queue_.empty()) {
+      const std::uint32_t n = queue_.back();
+      queue_.pop_back();
       nodes_[n].queued = false;
       if (nodes_[n].live) return n;
     }
-    queue_.clear();
-    head_ = 0;
     return kNil;
   }
 
@@ -182,10 +183,11 @@ class Polygon {
   std::vector<std::vector<std::uint32_t>> live_of_;
   std::vector<std::uint32_t> covered_;
   std::vector<std::uint32_t> queue_;
-  std::size_t head_ = 0;
 };
 
-int bucket(std::uint32_t covered) { return covered <= 3 ? 0 : covered >= 6 ? 3 : static_cast<int>(covered) - 3; }
+// Emitted triangles around a polygon vertex, in classes <= 1, 2, 3, 4, 5, >= 6: a vertex with many is likely
+// to be closed (LEFT for the edge's start, RIGHT for its end) soon.
+int bucket(std::uint32_t covered) { return covered <= 1 ? 0 : covered >= 6 ? 5 : static_cast<int>(covered) - 1; }
 
 struct Models {
   entropy::SymbolModel<2> code[kPrevCodes * kBuckets * kBuckets];
@@ -194,7 +196,7 @@ struct Models {
   entropy::BitModel seed_known;
   entropy::BitModel degenerate_known;
   entropy::UIntModel<32, 2> choice;      // escape: 0 = fresh node, k = k-th live node of the vertex
-  entropy::UIntModel<32, 2> node_index;  // restart: which live node of the vertex
+  entropy::UIntModel<32, 3> restart_ref;  // restart: which SKIP, counted back from the most recent one
   entropy::UIntModel<32, 2> count;       // degenerate face count
   int context = 2;
 
@@ -228,6 +230,7 @@ std::uint32_t get_uniform(entropy::RangeDecoder& dec, std::uint32_t n) {
   return nb > 0 ? dec.decode_direct(nb) : 0;
 }
 
+
 std::uint32_t nxt(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 std::uint32_t prv(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
 
@@ -252,10 +255,7 @@ class Encoder {
           const std::uint32_t x = restart_candidate();
           enc.encode(models_.restart_seed, x == kNil);
           if (x != kNil) {
-            const auto& n = poly_.node(x);
-            put_uniform(enc, n.v, poly_.num_vertices());
-            const auto& list = poly_.live_nodes(n.v);
-            if (list.size() > 1) models_.node_index.encode(enc, n.list_pos);
+            models_.restart_ref.encode(enc, static_cast<std::uint32_t>(skip_hist_.size() - 1 - last_skip_[x]));
             ++out_.stats.restarts;
             poly_.push(x);
             forced = x;
@@ -346,6 +346,12 @@ class Encoder {
     ++out_.stats.seeds;
   }
 
+  void note_skip(std::uint32_t a) {
+    if (last_skip_.size() <= a) last_skip_.resize(poly_.num_nodes(), 0);
+    last_skip_[a] = static_cast<std::uint32_t>(skip_hist_.size());
+    skip_hist_.push_back(a);
+  }
+
   // A deferred node whose triangle is still to come (the queue is empty, so it has been examined since its last
   // change and every such node was deferred), or kNil: then a new piece starts.
   std::uint32_t restart_candidate() {
@@ -400,6 +406,7 @@ class Encoder {
       assert(!forced);
       model.encode(enc, static_cast<std::uint32_t>(Code::kSkip));
       ++out_.stats.skip;
+      note_skip(a);
       return Code::kSkip;
     }
     const std::uint32_t w = cv_[prv(tw)];
@@ -428,6 +435,7 @@ class Encoder {
       case Code::kSkip:
         ++out_.stats.skip;
         deferred_.push_back(a);
+        note_skip(a);
         return code;
       case Code::kLeft:
         ++out_.stats.left;
@@ -468,7 +476,7 @@ class Encoder {
   EncodedShelling out_;
   std::optional<entropy::RangeEncoder> enc_;
   Polygon poly_;
-  std::vector<std::uint32_t> cv_, twin_, node_of_he_, num_of_, he_, deferred_;
+  std::vector<std::uint32_t> cv_, twin_, node_of_he_, num_of_, he_, deferred_, skip_hist_, last_skip_;
   std::vector<std::uint8_t> covered_;
   std::vector<Tri> degenerate_;
   std::uint32_t emitted_ = 0, scan_ = 0;
@@ -496,13 +504,11 @@ class Decoder {
         prev = kPrevCodes - 1;
         if (!out_.triangles.empty() && !dec_.decode(models_.restart_seed)) {
           if (++restarts > nf) return corrupt("more restarts than faces");
-          std::uint32_t v;
-          TESSERA_TRY(known_vertex(v));
-          const auto& list = poly_.live_nodes(v);
-          if (list.empty()) return corrupt(fmt::format("restart at vertex {}, which is not on the polygon", v));
-          const std::uint32_t k = list.size() > 1 ? models_.node_index.decode(dec_) : 0;
-          if (k >= list.size()) return corrupt(fmt::format("restart at node {} of {}", k, list.size()));
-          poly_.push(list[k]);
+          const std::uint32_t k = models_.restart_ref.decode(dec_);
+          if (k >= skip_hist_.size()) return corrupt(fmt::format("restart at SKIP {} of {}", k, skip_hist_.size()));
+          const std::uint32_t x = skip_hist_[skip_hist_.size() - 1 - k];
+          if (!poly_.node(x).live) return corrupt("restart at an edge that has left the polygon");
+          poly_.push(x);
           ++out_.stats.restarts;
           continue;
         }
@@ -512,6 +518,7 @@ class Decoder {
       if (++out_.stats.codes > max_codes) return corrupt("more codes than the face count allows");
       const auto code = static_cast<Code>(models_.code_model(prev, poly_, a).decode(dec_));
       prev = static_cast<int>(code);
+      if (code == Code::kSkip) skip_hist_.push_back(a);
       TESSERA_TRY(apply(a, code));
     }
     for (std::uint32_t i = 0; i < ndeg; ++i) {
@@ -611,6 +618,7 @@ class Decoder {
   Models models_;
   Polygon poly_;
   DecodedShelling out_;
+  std::vector<std::uint32_t> skip_hist_;  // node of every SKIP, in order (restarts count back from the end)
 };
 
 }  // namespace

@@ -3,14 +3,14 @@
 //
 // Triangles are emitted so that each new one shares part of its boundary with the union of the previous ones.
 // The coder keeps that union's boundary (the "current polygon", cycles of boundary nodes) and examines its edges
-// in FIFO order; each examination sends one 2-bit code: SKIP (nothing added across this edge, for now or for
+// in LIFO order; each examination sends one 2-bit code: SKIP (nothing added across this edge, for now or for
 // good), VERTEX (the triangle across the edge brings a new vertex), LEFT / RIGHT (it closes with the polygon
 // vertex before the edge's start / after its end, removing that vertex from the polygon). Every vertex is sent
 // once, every polygon edge examined once after its last change.
 // Departures that make it total (any genus, boundaries, components, non-manifold input): a VERTEX whose vertex is
 // already known carries an escape (its first-use number and which of its polygon nodes it joins, which splits or
 // merges polygon cycles exactly like a handle or a pinch needs); when no edge is left to examine, a restart names
-// a polygon node to re-examine (its code is then never SKIP) or seeds a new component with an explicit triangle.
+// an earlier SKIP whose edge is re-examined (its code is then never SKIP) or seeds a new component with an explicit triangle.
 // Degenerate faces (a repeated vertex) are listed explicitly after the others.
 //
 // Contract:
