@@ -42,9 +42,10 @@ EncodeStats round_trip(const Mesh& in, int bits = 12) {
 }
 
 // The coder alone: encode, decode, compare the decoder's statistics with the encoder's, return them.
-shelling::ShellingStats coder_stats(const Mesh& m, int context = 2) {
+shelling::ShellingStats coder_stats(const Mesh& m, int context = 2, bool fifo = false) {
   shelling::ShellingOptions opt;
   opt.context = context;
+  opt.fifo = fifo;
   auto e = shelling::encode_shelling(m, opt);
   EXPECT_TRUE(e.ok());
   if (!e.ok()) return {};
@@ -103,10 +104,10 @@ TEST(Shelling, TetrahedronCodesByHand) {
 TEST(Shelling, SphereCountsFollowEuler) {
   // Closed genus 0: one seed (3 vertices), one VERTEX per further vertex, no escape, and the remaining
   // F - 1 - (V - 3) triangles are LEFT / RIGHT closures.
-  for (int level = 0; level <= 4; ++level) {
+  for (int level = 0; level <= 8; ++level) {
     SCOPED_TRACE(level);
-    const Mesh m = gen::icosphere(level);
-    const auto s = coder_stats(m);
+    const Mesh m = gen::icosphere(level % 5);
+    const auto s = coder_stats(m, 2, level > 4);  // LIFO and FIFO order
     const std::uint64_t v = m.num_vertices(), f = m.num_faces();
     EXPECT_EQ(s.seeds, 1u);
     EXPECT_EQ(s.restarts, 0u);
@@ -160,9 +161,15 @@ TEST(Shelling, HandlesCostEscapes) {
   EXPECT_EQ(t.vertex - t.escapes + 3, 240u);
 }
 
-TEST(Shelling, ContextModesRoundTrip) {
+TEST(Shelling, ContextModesAndOrdersRoundTrip) {
   const Mesh m = gen::genus_surface(2, 3);
-  for (int c = 0; c <= 2; ++c) coder_stats(m, c);
+  for (int c = 0; c <= 2; ++c) {
+    coder_stats(m, c, false);
+    coder_stats(m, c, true);
+  }
+  // FIFO grows rings, which the paper's fixed 2-bit codes like: fewer codes than LIFO on a sphere.
+  const Mesh s = gen::icosphere(3);
+  EXPECT_LT(coder_stats(s, 2, true).codes, coder_stats(s, 2, false).codes);
   shelling::ShellingOptions bad;
   bad.context = 3;
   EXPECT_FALSE(shelling::encode_shelling(m, bad).ok());

@@ -64,17 +64,26 @@ class Polygon {
     nodes_[n].queued = true;
     queue_.push_back(n);
   }
-  // The most recently queued live node (LIFO: the growth follows the edges it has just created, which keeps
-  // the codes regular; FIFO rings cost ~10% more on the dev corpus), or kNil when none is left.
+  // The next live node to examine, or kNil when none is left. LIFO (the default): the most recently queued, so
+  // the growth follows the edges it has just created, which keeps the codes regular; FIFO: rings around the
+  // seed, closer to the paper's loop (fewer SKIPs, but ~10% more coded bits on the dev corpus).
   std::uint32_t pop() {
-    while (!queue_.empty()) {
-      const std::uint32_t n = queue_.back();
-      queue_.pop_back();
+    while (head_ < queue_.size()) {
+      std::uint32_t n;
+      if (fifo_) {
+        n = queue_[head_++];
+      } else {
+        n = queue_.back();
+        queue_.pop_back();
+      }
       nodes_[n].queued = false;
       if (nodes_[n].live) return n;
     }
+    queue_.clear();
+    head_ = 0;
     return kNil;
   }
+  void set_fifo(bool fifo) { fifo_ = fifo; }
 
   // Each operation returns the emitted triangle (in its own orientation) and leaves the edges whose triangle on
   // the right may have changed in the queue. Preconditions (checked by the callers): the three vertices differ.
@@ -183,6 +192,8 @@ class Polygon {
   std::vector<std::vector<std::uint32_t>> live_of_;
   std::vector<std::uint32_t> covered_;
   std::vector<std::uint32_t> queue_;
+  std::size_t head_ = 0;  // FIFO only
+  bool fifo_ = false;
 };
 
 // Emitted triangles around a polygon vertex, in classes <= 1, 2, 3, 4, 5, >= 6: a vertex with many is likely
@@ -236,12 +247,16 @@ std::uint32_t prv(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
 
 class Encoder {
  public:
-  Encoder(const Mesh& mesh, const ShellingOptions& options) : mesh_(mesh) { models_.context = options.context; }
+  Encoder(const Mesh& mesh, const ShellingOptions& options) : mesh_(mesh) {
+    models_.context = options.context;
+    fifo_ = options.fifo;
+    poly_.set_fifo(fifo_);
+  }
 
   Result<EncodedShelling> run() {
     TESSERA_TRY(prepare());
     enc_.emplace(out_.bytes);
-    out_.bytes.push_back(static_cast<char>(models_.context));
+    out_.bytes.push_back(static_cast<char>(models_.context | (fifo_ ? 4 : 0)));
     auto& enc = *enc_;
     models_.count.encode(enc, static_cast<std::uint32_t>(degenerate_.size()));
     const std::uint32_t nf = static_cast<std::uint32_t>(cv_.size() / 3);
@@ -480,13 +495,15 @@ class Encoder {
   std::vector<std::uint8_t> covered_;
   std::vector<Tri> degenerate_;
   std::uint32_t emitted_ = 0, scan_ = 0;
+  bool fifo_ = false;
 };
 
 class Decoder {
  public:
-  Decoder(std::span<const std::uint8_t> bytes, int context, std::uint64_t max_vertices)
+  Decoder(std::span<const std::uint8_t> bytes, int mode, std::uint64_t max_vertices)
       : dec_(bytes.data(), bytes.size()), max_vertices_(max_vertices) {
-    models_.context = context;
+    models_.context = mode & 3;
+    poly_.set_fifo((mode & 4) != 0);
   }
 
   Result<DecodedShelling> run(std::uint64_t max_triangles) {
@@ -494,7 +511,7 @@ class Decoder {
     if (ndeg > max_triangles)
       return corrupt(fmt::format("{} degenerate faces of {}", ndeg, max_triangles));
     const std::uint64_t nf = max_triangles - ndeg;
-    const std::uint64_t max_codes = 3 * nf + 16;
+    const std::uint64_t max_codes = 4 * nf + 16;  // pushes: 3 per seed, <= 2 per face, 1 per restart
     std::uint64_t restarts = 0;
     int prev = kPrevCodes - 1;
     while (out_.triangles.size() < nf) {
@@ -638,7 +655,8 @@ Result<DecodedShelling> decode_shelling(std::span<const std::uint8_t> bytes, std
   // No honest stream codes more than ~9400 binary decisions per byte, and every face needs at least one.
   if (max_triangles > (static_cast<std::uint64_t>(bytes.size()) + 8) * 9400)
     return make_error(ErrorCode::kCorrupt, "shelling: stream too short for the announced face count");
-  if (bytes[0] > 2) return make_error(ErrorCode::kCorrupt, fmt::format("shelling: context mode {}", bytes[0]));
+  if ((bytes[0] & 3) == 3 || bytes[0] > 7)
+    return make_error(ErrorCode::kCorrupt, fmt::format("shelling: mode byte {}", bytes[0]));
   Decoder d(bytes.subspan(1), bytes[0], max_vertices);
   return d.run(max_triangles);
 }

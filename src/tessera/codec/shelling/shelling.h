@@ -3,15 +3,15 @@
 //
 // Triangles are emitted so that each new one shares part of its boundary with the union of the previous ones.
 // The coder keeps that union's boundary (the "current polygon", cycles of boundary nodes) and examines its edges
-// in LIFO order; each examination sends one 2-bit code: SKIP (nothing added across this edge, for now or for
-// good), VERTEX (the triangle across the edge brings a new vertex), LEFT / RIGHT (it closes with the polygon
-// vertex before the edge's start / after its end, removing that vertex from the polygon). Every vertex is sent
-// once, every polygon edge examined once after its last change.
+// in LIFO (or FIFO) order; each examination sends one 2-bit code: SKIP (nothing added across this edge, for now
+// or for good), VERTEX (the triangle across the edge brings a new vertex), LEFT / RIGHT (it closes with the
+// polygon vertex before the edge's start / after its end, removing that vertex from the polygon). Every vertex is
+// sent once, every polygon edge examined once after its last change.
 // Departures that make it total (any genus, boundaries, components, non-manifold input): a VERTEX whose vertex is
 // already known carries an escape (its first-use number and which of its polygon nodes it joins, which splits or
-// merges polygon cycles exactly like a handle or a pinch needs); when no edge is left to examine, a restart names
-// an earlier SKIP whose edge is re-examined (its code is then never SKIP) or seeds a new component with an explicit triangle.
-// Degenerate faces (a repeated vertex) are listed explicitly after the others.
+// merges polygon cycles as a handle or a pinch needs); when no edge is left to examine, a restart names an
+// earlier SKIP whose edge is re-examined (its code is then never SKIP) or seeds a new piece with an explicit
+// triangle. Degenerate faces (a repeated vertex) are listed explicitly after the others.
 //
 // Contract:
 // - encode_shelling: mesh validated and all triangles (kUnsupported otherwise). Every face comes back with its
@@ -20,7 +20,8 @@
 //   memory apart from escapes (O(valence) each).
 // - decode_shelling never trusts the stream: exactly max_triangles faces are decoded (the count in the container
 //   header), every new vertex must be < max_vertices, every reference names a known vertex / a live polygon node,
-//   the number of examined codes is bounded by the face count, and an exhausted stream is kTruncated. Allocation
+//   no face repeats a vertex, the number of examined codes is bounded by 4x the face count, and an exhausted
+//   stream is kTruncated. Allocation
 //   grows only with what has been decoded. O(stream + F) time.
 #pragma once
 
@@ -41,6 +42,8 @@ struct ShellingOptions {
   // Context model of the 2-bit codes: 0 = one adaptive model, 1 = previous code, 2 = previous code and how many
   // emitted triangles the edge's two endpoints already have (the default).
   int context = 2;
+  // Edge order: false = LIFO (the default, follows the newest edges), true = FIFO (rings, as in the paper).
+  bool fifo = false;
 };
 
 struct ShellingStats {
