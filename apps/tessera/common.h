@@ -63,4 +63,5 @@ void add_strip_command(CLI::App& app, int& exit_code);
 void add_measure_command(CLI::App& app, int& exit_code);
 void add_render_command(CLI::App& app, int& exit_code);
 void add_simplify_command(CLI::App& app, int& exit_code);
+void add_lods_command(CLI::App& app, int& exit_code);
 }  // namespace tessera::cli

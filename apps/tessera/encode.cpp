@@ -21,6 +21,8 @@ void add_encode_command(CLI::App& app, int& exit_code) {
     double max_error = -1;
     bool json = false;
     std::string codec = "edgebreaker";
+    bool progressive = false;
+    std::string method = "collapse";
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("IN", a->in, "input mesh (.obj .ply .off .stl)")->required();
@@ -39,6 +41,12 @@ void add_encode_command(CLI::App& app, int& exit_code) {
   }
   codec_help.back() = '.';
   cmd->add_option("--codec", a->codec, codec_help)->check(CLI::IsMember(codec_names));
+  auto* prog = cmd->add_flag("--progressive", a->progressive,
+                             "progressive stream (same as --codec progressive): base mesh + batches of vertex splits; "
+                             "every batch prefix decodes (see `tessera lods`, `tessera decode --lod`)");
+  cmd->add_option("--method", a->method, "progressive simplification: collapse (half-edge collapses)")
+      ->check(CLI::IsMember({"collapse"}))
+      ->needs(prog);
   cmd->add_flag("--json", a->json, "print one JSON object with the sizes");
   cmd->callback([a, &exit_code] {
     auto mesh = read_mesh(a->in);
@@ -50,6 +58,14 @@ void add_encode_command(CLI::App& app, int& exit_code) {
     opt.bits = a->bits;
     opt.max_error = a->max_error;
     opt.codec = find_codec(a->codec)->id;  // CLI::IsMember guarantees a known name
+    if (a->progressive) {
+      if (opt.codec != CodecId::kEdgebreaker && opt.codec != CodecId::kProgressive) {
+        exit_code = fail(a->in, "--progressive cannot be combined with --codec " + a->codec);
+        return;
+      }
+      opt.codec = CodecId::kProgressive;
+      a->codec = "progressive";
+    }
     EncodeStats st;
     const auto t0 = std::chrono::steady_clock::now();
     auto enc = encode_mesh(*mesh, opt, &st);

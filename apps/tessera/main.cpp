@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   tessera::cli::add_measure_command(app, exit_code);
   tessera::cli::add_render_command(app, exit_code);
   tessera::cli::add_simplify_command(app, exit_code);
+  tessera::cli::add_lods_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

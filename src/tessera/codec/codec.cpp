@@ -7,6 +7,7 @@
 #include "tessera/codec/container.h"
 #include "tessera/codec/direct/direct_codec.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
+#include "tessera/codec/progressive/progressive.h"
 #include "tessera/codec/quantization.h"
 
 namespace tessera {
@@ -16,6 +17,8 @@ constexpr CodecInfo kCodecs[] = {
     {CodecId::kEdgebreaker, "edgebreaker", "Edgebreaker CLERS with context-coded symbols (default)"},
     {CodecId::kStrips, "strips", "generalized triangle strips with a vertex cache"},
     {CodecId::kGtm, "gtm", "Deering's generalized triangle mesh, 16-entry mesh buffer"},
+    {CodecId::kProgressive, "progressive",
+     "progressive stream: base mesh + batches of vertex splits, every batch prefix decodes (docs/progressive.md)"},
 };
 }  // namespace
 
@@ -73,6 +76,11 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
       stats->decoded_to_input = std::move(ds->final_to_input);
     }
     return out;
+  }
+  if (options.codec == CodecId::kProgressive) {
+    ProgressiveOptions po;
+    po.bits = bits;
+    return progressive_encode(mesh, po, stats);
   }
   // Each further codec adds its branch above this line.
   if (options.codec != CodecId::kEdgebreaker)
@@ -141,6 +149,18 @@ Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
 }  // namespace
 
 Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
+  // The progressive stream has its own layout after the common 40-byte header (per-LOD CRCs, so that a prefix
+  // stays decodable); decode_mesh wants the whole mesh, so a stream cut inside a later LOD is kTruncated here
+  // (progressive_decode gives the LOD).
+  if (bytes.size() > 5 && bytes[0] == 'T' && bytes[1] == 'E' && bytes[2] == 'S' && bytes[3] == 'S' &&
+      bytes[5] == codec::kCodecProgressive) {
+    ProgressiveDecodeInfo info;
+    auto m = progressive_decode(bytes, -1, &info, options.verify_checksum);
+    if (m.ok() && info.truncated)
+      return make_error(ErrorCode::kTruncated, fmt::format("progressive stream ends inside LOD {} of {} ({} bytes)",
+                                                           info.lod + 1, info.lods, bytes.size()));
+    return m;
+  }
   auto pc = codec::parse_container(bytes, options.verify_checksum);
   if (!pc.ok()) return pc.take_error();
   switch (pc->header.codec) {

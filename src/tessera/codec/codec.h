@@ -29,7 +29,7 @@ enum class CodecId : std::uint8_t {
   kShelling = 4,     // De Floriani, Magillo & Puppo shelling order (codec/shelling/) — reserved until it lands
   kSurgery = 5,      // Taubin & Rossignac topological surgery (codec/surgery/) — reserved until it lands
   kGuided = 6,       // geometry-guided connectivity, seed 001 (codec/guided/) — reserved until it lands
-  kProgressive = 7,  // progressive stream: base mesh + refinement batches (codec/progressive/) — reserved
+  kProgressive = 7,  // progressive stream: base mesh + refinement batches (codec/progressive/progressive.h)
 };
 
 // The codecs `tessera encode --codec` and `tessera compare` offer, with their CLI names, in display order.

@@ -1,0 +1,113 @@
+// Progressive compression (CodecId::kProgressive, docs/progressive.md): a base mesh coded by the single-rate
+// Edgebreaker machinery, then batches of independent vertex splits from coarse to fine. Every prefix of the
+// stream that ends on a batch boundary decodes to a valid coarser mesh (a "level of detail", LOD); the whole
+// stream decodes to the input exactly (connectivity up to a renumbering, positions within half a quantization
+// step), like encode_mesh.
+//
+// Contract:
+// - progressive_encode: input must pass Mesh::validate() and be all triangles (kInvalidInput / kUnsupported).
+//   Anything is accepted (boundaries, non-manifold edges and vertices, duplicate and degenerate faces, isolated
+//   vertices): only half-edge collapses u -> v between two "clean" vertices (a single closed fan of >= 3 distinct
+//   faces, no repeated index, every edge shared by exactly two consistently oriented faces) that satisfy the link
+//   condition are performed, so every split is exactly invertible; everything else stays in the base mesh.
+//   Positions of the coarse levels are exact input positions (a half-edge collapse moves nothing).
+//   The LOD table (end byte offset, vertices, faces, Hausdorff distance to the full decoded mesh measured with
+//   metric::measure_distance at encode time) is stored at the front of the stream.
+//   Cost: O(F log F) for the simplification plus one sampled Hausdorff measure per LOD.
+// - progressive_lods: reads only the header and the LOD table (validated: offsets increasing, counts
+//   consistent); no decoding. O(number of LODs).
+// - progressive_decode: decodes LOD `lod` (0 = base mesh, lods-1 = full mesh; -1 = the finest LOD the bytes
+//   hold). A stream cut inside LOD k+1 decodes to LOD k (info->truncated = true); a stream cut before the end of
+//   the base mesh is kTruncated; a byte flip is kCorrupt (per-LOD CRC-32 unless verify_checksum is false, then
+//   the decoder's own checks: never a crash, never an invalid mesh). Allocation is bounded by the LOD table,
+//   whose counts are checked against the bytes each LOD occupies. O(V + F) for the decoded LOD.
+// - ProgressiveDecoder: streaming form of the same decoder. feed() appends bytes as they arrive and decodes every
+//   LOD that became complete; mesh() is the finest complete LOD (empty before the base mesh is complete). After
+//   an error every further feed() returns the same error. Feeding the bytes in any chunking gives the same meshes.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "tessera/codec/codec.h"
+#include "tessera/core/mesh.h"
+#include "tessera/core/result.h"
+
+namespace tessera {
+
+struct ProgressiveOptions {
+  int bits = 12;                 // 1..24 quantization bits per coordinate
+  double max_error = -1.0;       // if > 0: choose bits as encode_mesh does
+  std::uint32_t max_batches = 40;         // at most this many refinement batches (LODs = batches + 1)
+  double min_batch_fraction = 0.01;       // stop simplifying when a batch would remove fewer vertices than this
+  double cost_quantile = 0.5;             // a batch only performs collapses priced below this quantile
+  std::uint64_t hausdorff_samples = 8000;  // per direction and LOD; 0 skips the measure (stores 0)
+};
+
+struct LodInfo {
+  std::uint64_t begin_offset = 0;  // first byte of this LOD's payload
+  std::uint64_t end_offset = 0;    // bytes needed to decode this LOD (prefix length)
+  std::uint32_t vertices = 0, faces = 0;
+  float hausdorff = 0;             // symmetric sampled Hausdorff distance to the full mesh, model units
+  std::uint32_t crc = 0;           // CRC-32 of bytes [begin_offset, end_offset)
+};
+
+struct ProgressiveHeader {
+  std::uint32_t num_vertices = 0, num_faces = 0;  // of the full mesh
+  int bits = 0;
+  Vec3f origin{0, 0, 0};
+  float side = 0;
+  double diagonal = 0;   // bounding-box diagonal of the full decoded mesh (for relative errors); 0 if unknown
+  std::vector<LodInfo> lods;  // lods[0] = base mesh
+  std::size_t header_bytes = 0;  // fixed header + LOD table
+};
+
+struct ProgressiveStats {
+  std::uint64_t base_bytes = 0;         // LOD 0 payload
+  std::uint64_t connectivity_bits = 0;  // over the whole stream (base meta + connectivity + split records)
+  std::uint64_t geometry_bits = 0;
+  std::uint64_t base_vertices = 0, base_faces = 0;
+  std::uint32_t batches = 0;
+  double simplify_seconds = 0, code_seconds = 0, measure_seconds = 0;
+};
+
+Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOptions& options = {},
+                                       EncodeStats* stats = nullptr, ProgressiveStats* pstats = nullptr);
+
+Result<ProgressiveHeader> progressive_lods(std::span<const std::uint8_t> bytes, bool verify_checksum = true);
+
+struct ProgressiveDecodeInfo {
+  int lod = -1;            // LOD decoded
+  int lods = 0;            // LODs in the stream
+  bool truncated = false;  // the bytes end inside a later LOD (or hold fewer bytes than the stream)
+};
+
+Result<Mesh> progressive_decode(std::span<const std::uint8_t> bytes, int lod = -1,
+                                ProgressiveDecodeInfo* info = nullptr, bool verify_checksum = true);
+
+class ProgressiveDecoder {
+ public:
+  explicit ProgressiveDecoder(bool verify_checksum = true);
+  ~ProgressiveDecoder();
+  ProgressiveDecoder(const ProgressiveDecoder&) = delete;
+  ProgressiveDecoder& operator=(const ProgressiveDecoder&) = delete;
+
+  // Appends bytes and decodes every LOD now complete. Errors are sticky.
+  Status feed(std::span<const std::uint8_t> bytes);
+  bool has_header() const;                  // the LOD table is known
+  const ProgressiveHeader& header() const;  // valid when has_header()
+  int complete_lods() const;                // LODs decoded so far (0 before the base mesh)
+  bool done() const;                        // every LOD decoded
+  Mesh mesh() const;                        // finest complete LOD (empty mesh before any)
+  std::size_t bytes_received() const;
+
+  struct State;
+
+ private:
+  std::unique_ptr<State> s_;
+};
+
+}  // namespace tessera

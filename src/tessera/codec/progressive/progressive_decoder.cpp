@@ -1,0 +1,350 @@
+// Progressive decoder: header and LOD table, the base mesh (Edgebreaker sections), then each batch of vertex
+// splits (Hoppe 1996's vsplit, grouped and coded as in Pajarola & Rossignac 2000 "Compressed progressive
+// meshes": a split bit per vertex, the two cut edges as positions in the vertex's ring, the new vertex's
+// position predicted from its ring). The batch decoder is the exact mirror of encode_batch in
+// progressive_encoder.cpp; both run Topo / ring_of / split from progressive_common.h.
+//
+// Safety: the LOD table is validated as a whole before anything is allocated: offsets strictly increasing and
+// inside 32 bits, vertex growth per batch at most the previous count and at most what the batch's connectivity
+// bytes can justify (a range-coded binary decision costs >= ~1/640 bit, a split needs >= 11 decisions), faces
+// growing by exactly two per split. Every decoded split is checked against the ring it refers to, every
+// coordinate against the grid; a decoded batch must announce exactly the table's counts. A split can only
+// produce a valid mesh (it is applied to a clean vertex only), so any accepted stream is a valid mesh.
+#include <algorithm>
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "tessera/codec/edgebreaker/edgebreaker.h"
+#include "tessera/codec/progressive/progressive.h"
+#include "tessera/codec/progressive/progressive_common.h"
+#include "tessera/entropy/bytes.h"
+
+namespace tessera {
+
+using codec::prog::Topo;
+using codec::prog::Ring;
+
+namespace codec::prog {
+
+namespace {
+constexpr char kMagic[4] = {'T', 'E', 'S', 'S'};
+std::uint64_t justified(std::size_t bytes) { return (static_cast<std::uint64_t>(bytes) + 8) * 9400; }
+
+bool read_varint(std::span<const std::uint8_t> b, std::size_t& pos, std::uint64_t& v) {
+  v = 0;
+  for (int shift = 0; shift < 64; shift += 7) {
+    if (pos >= b.size()) return false;
+    const std::uint8_t c = b[pos++];
+    v |= static_cast<std::uint64_t>(c & 0x7F) << shift;
+    if (!(c & 0x80)) return true;
+  }
+  return false;
+}
+}  // namespace
+
+std::uint32_t header_crc(std::span<const std::uint8_t> b, std::size_t header_end) {
+  const std::uint32_t c = entropy::crc32(b.data(), 36);
+  return entropy::crc32(b.data() + kFixedHeader, header_end - kFixedHeader, c);
+}
+
+// Parses the fixed header and the LOD table. kTruncated when `bytes` ends inside them.
+Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool verify_checksum) {
+  if (std::memcmp(bytes.data(), kMagic, std::min<std::size_t>(4, bytes.size())) != 0)
+    return make_error(ErrorCode::kParse, "not a .tess file (bad magic)");
+  if (bytes.size() < kFixedHeader + kTableHead)
+    return make_error(ErrorCode::kTruncated, fmt::format("progressive header: {} bytes, need {}", bytes.size(),
+                                                         kFixedHeader + kTableHead));
+  entropy::ByteReader r(bytes);
+  std::uint8_t m = 0, version = 0, codec = 0, bits = 0, nsec = 0;
+  std::uint16_t flags = 0, reserved = 0;
+  std::uint32_t crc = 0, nlods = 0;
+  ProgressiveHeader h;
+  float diag = 0;
+  (void)r.u8(m), (void)r.u8(m), (void)r.u8(m), (void)r.u8(m);
+  (void)r.u8(version);
+  (void)r.u8(codec);
+  (void)r.u16(flags);
+  (void)r.u32(h.num_vertices);
+  (void)r.u32(h.num_faces);
+  (void)r.u8(bits);
+  (void)r.u8(nsec);
+  (void)r.u16(reserved);
+  (void)r.f32(h.origin.x);
+  (void)r.f32(h.origin.y);
+  (void)r.f32(h.origin.z);
+  (void)r.f32(h.side);
+  (void)r.u32(crc);
+  (void)r.u32(nlods);
+  (void)r.f32(diag);
+  if (version != 1)
+    return make_error(ErrorCode::kUnsupported, fmt::format("header byte 4: format version {} (this build reads 1)", version));
+  if (codec != 7) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 5: codec {} is not progressive", codec));
+  if (flags != 0) return make_error(ErrorCode::kUnsupported, fmt::format("header byte 6: unknown flags {:#x}", flags));
+  if (bits < 1 || bits > 24) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 16: bits {} not in 1..24", bits));
+  if (nsec != 0 || reserved != 0) return make_error(ErrorCode::kCorrupt, "header byte 17: reserved fields are not zero");
+  if (!is_finite(h.origin) || !std::isfinite(h.side) || h.side < 0 || !std::isfinite(diag) || diag < 0)
+    return make_error(ErrorCode::kCorrupt, "header byte 20: origin/side/diagonal not finite");
+  if (nlods < 1 || nlods > kMaxLods)
+    return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte 40: {} LODs (1..{} allowed)", nlods, kMaxLods));
+  h.bits = bits;
+  h.diagonal = diag;
+  const std::size_t header_end = kFixedHeader + kTableHead + kLodEntryBytes * nlods;
+  if (bytes.size() < header_end)
+    return make_error(ErrorCode::kTruncated,
+                      fmt::format("LOD table: {} bytes, need {}", bytes.size(), header_end));
+  if (verify_checksum && header_crc(bytes, header_end) != crc)
+    return make_error(ErrorCode::kCorrupt, "header byte 36: CRC-32 of the header and LOD table does not match");
+  h.header_bytes = header_end;
+  h.lods.resize(nlods);
+  std::uint64_t begin = header_end;
+  for (std::uint32_t i = 0; i < nlods; ++i) {
+    LodInfo& l = h.lods[i];
+    std::uint32_t end = 0;
+    (void)r.u32(end);
+    (void)r.u32(l.vertices);
+    (void)r.u32(l.faces);
+    (void)r.f32(l.hausdorff);
+    (void)r.u32(l.crc);
+    const std::size_t at = kFixedHeader + kTableHead + kLodEntryBytes * i;
+    l.begin_offset = begin;
+    l.end_offset = end;
+    if (end <= begin)
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} ends at {}, before it starts ({})",
+                                                         at, i, end, begin));
+    if (!std::isfinite(l.hausdorff) || l.hausdorff < 0)
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff value not finite", at + 12));
+    if (i > 0) {
+      const LodInfo& p = h.lods[i - 1];
+      const std::uint64_t grow = l.vertices > p.vertices ? l.vertices - p.vertices : 0;
+      if (grow == 0 || grow > p.vertices || grow > justified(end - begin) / 11 ||
+          static_cast<std::uint64_t>(l.faces) != static_cast<std::uint64_t>(p.faces) + 2 * grow)
+        return make_error(ErrorCode::kCorrupt,
+                          fmt::format("LOD table byte {}: LOD {} counts ({} vertices, {} faces) impossible after "
+                                      "LOD {} ({} vertices, {} faces) in {} bytes",
+                                      at + 4, i, l.vertices, l.faces, i - 1, p.vertices, p.faces, end - begin));
+    }
+    begin = end;
+  }
+  if (h.lods.back().vertices != h.num_vertices || h.lods.back().faces != h.num_faces)
+    return make_error(ErrorCode::kCorrupt, "LOD table: the last LOD's counts differ from the header's");
+  return h;
+}
+
+Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant, std::uint32_t nv, std::uint32_t nf,
+                   Topo& out) {
+  std::size_t pos = 0;
+  std::uint64_t meta_len = 0, conn_len = 0;
+  if (!read_varint(payload, pos, meta_len) || !read_varint(payload, pos, conn_len) ||
+      meta_len > payload.size() - pos || conn_len > payload.size() - pos - meta_len)
+    return make_error(ErrorCode::kCorrupt, "base mesh: section lengths exceed the LOD");
+  const auto meta = payload.subspan(pos, meta_len);
+  const auto conn = payload.subspan(pos + meta_len, conn_len);
+  const auto geom = payload.subspan(pos + meta_len + conn_len);
+  eb::DecodeLimits limits;
+  limits.num_vertices = nv;
+  limits.num_faces = nf;
+  auto m = eb::decode(meta, conn, geom, quant, limits);
+  if (!m.ok()) {
+    Error e = m.take_error();
+    if (e.code == ErrorCode::kTruncated) e.code = ErrorCode::kCorrupt;  // the LOD's bytes are all there
+    e.message = "base mesh: " + e.message;
+    return e;
+  }
+  if (m->num_vertices() != nv || m->num_faces() != nf || !m->all_triangles())
+    return make_error(ErrorCode::kCorrupt, "base mesh: counts differ from the LOD table");
+  out = Topo{};
+  out.q.resize(nv);
+  out.vf.resize(nv);
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    const Vec3f p = m->position(VertexId(v));
+    for (int c = 0; c < 3; ++c) out.q[v][c] = static_cast<std::int32_t>(quant.quantize(p[c], c));
+  }
+  out.tri.reserve(nf);
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    const auto t = m->triangle(FaceId(f));
+    out.add_face(t[0].value, t[1].value, t[2].value);
+  }
+  return {};
+}
+
+Status decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quant, std::uint32_t new_vertices,
+                    Models& models, Topo& m) {
+  std::size_t pos = 0;
+  std::uint64_t conn_len = 0;
+  if (!read_varint(payload, pos, conn_len) || conn_len > payload.size() - pos)
+    return make_error(ErrorCode::kCorrupt, "batch: connectivity length exceeds the LOD");
+  entropy::RangeDecoder cd(payload.data() + pos, conn_len);
+  entropy::RangeDecoder gd(payload.data() + pos + conn_len, payload.size() - pos - conn_len);
+  const auto n = static_cast<std::uint32_t>(m.q.size());
+  std::vector<std::uint8_t> excluded(n, 0);
+  std::vector<std::uint32_t> chosen;
+  chosen.reserve(new_vertices);
+  Ring r;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (excluded[v] || !ring_of(m, v, r)) continue;
+    if (!cd.decode(models.sel[split_context(m, v, r)])) continue;
+    if (chosen.size() == new_vertices)
+      return make_error(ErrorCode::kCorrupt, "batch: more vertex splits than the LOD table announces");
+    chosen.push_back(v);
+    for (std::uint32_t i = 0; i < r.k; ++i) excluded[r.v[i]] = 1;
+  }
+  if (chosen.size() != new_vertices)
+    return make_error(ErrorCode::kCorrupt, fmt::format("batch: {} vertex splits, the LOD table announces {}",
+                                                       chosen.size(), new_vertices));
+  m.q.reserve(n + new_vertices);
+  m.vf.reserve(n + new_vertices);
+  m.tri.reserve(m.tri.size() + 2 * static_cast<std::size_t>(new_vertices));
+  const auto max_code = static_cast<std::int32_t>(quant.max_code());
+  Ring ru;
+  for (const std::uint32_t v : chosen) {
+    if (!ring_of(m, v, r)) return make_error(ErrorCode::kInternal, "batch: a chosen vertex lost its clean ring");
+    const std::uint32_t a = models.start[r.k].decode(cd);
+    const std::uint32_t delta = models.span[r.k].decode(cd);
+    if (a >= r.k || delta < 1 || delta >= r.k)
+      return make_error(ErrorCode::kCorrupt, fmt::format("batch: split of vertex {} names ring positions {}+{} of {}",
+                                                         v, a, delta, r.k));
+    const auto u = static_cast<std::uint32_t>(m.q.size());
+    m.q.push_back({0, 0, 0});
+    m.vf.emplace_back();
+    split(m, v, r, a, delta, u);
+    if (!ring_of(m, u, ru)) return make_error(ErrorCode::kInternal, "batch: a split produced an unclean vertex");
+    const IVec3 pred = predict_new_vertex(m, u, ru);
+    const int ctx = Models::res_ctx(ru.k);
+    for (int c = 0; c < 3; ++c) {
+      const std::int64_t x = static_cast<std::int64_t>(pred[c]) + models.res[c][ctx].decode(gd);
+      if (x < 0 || x > max_code)
+        return make_error(ErrorCode::kCorrupt, fmt::format("batch: vertex {} coordinate {} off the grid", u, x));
+      m.q[u][c] = static_cast<std::int32_t>(x);
+    }
+  }
+  if (cd.overrun() || gd.overrun()) return make_error(ErrorCode::kCorrupt, "batch: range-coded data ends early");
+  return {};
+}
+
+}  // namespace codec::prog
+
+// --- streaming state ---
+
+struct ProgressiveDecoder::State {
+  bool verify = true;
+  std::vector<std::uint8_t> buf;
+  bool have_header = false;
+  ProgressiveHeader header;
+  codec::Quantizer quant;
+  Topo topo;
+  codec::prog::Models models;
+  int done_lods = 0;
+  bool failed = false;
+  Error error;
+  int stop_after = -1;  // decode at most this many LODs (-1: all)
+
+  // Decodes complete LODs from `bytes` (the whole stream received so far).
+  Status advance(std::span<const std::uint8_t> bytes) {
+    if (failed) return error;
+    Status s = advance_impl(bytes);
+    if (!s.ok()) {
+      failed = true;
+      error = s.error();
+    }
+    return s;
+  }
+
+ private:
+  Status advance_impl(std::span<const std::uint8_t> bytes) {
+    if (!have_header) {
+      auto h = codec::prog::parse_header(bytes, verify);
+      if (!h.ok()) {
+        if (h.error().code == ErrorCode::kTruncated) return {};  // wait for more bytes
+        return h.take_error();
+      }
+      header = std::move(*h);
+      have_header = true;
+      quant.origin = header.origin;
+      quant.side = header.side;
+      quant.bits = header.bits;
+    }
+    if (bytes.size() > header.lods.back().end_offset)
+      return make_error(ErrorCode::kCorrupt, fmt::format("{} bytes after the last LOD",
+                                                         bytes.size() - header.lods.back().end_offset));
+    while (done_lods < static_cast<int>(header.lods.size()) && (stop_after < 0 || done_lods < stop_after)) {
+      const LodInfo& l = header.lods[static_cast<std::size_t>(done_lods)];
+      if (bytes.size() < l.end_offset) break;
+      const auto payload = bytes.subspan(l.begin_offset, l.end_offset - l.begin_offset);
+      if (verify && entropy::crc32(payload.data(), payload.size()) != l.crc)
+        return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} (bytes {}..{}): CRC-32 mismatch", done_lods,
+                                                           l.begin_offset, l.end_offset));
+      Status s;
+      if (done_lods == 0) {
+        s = codec::prog::decode_base(payload, quant, l.vertices, l.faces, topo);
+      } else {
+        const LodInfo& p = header.lods[static_cast<std::size_t>(done_lods - 1)];
+        s = codec::prog::decode_batch(payload, quant, l.vertices - p.vertices, models, topo);
+      }
+      if (!s.ok()) {
+        Error e = s.take_error();
+        e.message = fmt::format("LOD {} (bytes {}..{}): {}", done_lods, l.begin_offset, l.end_offset, e.message);
+        return e;
+      }
+      if (topo.q.size() != l.vertices || topo.tri.size() != l.faces)
+        return make_error(ErrorCode::kInternal, "decoded LOD counts differ from the table");
+      ++done_lods;
+    }
+    return {};
+  }
+};
+
+ProgressiveDecoder::ProgressiveDecoder(bool verify_checksum) : s_(std::make_unique<State>()) {
+  s_->verify = verify_checksum;
+}
+ProgressiveDecoder::~ProgressiveDecoder() = default;
+
+Status ProgressiveDecoder::feed(std::span<const std::uint8_t> bytes) {
+  if (s_->failed) return s_->error;
+  s_->buf.insert(s_->buf.end(), bytes.begin(), bytes.end());
+  // Nothing new can complete until the next boundary: skip the work (the header is re-parsed only while short).
+  if (s_->have_header && s_->done_lods < static_cast<int>(s_->header.lods.size()) &&
+      s_->buf.size() < s_->header.lods[static_cast<std::size_t>(s_->done_lods)].end_offset)
+    return {};
+  return s_->advance(s_->buf);
+}
+bool ProgressiveDecoder::has_header() const { return s_->have_header; }
+const ProgressiveHeader& ProgressiveDecoder::header() const { return s_->header; }
+int ProgressiveDecoder::complete_lods() const { return s_->done_lods; }
+bool ProgressiveDecoder::done() const {
+  return s_->have_header && s_->done_lods == static_cast<int>(s_->header.lods.size());
+}
+Mesh ProgressiveDecoder::mesh() const {
+  if (s_->done_lods == 0) return Mesh{};
+  return codec::prog::to_mesh(s_->topo, s_->quant);
+}
+std::size_t ProgressiveDecoder::bytes_received() const { return s_->buf.size(); }
+
+Result<ProgressiveHeader> progressive_lods(std::span<const std::uint8_t> bytes, bool verify_checksum) {
+  return codec::prog::parse_header(bytes, verify_checksum);
+}
+
+Result<Mesh> progressive_decode(std::span<const std::uint8_t> bytes, int lod, ProgressiveDecodeInfo* info,
+                                bool verify_checksum) {
+  ProgressiveDecoder::State st;
+  st.verify = verify_checksum;
+  auto h = codec::prog::parse_header(bytes, verify_checksum);
+  if (!h.ok()) return h.take_error();
+  const int nl = static_cast<int>(h->lods.size());
+  if (lod >= nl)
+    return make_error(ErrorCode::kInvalidInput, fmt::format("LOD {} requested, the stream has {} (0..{})", lod, nl, nl - 1));
+  st.stop_after = lod < 0 ? -1 : lod + 1;
+  TESSERA_TRY(st.advance(bytes));
+  if (st.done_lods == 0)
+    return make_error(ErrorCode::kTruncated, fmt::format("stream ends at byte {}, inside the base mesh (LOD 0 ends at {})",
+                                                         bytes.size(), h->lods[0].end_offset));
+  if (info) {
+    info->lod = st.done_lods - 1;
+    info->lods = nl;
+    info->truncated = bytes.size() < h->lods.back().end_offset &&
+                      (lod < 0 || st.done_lods - 1 < lod);
+  }
+  return codec::prog::to_mesh(st.topo, st.quant);
+}
+
+}  // namespace tessera

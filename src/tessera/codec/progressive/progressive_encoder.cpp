@@ -1,0 +1,458 @@
+// Progressive encoder: progressive meshes (Hoppe 1996) built by quadric-priced (Garland & Heckbert 1997)
+// half-edge collapses, grouped into batches of independent collapses and coded coarse to fine as batches of
+// vertex splits, in the manner of Pajarola & Rossignac's compressed progressive meshes (CPM, 2000): per batch a
+// context-coded split bit per vertex of the current mesh, for each split the two cut edges as positions in the
+// split vertex's ring (start, span), and the new vertex's position predicted from its ring.
+//
+// Steps: (1) quantize; (2) simplify: each pass prices every half-edge u -> v between two clean vertices (see
+// ring_of) by (Q_u + Q_v)(p_v), sorts them and performs, cheapest first and below the pass's cost quantile,
+// every collapse that passes the link condition (Dey et al. 1999: the two rings share exactly the two apexes),
+// keeps the merged ring <= kMaxRing, flips no face normal, and touches no vertex locked by an earlier collapse
+// of the pass (a collapse locks v and its new ring, so the surviving vertices of a pass are pairwise
+// non-adjacent and their splits commute); (3) the remaining mesh is the base, coded with the Edgebreaker
+// encoder (codec/edgebreaker) on the same quantization grid; (4) the encoder decodes the base exactly as the
+// decoder will and replays the passes in reverse, coding each split against that replica, so vertex ids, rings
+// and contexts are the decoder's by construction; (5) each LOD is measured against the full mesh.
+// Departures from CPM: half-edge collapses (positions stay exact, no split offsets); cut edges coded as ring
+// positions with adaptive models per ring size instead of CPM's fixed-length codes; the split bit's context is
+// the vertex's degree and flatness.
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "tessera/codec/edgebreaker/edgebreaker.h"
+#include "tessera/codec/progressive/progressive.h"
+#include "tessera/codec/progressive/progressive_common.h"
+#include "tessera/codec/progressive/quadric.h"
+#include "tessera/entropy/bytes.h"
+#include "tessera/metric/hausdorff.h"
+
+namespace tessera {
+
+using codec::IVec3;
+using codec::prog::kMaxRing;
+using codec::prog::kNoVertex;
+using codec::prog::Ring;
+using codec::prog::Topo;
+
+namespace {
+
+struct Collapse {
+  std::uint32_t u, v, ra, rb;  // u merges into v; faces (u, v, ra) and (u, rb, v) disappear
+};
+
+Vec3d pos(const Topo& m, std::uint32_t v) {
+  return {static_cast<double>(m.q[v][0]), static_cast<double>(m.q[v][1]), static_cast<double>(m.q[v][2])};
+}
+
+class Simplifier {
+ public:
+  Simplifier(Topo& m, const ProgressiveOptions& opt) : m_(m), opt_(opt) {
+    const std::size_t nv = m.q.size();
+    quad_.resize(nv);
+    dead_.assign(nv, 0);
+    lock_.assign(nv, 0);
+    mark_.assign(nv, 0);
+    alive_face_.assign(m.tri.size(), 1);
+    double total_area = 0;
+    std::size_t nondeg = 0;
+    for (const auto& t : m.tri) {
+      const Vec3d n = cross(pos(m, t[1]) - pos(m, t[0]), pos(m, t[2]) - pos(m, t[0]));
+      const double a2 = norm(n);
+      if (a2 > 0) total_area += 0.5 * a2, ++nondeg;
+    }
+    const double floor_w = nondeg ? 0.3 * total_area / static_cast<double>(nondeg) : 0.0;
+    for (const auto& t : m.tri) {
+      if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+      const Vec3d p0 = pos(m, t[0]);
+      const Vec3d n = cross(pos(m, t[1]) - p0, pos(m, t[2]) - p0);
+      const double len = norm(n);
+      if (!(len > 0)) continue;
+      const Vec3d nn = n * (1.0 / len);
+      const double w = 0.5 * len + floor_w;
+      for (int j = 0; j < 3; ++j) quad_[t[j]].add_plane(nn, -dot(nn, p0), w);
+    }
+    alive_vertices_ = nv;
+  }
+
+  std::vector<std::vector<Collapse>> run() {
+    std::vector<std::vector<Collapse>> batches;
+    struct Cand {
+      double cost;
+      std::uint32_t u, v;
+    };
+    std::vector<Cand> cand;
+    const std::size_t nv = m_.q.size();
+    for (std::uint32_t pass = 1; pass <= opt_.max_batches; ++pass) {
+      cand.clear();
+      Ring r;
+      for (std::uint32_t u = 0; u < nv; ++u) {
+        if (dead_[u] || !ring_of(m_, u, r)) continue;
+        for (std::uint32_t i = 0; i < r.k; ++i) {
+          const std::uint32_t v = r.v[i];
+          cand.push_back({(quad_[u] + quad_[v]).eval(pos(m_, v)), u, v});
+        }
+      }
+      if (cand.empty()) break;
+      std::sort(cand.begin(), cand.end(), [](const Cand& a, const Cand& b) {
+        if (a.cost != b.cost) return a.cost < b.cost;
+        if (a.u != b.u) return a.u < b.u;
+        return a.v < b.v;
+      });
+      const double q = std::clamp(opt_.cost_quantile, 0.0, 1.0);
+      const double cut = cand[std::min(cand.size() - 1, static_cast<std::size_t>(q * static_cast<double>(cand.size())))].cost;
+      std::vector<Collapse> done;
+      for (const Cand& c : cand) {
+        if (c.cost > cut) break;
+        if (lock_[c.u] == pass || lock_[c.v] == pass || dead_[c.u] || dead_[c.v]) continue;
+        Collapse col;
+        if (!try_collapse(c.u, c.v, pass, col)) continue;
+        done.push_back(col);
+      }
+      if (done.empty()) break;
+      alive_vertices_ -= done.size();
+      const bool small = static_cast<double>(done.size()) < opt_.min_batch_fraction * static_cast<double>(alive_vertices_);
+      batches.push_back(std::move(done));
+      if (small) break;
+    }
+    return batches;
+  }
+
+  const std::vector<std::uint8_t>& dead() const { return dead_; }
+  const std::vector<std::uint8_t>& alive_faces() const { return alive_face_; }
+
+ private:
+  bool try_collapse(std::uint32_t u, std::uint32_t v, std::uint32_t pass, Collapse& out) {
+    Ring ru, rv;
+    if (!ring_of(m_, u, ru) || !ring_of(m_, v, rv)) return false;
+    const std::uint32_t d = ru.k + rv.k - 4;
+    if (d < 3 || d > kMaxRing) return false;
+    std::uint32_t i0 = ru.k;
+    for (std::uint32_t i = 0; i < ru.k; ++i)
+      if (ru.v[i] == v) i0 = i;
+    if (i0 == ru.k) return false;
+    const std::uint32_t ra = ru.v[(i0 + 1) % ru.k], rb = ru.v[(i0 + ru.k - 1) % ru.k];
+    // Link condition: the rings share exactly ra and rb.
+    ++stamp_;
+    for (std::uint32_t i = 0; i < rv.k; ++i) mark_[rv.v[i]] = stamp_;
+    std::uint32_t common = 0;
+    for (std::uint32_t i = 0; i < ru.k; ++i)
+      if (ru.v[i] != v && mark_[ru.v[i]] == stamp_) ++common;
+    if (common != 2) return false;
+    // No face of u may flip or degenerate when u moves onto v.
+    const Vec3d pv = pos(m_, v);
+    for (std::uint32_t i = 0; i < ru.k; ++i) {
+      const auto& t = m_.tri[ru.f[i]];
+      if (t[0] == v || t[1] == v || t[2] == v) continue;
+      const Vec3d a = pos(m_, t[0]), b = pos(m_, t[1]), c = pos(m_, t[2]);
+      const Vec3d n_old = cross(b - a, c - a);
+      const Vec3d a2 = t[0] == u ? pv : a, b2 = t[1] == u ? pv : b, c2 = t[2] == u ? pv : c;
+      const Vec3d n_new = cross(b2 - a2, c2 - a2);
+      const double l_old = norm2(n_old), l_new = norm2(n_new);
+      if (!(l_new > 1e-12 * l_old) || !(l_new > 0)) return false;
+      if (dot(n_old, n_new) <= 0.0) return false;
+    }
+    // Collapse.
+    for (const std::uint32_t f : m_.vf[u]) {
+      auto& t = m_.tri[f];
+      if (t[0] == v || t[1] == v || t[2] == v) {
+        alive_face_[f] = 0;
+        for (int j = 0; j < 3; ++j)
+          if (t[j] != u) codec::prog::remove_face_from(m_.vf[t[j]], f);
+        continue;
+      }
+      for (auto& x : t)
+        if (x == u) x = v;
+      m_.vf[v].push_back(f);
+    }
+    m_.vf[u].clear();
+    dead_[u] = 1;
+    quad_[v] += quad_[u];
+    lock_[u] = lock_[v] = pass;
+    for (const std::uint32_t f : m_.vf[v])
+      for (const std::uint32_t x : m_.tri[f]) lock_[x] = pass;
+    out = {u, v, ra, rb};
+    return true;
+  }
+
+  Topo& m_;
+  const ProgressiveOptions& opt_;
+  std::vector<Quadric> quad_;
+  std::vector<std::uint8_t> dead_, alive_face_;
+  std::vector<std::uint32_t> lock_, mark_;
+  std::uint32_t stamp_ = 0;
+  std::size_t alive_vertices_ = 0;
+};
+
+std::string varint(std::uint64_t v) {
+  std::string s;
+  entropy::ByteWriter w(s);
+  w.varint(v);
+  return s;
+}
+
+}  // namespace
+
+Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOptions& options, EncodeStats* stats,
+                                       ProgressiveStats* pstats) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  TESSERA_TRY(mesh.validate());
+  if (!mesh.all_triangles())
+    return make_error(ErrorCode::kUnsupported, "the codec encodes triangle meshes only (triangulate first)");
+  if (mesh.num_vertices() >= 0x7FFFFFF0u || mesh.num_faces() >= 0x3FFFFFFFu)
+    return make_error(ErrorCode::kLimit, "mesh too large for the .tess format");
+  int bits = options.bits;
+  if (options.max_error > 0) {
+    bits = codec::choose_bits(mesh.positions(), options.max_error);
+  } else if (bits < 1 || bits > 24) {
+    return make_error(ErrorCode::kInvalidInput, fmt::format("bits must be in 1..24 (got {})", bits));
+  }
+  if (options.max_batches + 1 > codec::prog::kMaxLods)
+    return make_error(ErrorCode::kInvalidInput, fmt::format("at most {} batches", codec::prog::kMaxLods - 1));
+  const codec::Quantizer quant = codec::Quantizer::fit(mesh.positions(), bits);
+  const auto nv = static_cast<std::uint32_t>(mesh.num_vertices());
+  const auto nf = static_cast<std::uint32_t>(mesh.num_faces());
+
+  // (1) quantized working mesh
+  Topo work;
+  work.q.resize(nv);
+  work.vf.resize(nv);
+  for (std::uint32_t v = 0; v < nv; ++v)
+    for (int c = 0; c < 3; ++c)
+      work.q[v][c] = static_cast<std::int32_t>(quant.quantize(mesh.position(VertexId(v))[c], c));
+  const std::vector<IVec3> q_in = work.q;
+  work.tri.reserve(nf);
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    const auto t = mesh.triangle(FaceId(f));
+    work.add_face(t[0].value, t[1].value, t[2].value);
+  }
+  // Reference for the LOD distances: the full mesh as the full stream decodes it.
+  Mesh reference = codec::prog::to_mesh(work, quant);
+
+  // (2) simplify
+  Simplifier simp(work, options);
+  const std::vector<std::vector<Collapse>> batches = simp.run();
+  const auto t1 = clock::now();
+
+  // (3) base mesh
+  std::vector<std::uint32_t> base_to_in;
+  std::vector<std::uint32_t> base_id(nv, kNoVertex);
+  for (std::uint32_t v = 0; v < nv; ++v)
+    if (!simp.dead()[v]) {
+      base_id[v] = static_cast<std::uint32_t>(base_to_in.size());
+      base_to_in.push_back(v);
+    }
+  Mesh base;
+  base.reserve_vertices(base_to_in.size());
+  for (const std::uint32_t v : base_to_in)
+    base.add_vertex({quant.dequantize(static_cast<std::uint32_t>(q_in[v][0]), 0),
+                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][1]), 1),
+                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][2]), 2)});
+  for (std::size_t f = 0; f < work.tri.size(); ++f)
+    if (simp.alive_faces()[f]) {
+      const auto& t = work.tri[f];
+      base.add_triangle(base_id[t[0]], base_id[t[1]], base_id[t[2]]);
+    }
+  auto eb_streams = codec::eb::encode(base, quant);
+  if (!eb_streams.ok()) return eb_streams.take_error();
+  std::vector<std::string> payloads;
+  payloads.push_back(varint(eb_streams->meta.size()) + varint(eb_streams->connectivity.size()) + eb_streams->meta +
+                     eb_streams->connectivity + eb_streams->geometry);
+  std::uint64_t conn_bytes = eb_streams->meta.size() + eb_streams->connectivity.size();
+  std::uint64_t geom_bytes = eb_streams->geometry.size();
+
+  // (4) replay against the decoder's own base mesh
+  Topo mirror;
+  {
+    const std::string& p = payloads[0];
+    TESSERA_TRY(codec::prog::decode_base({reinterpret_cast<const std::uint8_t*>(p.data()), p.size()}, quant,
+                                         static_cast<std::uint32_t>(base.num_vertices()),
+                                         static_cast<std::uint32_t>(base.num_faces()), mirror));
+  }
+  std::vector<std::uint32_t> dec2in(mirror.q.size()), in2dec(nv, kNoVertex);
+  for (std::size_t i = 0; i < dec2in.size(); ++i) {
+    dec2in[i] = base_to_in[eb_streams->final_to_input[i]];
+    in2dec[dec2in[i]] = static_cast<std::uint32_t>(i);
+    if (mirror.q[i] != q_in[dec2in[i]])
+      return make_error(ErrorCode::kInternal, "progressive: base mesh positions do not survive requantization");
+  }
+  std::vector<LodInfo> lods;
+  const bool measure = options.hausdorff_samples > 0 && reference.num_faces() > 0;
+  double measure_seconds = 0;
+  auto measure_lod = [&](const Topo& t) -> Result<float> {
+    if (!measure) return 0.0f;
+    const auto m0 = clock::now();
+    const Mesh lod = codec::prog::to_mesh(t, quant);
+    if (lod.num_faces() == 0) return 0.0f;
+    metric::MeasureOptions mo;
+    mo.samples = options.hausdorff_samples;
+    mo.tolerance = 0;
+    auto rep = metric::measure_distance(reference, lod, mo);
+    measure_seconds += std::chrono::duration<double>(clock::now() - m0).count();
+    if (!rep.ok()) return rep.take_error();
+    return static_cast<float>(rep->hausdorff);
+  };
+  {
+    LodInfo l;
+    l.vertices = static_cast<std::uint32_t>(mirror.q.size());
+    l.faces = static_cast<std::uint32_t>(mirror.tri.size());
+    if (!batches.empty()) {
+      auto h = measure_lod(mirror);
+      if (!h.ok()) return h.take_error();
+      l.hausdorff = *h;
+    }
+    lods.push_back(l);
+  }
+  codec::prog::Models models;
+  std::vector<std::uint32_t> rec_of, excluded;
+  std::uint32_t stamp = 0;
+  for (std::size_t bi = batches.size(); bi-- > 0;) {
+    const std::vector<Collapse>& recs = batches[bi];
+    const auto n = static_cast<std::uint32_t>(mirror.q.size());
+    rec_of.assign(n, kNoVertex);
+    excluded.resize(n, 0);
+    ++stamp;
+    for (std::uint32_t j = 0; j < recs.size(); ++j) {
+      const std::uint32_t dv = in2dec[recs[j].v];
+      if (dv == kNoVertex || rec_of[dv] != kNoVertex)
+        return make_error(ErrorCode::kInternal, "progressive: a split vertex is missing from the replica");
+      rec_of[dv] = j;
+    }
+    std::string conn, geom;
+    entropy::RangeEncoder ce(conn), ge(geom);
+    std::vector<std::uint32_t> chosen;
+    Ring r, ru;
+    for (std::uint32_t v = 0; v < n; ++v) {
+      const bool is_split = rec_of[v] != kNoVertex;
+      if (excluded[v] == stamp || !ring_of(mirror, v, r)) {
+        if (is_split) return make_error(ErrorCode::kInternal, "progressive: a split vertex is not eligible");
+        continue;
+      }
+      ce.encode(models.sel[codec::prog::split_context(mirror, v, r)], is_split);
+      if (!is_split) continue;
+      chosen.push_back(v);
+      for (std::uint32_t i = 0; i < r.k; ++i) excluded[r.v[i]] = stamp;
+    }
+    for (const std::uint32_t v : chosen) {
+      const Collapse& c = recs[rec_of[v]];
+      if (!ring_of(mirror, v, r)) return make_error(ErrorCode::kInternal, "progressive: split ring lost");
+      std::uint32_t a = r.k, b = r.k;
+      for (std::uint32_t i = 0; i < r.k; ++i) {
+        if (r.v[i] == in2dec[c.ra]) a = i;
+        if (r.v[i] == in2dec[c.rb]) b = i;
+      }
+      if (a == r.k || b == r.k || a == b) return make_error(ErrorCode::kInternal, "progressive: cut edges not in ring");
+      const std::uint32_t delta = (b + r.k - a) % r.k;
+      models.start[r.k].encode(ce, a);
+      models.span[r.k].encode(ce, delta);
+      const auto u = static_cast<std::uint32_t>(mirror.q.size());
+      mirror.q.push_back(q_in[c.u]);
+      mirror.vf.emplace_back();
+      codec::prog::split(mirror, v, r, a, delta, u);
+      dec2in.push_back(c.u);
+      in2dec[c.u] = u;
+      if (!ring_of(mirror, u, ru)) return make_error(ErrorCode::kInternal, "progressive: split vertex unclean");
+      const IVec3 pred = codec::prog::predict_new_vertex(mirror, u, ru);
+      const int ctx = codec::prog::Models::res_ctx(ru.k);
+      for (int k = 0; k < 3; ++k) models.res[k][ctx].encode(ge, q_in[c.u][k] - pred[k]);
+    }
+    ce.finish();
+    ge.finish();
+    conn_bytes += conn.size();
+    geom_bytes += geom.size();
+    std::string payload = varint(conn.size());
+    conn_bytes += payload.size();
+    payload += conn;
+    payload += geom;
+    if (static_cast<std::uint64_t>(recs.size()) > (payload.size() + 8) * 9400 / 11)
+      return make_error(ErrorCode::kInternal, "progressive: batch denser than the decoder's bound");
+    payloads.push_back(std::move(payload));
+    LodInfo l;
+    l.vertices = static_cast<std::uint32_t>(mirror.q.size());
+    l.faces = static_cast<std::uint32_t>(mirror.tri.size());
+    if (bi > 0) {
+      auto h = measure_lod(mirror);
+      if (!h.ok()) return h.take_error();
+      l.hausdorff = *h;
+    }
+    lods.push_back(l);
+  }
+  if (mirror.q.size() != nv || mirror.tri.size() != nf)
+    return make_error(ErrorCode::kInternal, "progressive: the replay does not end at the input's counts");
+
+  // (5) stream
+  const std::size_t header_end = codec::prog::kFixedHeader + codec::prog::kTableHead +
+                                 codec::prog::kLodEntryBytes * lods.size();
+  std::uint64_t offset = header_end;
+  for (std::size_t i = 0; i < lods.size(); ++i) {
+    lods[i].begin_offset = offset;
+    offset += payloads[i].size();
+    lods[i].end_offset = offset;
+    lods[i].crc = entropy::crc32(payloads[i].data(), payloads[i].size());
+  }
+  if (offset >= 0xFFFFFFFFu) return make_error(ErrorCode::kLimit, "progressive stream exceeds 4 GiB");
+  std::string out;
+  out.reserve(offset);
+  entropy::ByteWriter w(out);
+  for (char c : {'T', 'E', 'S', 'S'}) w.u8(static_cast<std::uint8_t>(c));
+  w.u8(1);
+  w.u8(static_cast<std::uint8_t>(CodecId::kProgressive));
+  w.u16(0);
+  w.u32(nv);
+  w.u32(nf);
+  w.u8(static_cast<std::uint8_t>(bits));
+  w.u8(0);
+  w.u16(0);
+  w.f32(quant.origin.x);
+  w.f32(quant.origin.y);
+  w.f32(quant.origin.z);
+  w.f32(quant.side);
+  w.u32(0);  // CRC, patched below
+  w.u32(static_cast<std::uint32_t>(lods.size()));
+  w.f32(static_cast<float>(reference.bounding_box().diagonal()));
+  for (const LodInfo& l : lods) {
+    w.u32(static_cast<std::uint32_t>(l.end_offset));
+    w.u32(l.vertices);
+    w.u32(l.faces);
+    w.f32(l.hausdorff);
+    w.u32(l.crc);
+  }
+  const std::uint32_t crc =
+      codec::prog::header_crc({reinterpret_cast<const std::uint8_t*>(out.data()), out.size()}, header_end);
+  for (int i = 0; i < 4; ++i) out[36 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
+  for (const auto& p : payloads) out += p;
+
+  const auto t2 = clock::now();
+  if (stats) {
+    stats->vertices = nv;
+    stats->faces = nf;
+    stats->bits = bits;
+    stats->bytes = out.size();
+    stats->header_bytes = header_end;
+    stats->connectivity_bits = 8 * conn_bytes;
+    stats->geometry_bits = 8 * geom_bytes;
+    stats->max_error = quant.max_error(mesh.positions());
+    stats->decoded_to_input = dec2in;
+    stats->extra.emplace_back("lods", static_cast<double>(lods.size()));
+    stats->extra.emplace_back("base_vertices", static_cast<double>(lods[0].vertices));
+    stats->extra.emplace_back("base_faces", static_cast<double>(lods[0].faces));
+    stats->extra.emplace_back("base_bytes", static_cast<double>(payloads[0].size()));
+  }
+  if (pstats) {
+    pstats->base_bytes = payloads[0].size();
+    pstats->connectivity_bits = 8 * conn_bytes;
+    pstats->geometry_bits = 8 * geom_bytes;
+    pstats->base_vertices = lods[0].vertices;
+    pstats->base_faces = lods[0].faces;
+    pstats->batches = static_cast<std::uint32_t>(batches.size());
+    pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count();
+    pstats->measure_seconds = measure_seconds;
+    pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - measure_seconds;
+  }
+  return out;
+}
+
+}  // namespace tessera

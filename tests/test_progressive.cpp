@@ -1,0 +1,322 @@
+// The progressive codec (codec/progressive/progressive.h): the full stream is lossless (verify_round_trip), every
+// LOD is a valid mesh with the table's counts and the input's topology, LOD distances shrink to 0, the streaming
+// decoder fed byte by byte yields the same meshes, every prefix decodes to its last complete LOD or fails
+// cleanly, byte flips give an error or a valid mesh. Plus the CLI (encode --progressive, lods, decode --lod).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cli_util.h"
+#include "tessera/codec/codec.h"
+#include "tessera/codec/progressive/progressive.h"
+#include "tessera/codec/verify.h"
+#include "tessera/core/generators.h"
+#include "tessera/io/mesh_io.h"
+
+using namespace tessera;
+
+namespace {
+
+std::span<const std::uint8_t> as_bytes(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+bool sanitizer() { return std::getenv("TESSERA_SANITIZER_BUILD") != nullptr; }
+
+struct Encoded {
+  std::string bytes;
+  EncodeStats stats;
+};
+
+Encoded encode(const Mesh& in, int bits = 12, std::uint64_t samples = 2000) {
+  ProgressiveOptions o;
+  o.bits = bits;
+  o.hausdorff_samples = samples;
+  Encoded e;
+  auto r = progressive_encode(in, o, &e.stats);
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+  if (r.ok()) e.bytes = std::move(*r);
+  return e;
+}
+
+// Full decode through decode_mesh is the input up to the reported renumbering.
+Encoded round_trip(const Mesh& in, int bits = 12) {
+  Encoded e = encode(in, bits);
+  if (e.bytes.empty()) return e;
+  EXPECT_EQ(e.stats.bytes, e.bytes.size());
+  auto dec = decode_mesh(as_bytes(e.bytes));
+  EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
+  if (!dec.ok()) return e;
+  auto check = codec::verify_round_trip(in, *dec, e.stats.decoded_to_input, e.stats.bits);
+  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
+  return e;
+}
+
+Mesh awkward() {
+  Mesh m = gen::icosphere(2);
+  m.add_triangle(0u, 0u, 1u);  // degenerate
+  m.add_triangle(2u, 2u, 2u);
+  const auto t = m.triangle(FaceId(5));
+  m.add_triangle(t[0], t[1], t[2]);  // duplicate
+  m.add_triangle(t[1], t[0], t[2]);  // flipped duplicate
+  m.add_vertex({3, 3, 3});           // isolated
+  // A fin: three faces on one edge.
+  const auto s = m.triangle(FaceId(30));
+  const std::uint32_t x = static_cast<std::uint32_t>(m.num_vertices());
+  m.add_vertex({2, 2, 2});
+  m.add_triangle(s[0].value, s[1].value, x);
+  return m;
+}
+
+}  // namespace
+
+TEST(Progressive, GeneratedMeshesRoundTrip) {
+  for (const Mesh& m : {gen::icosphere(4), gen::torus(40, 16), gen::genus_surface(3, 3), gen::grid(20, 13),
+                        gen::two_parts_one_vertex(), gen::fin(), gen::triangle_soup(64, 9), awkward()}) {
+    round_trip(m);
+  }
+  round_trip(gen::icosphere(3), 4);
+  round_trip(gen::icosphere(3), 24);
+  Mesh empty;
+  round_trip(empty);
+  Mesh points;
+  points.add_vertex({1, 2, 3});
+  points.add_vertex({1, 2, 4});
+  round_trip(points);
+}
+
+TEST(Progressive, ActuallyProgressive) {
+  const Mesh m = gen::icosphere(4);  // 2562 vertices
+  Encoded e = encode(m);
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok()) << h.error().message;
+  EXPECT_GE(h->lods.size(), 6u);
+  EXPECT_LT(h->lods[0].vertices, m.num_vertices() / 8);
+  EXPECT_EQ(h->lods.back().vertices, m.num_vertices());
+  EXPECT_EQ(h->lods.back().faces, m.num_faces());
+  EXPECT_EQ(h->lods.back().end_offset, e.bytes.size());
+  EXPECT_EQ(h->num_vertices, m.num_vertices());
+}
+
+TEST(Progressive, EveryLodIsValidWithTableCountsAndTopology) {
+  for (const Mesh& m : {gen::icosphere(4), gen::torus(40, 16), gen::genus_surface(2, 3), awkward()}) {
+    Encoded e = encode(m);
+    auto h = progressive_lods(as_bytes(e.bytes));
+    ASSERT_TRUE(h.ok()) << h.error().message;
+    const auto& lods = h->lods;
+    const long long euler_full = static_cast<long long>(m.num_vertices()) - static_cast<long long>(m.num_faces()) / 2;
+    for (std::size_t k = 0; k < lods.size(); ++k) {
+      SCOPED_TRACE(k);
+      ProgressiveDecodeInfo info;
+      auto d = progressive_decode(as_bytes(e.bytes), static_cast<int>(k), &info);
+      ASSERT_TRUE(d.ok()) << d.error().message;
+      EXPECT_TRUE(d->validate().ok());
+      EXPECT_EQ(d->num_vertices(), lods[k].vertices);
+      EXPECT_EQ(d->num_faces(), lods[k].faces);
+      EXPECT_EQ(info.lod, static_cast<int>(k));
+      EXPECT_FALSE(info.truncated);
+      // Splits add one vertex and two faces: V - F/2 (the Euler characteristic of a closed mesh) never changes.
+      EXPECT_EQ(static_cast<long long>(d->num_vertices()) - static_cast<long long>(d->num_faces()) / 2, euler_full);
+      if (k > 0) {
+        EXPECT_GT(lods[k].vertices, lods[k - 1].vertices);
+        EXPECT_EQ(lods[k].begin_offset, lods[k - 1].end_offset);
+      }
+      // The prefix that ends at this LOD decodes to the same mesh.
+      ProgressiveDecodeInfo pinfo;
+      auto p = progressive_decode(as_bytes(e.bytes).subspan(0, lods[k].end_offset), -1, &pinfo);
+      ASSERT_TRUE(p.ok()) << p.error().message;
+      EXPECT_TRUE(*p == *d);
+      EXPECT_EQ(pinfo.lod, static_cast<int>(k));
+      EXPECT_EQ(pinfo.truncated, k + 1 < lods.size());
+    }
+    // Distances: the full LOD is exact, the base is the farthest, and coarse-to-fine the values fall overall.
+    EXPECT_EQ(lods.back().hausdorff, 0.0f);
+    if (lods.size() > 2) {
+      EXPECT_GT(lods[0].hausdorff, 0.0f);
+      EXPECT_GE(lods[0].hausdorff, lods[lods.size() - 2].hausdorff);
+      for (std::size_t k = 1; k < lods.size(); ++k) EXPECT_LE(lods[k].hausdorff, 1.5f * lods[0].hausdorff);
+    }
+  }
+}
+
+TEST(Progressive, StreamingByteByByteGivesTheSameMeshes) {
+  const Mesh m = sanitizer() ? gen::icosphere(3) : gen::torus(40, 16);
+  Encoded e = encode(m);
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok());
+  ProgressiveDecoder dec;
+  int seen = 0;
+  const auto bytes = as_bytes(e.bytes);
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    ASSERT_TRUE(dec.feed(bytes.subspan(i, 1)).ok());
+    EXPECT_EQ(dec.has_header(), i + 1 >= h->header_bytes);
+    if (dec.complete_lods() != seen) {
+      ASSERT_EQ(dec.complete_lods(), seen + 1) << "one LOD per boundary";
+      EXPECT_EQ(i + 1, h->lods[static_cast<std::size_t>(seen)].end_offset);
+      auto ref = progressive_decode(bytes, seen);
+      ASSERT_TRUE(ref.ok());
+      EXPECT_TRUE(dec.mesh() == *ref);
+      ++seen;
+    }
+  }
+  EXPECT_TRUE(dec.done());
+  EXPECT_EQ(seen, static_cast<int>(h->lods.size()));
+  // Bytes after the end are an error, and errors are sticky.
+  const std::uint8_t extra = 0;
+  EXPECT_FALSE(dec.feed({&extra, 1}).ok());
+  EXPECT_FALSE(dec.feed({}).ok());
+}
+
+TEST(ProgressiveSafety, EveryPrefixDecodesToALodOrFailsCleanly) {
+  Mesh m = awkward();
+  Encoded e = encode(m);
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok());
+  const auto bytes = as_bytes(e.bytes);
+  for (std::size_t n = 0; n <= bytes.size(); ++n) {
+    for (bool verify : {true, false}) {
+      ProgressiveDecodeInfo info;
+      auto d = progressive_decode(bytes.subspan(0, n), -1, &info, verify);
+      if (n < h->lods[0].end_offset) {
+        ASSERT_FALSE(d.ok()) << n;
+        EXPECT_TRUE(d.error().code == ErrorCode::kTruncated || d.error().code == ErrorCode::kParse) << n;
+        continue;
+      }
+      ASSERT_TRUE(d.ok()) << n << ": " << d.error().message;
+      int want = 0;
+      while (want + 1 < static_cast<int>(h->lods.size()) && h->lods[static_cast<std::size_t>(want + 1)].end_offset <= n)
+        ++want;
+      EXPECT_EQ(info.lod, want);
+      EXPECT_EQ(d->num_vertices(), h->lods[static_cast<std::size_t>(want)].vertices);
+      DecodeOptions o;
+      o.verify_checksum = verify;
+      EXPECT_EQ(decode_mesh(bytes.subspan(0, n), o).ok(), n == bytes.size()) << n;
+    }
+  }
+}
+
+TEST(ProgressiveSafety, RandomByteFlipsGiveErrorOrValidMesh) {
+  const Mesh m = awkward();
+  Encoded e = encode(m);
+  std::mt19937_64 rng(777);
+  const int trials = sanitizer() ? 1500 : 4000;
+  int checksum_rejects = 0, decoded = 0;
+  for (int i = 0; i < trials; ++i) {
+    std::string b = e.bytes;
+    const int flips = 1 + static_cast<int>(rng() % 4);
+    for (int k = 0; k < flips; ++k) b[rng() % b.size()] ^= static_cast<char>(1 + rng() % 255);
+    const bool verify = i % 4 == 0;
+    ProgressiveDecodeInfo info;
+    auto d = progressive_decode(as_bytes(b), -1, &info, verify);
+    if (d.ok()) {
+      ++decoded;
+      EXPECT_TRUE(d->validate().ok());
+      EXPECT_FALSE(verify) << "the CRCs must catch every flip";
+    } else if (verify) {
+      ++checksum_rejects;
+    }
+    // The streaming decoder in chunks agrees with the one-shot decoder about success.
+    ProgressiveDecoder s(verify);
+    Status st;
+    for (std::size_t p = 0; p < b.size() && st.ok(); p += 97)
+      st = s.feed(as_bytes(b).subspan(p, std::min<std::size_t>(97, b.size() - p)));
+    if (st.ok() && d.ok() && info.lod + 1 == s.complete_lods()) {
+      EXPECT_TRUE(s.mesh() == *d);
+    }
+  }
+  EXPECT_EQ(checksum_rejects, (trials + 3) / 4);
+  EXPECT_GT(decoded, 0);
+}
+
+TEST(Progressive, DevCorpusRoundTrip) {
+  const std::filesystem::path dir = TESSERA_DATA_DIR;
+  if (!std::filesystem::exists(dir / "bunny00.off")) GTEST_SKIP() << "no dev corpus at " << dir;
+  for (const char* name : {"bunny00", "fandisk", "mannequin-devil", "elephant-with-holes", "bones", "cheese", "knot1",
+                           "horizons", "mushroom", "cow", "camel"}) {
+    auto m = read_mesh((dir / (std::string(name) + ".off")).string());
+    ASSERT_TRUE(m.ok()) << name << ": " << m.error().message;
+    if (sanitizer() && m->num_faces() > 10000) continue;
+    SCOPED_TRACE(name);
+    Encoded e = round_trip(*m);
+    auto single = encode_mesh(*m);
+    ASSERT_TRUE(single.ok());
+    auto h = progressive_lods(as_bytes(e.bytes));
+    ASSERT_TRUE(h.ok());
+    EXPECT_GE(h->lods.size(), 3u);
+    std::printf("%-20s V=%7llu  progressive %8zu B  single-rate %8zu B  ratio %.3f  conn %.2f bpv  geom %.2f bpv  "
+                "lods %zu  base V=%u\n",
+                name, static_cast<unsigned long long>(m->num_vertices()), e.bytes.size(), single->size(),
+                static_cast<double>(e.bytes.size()) / static_cast<double>(single->size()),
+                static_cast<double>(e.stats.connectivity_bits) / static_cast<double>(m->num_vertices()),
+                static_cast<double>(e.stats.geometry_bits) / static_cast<double>(m->num_vertices()), h->lods.size(),
+                h->lods[0].vertices);
+  }
+}
+
+TEST(ProgressiveCli, EncodeListDecode) {
+  const std::string tmp = (std::filesystem::temp_directory_path() / ("tessera_prog_" + std::to_string(::getpid()))).string();
+  ASSERT_TRUE(write_mesh(tmp + ".off", gen::torus(40, 16)).ok());
+  auto r = tessera::testing::run_tessera("encode --progressive '" + tmp + ".off' -o '" + tmp + ".tess' --json", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(tessera::testing::json_field(r.out, "lods"), "");
+  r = tessera::testing::run_tessera("lods '" + tmp + ".tess' --json", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"hausdorff\""), std::string::npos);
+  r = tessera::testing::run_tessera("decode '" + tmp + ".tess' -o '" + tmp + "_0.off' --lod 0 --json", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto lod0 = read_mesh(tmp + "_0.off");
+  ASSERT_TRUE(lod0.ok());
+  const std::string bytes = tessera::testing::slurp(tmp + ".tess");
+  auto h = progressive_lods(as_bytes(bytes));
+  ASSERT_TRUE(h.ok());
+  EXPECT_EQ(lod0->num_vertices(), h->lods[0].vertices);
+  // A truncated copy decodes to its last complete LOD with a warning.
+  {
+    std::FILE* f = std::fopen((tmp + "_cut.tess").c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    std::fwrite(bytes.data(), 1, static_cast<std::size_t>(h->lods[1].end_offset + 3), f);
+    std::fclose(f);
+  }
+  r = tessera::testing::run_tessera("decode '" + tmp + "_cut.tess' -o '" + tmp + "_cut.off'", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
+  auto cut = read_mesh(tmp + "_cut.off");
+  ASSERT_TRUE(cut.ok());
+  EXPECT_EQ(cut->num_vertices(), h->lods[1].vertices);
+  // --bytes B: the largest LOD within B bytes.
+  r = tessera::testing::run_tessera("decode '" + tmp + ".tess' -o '" + tmp + "_b.off' --bytes " +
+                               std::to_string(h->lods[2].end_offset + 1),
+                           tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto byb = read_mesh(tmp + "_b.off");
+  ASSERT_TRUE(byb.ok());
+  EXPECT_EQ(byb->num_vertices(), h->lods[2].vertices);
+  // --max-error 0: the full mesh.
+  r = tessera::testing::run_tessera("decode '" + tmp + ".tess' -o '" + tmp + "_e.off' --max-error 0", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto full = read_mesh(tmp + "_e.off");
+  ASSERT_TRUE(full.ok());
+  EXPECT_EQ(full->num_vertices(), h->num_vertices);
+  // A corrupted file is a clean error.
+  std::string bad = bytes;
+  bad[bad.size() / 2] ^= 0x55;
+  {
+    std::FILE* f = std::fopen((tmp + "_bad.tess").c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    std::fwrite(bad.data(), 1, bad.size(), f);
+    std::fclose(f);
+  }
+  r = tessera::testing::run_tessera("decode '" + tmp + "_bad.tess' -o '" + tmp + "_bad.off'", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("tessera: "), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(tmp + "_bad.off"));
+  for (const char* s : {".off", ".tess", "_0.off", "_cut.tess", "_cut.off", "_b.off", "_e.off", "_bad.tess"})
+    std::remove((tmp + s).c_str());
+}
