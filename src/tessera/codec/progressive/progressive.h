@@ -71,6 +71,9 @@ struct ProgressiveStats {
   std::uint64_t geometry_bits = 0;
   std::uint64_t base_vertices = 0, base_faces = 0;
   std::uint32_t batches = 0;
+  // Connectivity of the batches split into the split bits and the cut records, measured by coding each into a
+  // side stream of its own (so the two add up to about, not exactly, the batches' connectivity bytes).
+  std::uint64_t split_bits = 0, cut_bits = 0;
   double simplify_seconds = 0, code_seconds = 0, measure_seconds = 0;
 };
 

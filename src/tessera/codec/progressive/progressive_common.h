@@ -143,24 +143,102 @@ inline std::uint32_t split_context(const Topo& m, std::uint32_t v, const Ring& r
   return dctx * 4 + fctx;
 }
 
-// Prediction of the new vertex u: the mean of its ring (all already decoded), rounded.
-inline IVec3 predict_new_vertex(const Topo& m, std::uint32_t u, const Ring& ru) {
-  std::int64_t s[3] = {0, 0, 0};
+// Predicted start of a split's cut given its span: after a half-edge collapse u -> v the faces u had are
+// stretched to v, so the ring vertices that were u's neighbours sit farther from v than v's own. The arc
+// [a, a + delta] with the largest sum of distances to v (end points weighted 1/2) wins; ties go to the lower a.
+inline std::uint32_t predict_start(const Topo& m, std::uint32_t v, const Ring& r, std::uint32_t delta) {
+  double len[kMaxRing];
+  for (std::uint32_t i = 0; i < r.k; ++i) {
+    const double dx = m.q[r.v[i]][0] - m.q[v][0], dy = m.q[r.v[i]][1] - m.q[v][1], dz = m.q[r.v[i]][2] - m.q[v][2];
+    len[i] = std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  std::uint32_t best = 0;
+  double best_score = -1;
+  for (std::uint32_t a = 0; a < r.k; ++a) {
+    double s = 0.5 * (len[a] + len[(a + delta) % r.k]);
+    for (std::uint32_t j = 1; j < delta; ++j) s += len[(a + j) % r.k];
+    if (s > best_score) best_score = s, best = a;
+  }
+  return best;
+}
+
+// Geometry of a new vertex u, coded in three steps with exact integer arithmetic on both sides. The ring's
+// centroid c and normal n (sum of the cross products of consecutive ring vertices about c) give the dominant
+// axis D of n; the two other axes are predicted by c (rounded) and coded first; then D is predicted from the
+// plane through c with normal n, evaluated at the two decoded coordinates (a "tangent plane" prediction in the
+// spirit of Alliez & Desbrun 2001's local frames, but without rotating the grid: lossless by construction).
+struct RingFrame {
+  double c[3] = {0, 0, 0};
+  double n[3] = {0, 0, 0};
+  int axis = 2;  // dominant axis of n
+};
+
+inline RingFrame ring_frame(const Topo& m, const Ring& ru) {
+  RingFrame fr;
   for (std::uint32_t i = 0; i < ru.k; ++i)
-    for (int c = 0; c < 3; ++c) s[c] += m.q[ru.v[i]][c];
-  IVec3 p;
-  const auto k = static_cast<std::int64_t>(ru.k);
-  for (int c = 0; c < 3; ++c) p[c] = static_cast<std::int32_t>((2 * s[c] + k) / (2 * k));
-  (void)u;
-  return p;
+    for (int c = 0; c < 3; ++c) fr.c[c] += m.q[ru.v[i]][c];
+  for (double& x : fr.c) x /= ru.k;
+  for (std::uint32_t i = 0; i < ru.k; ++i) {
+    const auto& p = m.q[ru.v[i]];
+    const auto& s = m.q[ru.v[(i + 1) % ru.k]];
+    const double ax = p[0] - fr.c[0], ay = p[1] - fr.c[1], az = p[2] - fr.c[2];
+    const double bx = s[0] - fr.c[0], by = s[1] - fr.c[1], bz = s[2] - fr.c[2];
+    fr.n[0] += ay * bz - az * by;
+    fr.n[1] += az * bx - ax * bz;
+    fr.n[2] += ax * by - ay * bx;
+  }
+  const double a0 = std::fabs(fr.n[0]), a1 = std::fabs(fr.n[1]), a2 = std::fabs(fr.n[2]);
+  fr.axis = a0 >= a1 && a0 >= a2 ? 0 : (a1 >= a2 ? 1 : 2);
+  return fr;
+}
+
+inline std::int32_t round_to_grid(double x, std::int32_t max_code) {
+  if (!(x > 0)) return 0;
+  if (x >= max_code) return max_code;
+  return static_cast<std::int32_t>(std::floor(x + 0.5));
+}
+
+// Prediction of the tangent coordinate `axis` (!= fr.axis): the centroid.
+inline std::int32_t predict_tangent(const RingFrame& fr, int axis, std::int32_t max_code) {
+  return round_to_grid(fr.c[axis], max_code);
+}
+
+// Prediction of the dominant coordinate from the plane, given the two decoded tangent coordinates in q.
+inline std::int32_t predict_normal(const RingFrame& fr, const IVec3& q, std::int32_t max_code) {
+  const int d = fr.axis, a = (d + 1) % 3, b = (d + 2) % 3;
+  if (fr.n[d] == 0) return round_to_grid(fr.c[d], max_code);
+  const double x = fr.c[d] - (fr.n[a] * (q[a] - fr.c[a]) + fr.n[b] * (q[b] - fr.c[b])) / fr.n[d];
+  return round_to_grid(x, max_code);
+}
+
+// Context of a new vertex's residuals: the bit length of the ring's mean distance to its centroid (the
+// residual scales with the local edge length, which shrinks from batch to batch).
+inline int residual_context(const Topo& m, const Ring& ru, const RingFrame& fr) {
+  double s = 0;
+  for (std::uint32_t i = 0; i < ru.k; ++i) {
+    const double dx = m.q[ru.v[i]][0] - fr.c[0], dy = m.q[ru.v[i]][1] - fr.c[1], dz = m.q[ru.v[i]][2] - fr.c[2];
+    s += std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  const auto mean = static_cast<std::uint32_t>(std::min(s / ru.k, 1e9));
+  return std::min(entropy::bit_length(mean), 15);
+}
+
+// The start offset off in [0, k) as a folded signed value: 0, -1, +1, -2, +2, ... (z in [0, k)), so that the
+// predicted start and its neighbours get the small codes whatever k is.
+inline std::uint32_t fold_offset(std::uint32_t off, std::uint32_t k) {
+  const std::int32_t s = off < (k + 1) / 2 ? static_cast<std::int32_t>(off) : static_cast<std::int32_t>(off) - static_cast<std::int32_t>(k);
+  return s > 0 ? static_cast<std::uint32_t>(2 * s) : static_cast<std::uint32_t>(-2 * s - (s < 0 ? 1 : 0));
+}
+inline std::uint32_t unfold_offset(std::uint32_t z, std::uint32_t k) {
+  const std::int64_t s = (z & 1u) ? -static_cast<std::int64_t>((z + 1) / 2) : static_cast<std::int64_t>(z / 2);
+  return static_cast<std::uint32_t>((s % static_cast<std::int64_t>(k) + k) % k);
 }
 
 struct Models {
   entropy::BitModel sel[32];
-  entropy::SymbolModel<5> start[kMaxRing + 1];
+  entropy::SymbolModel<5> start[12];  // by min(span, 11)
   entropy::SymbolModel<5> span[kMaxRing + 1];
-  entropy::SIntModel<26, 3> res[3][4];  // per axis and per bucket of u's degree
-  static int res_ctx(std::uint32_t degree) { return degree <= 4 ? 0 : degree == 5 ? 1 : degree == 6 ? 2 : 3; }
+  entropy::SIntModel<26, 3> res[2][16];  // [tangent, normal] x residual_context
 };
 
 inline Mesh to_mesh(const Topo& m, const Quantizer& quant) {

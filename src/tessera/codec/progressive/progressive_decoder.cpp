@@ -199,24 +199,32 @@ Status decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quan
   Ring ru;
   for (const std::uint32_t v : chosen) {
     if (!ring_of(m, v, r)) return make_error(ErrorCode::kInternal, "batch: a chosen vertex lost its clean ring");
-    const std::uint32_t a = models.start[r.k].decode(cd);
     const std::uint32_t delta = models.span[r.k].decode(cd);
-    if (a >= r.k || delta < 1 || delta >= r.k)
-      return make_error(ErrorCode::kCorrupt, fmt::format("batch: split of vertex {} names ring positions {}+{} of {}",
-                                                         v, a, delta, r.k));
+    if (delta < 1 || delta >= r.k)
+      return make_error(ErrorCode::kCorrupt, fmt::format("batch: split of vertex {} spans {} of its {} faces", v,
+                                                         delta, r.k));
+    const std::uint32_t z = models.start[std::min<std::uint32_t>(delta, 11)].decode(cd);
+    if (z >= r.k)
+      return make_error(ErrorCode::kCorrupt, fmt::format("batch: split of vertex {} starts at offset code {} of {}",
+                                                         v, z, r.k));
+    const std::uint32_t a = (predict_start(m, v, r, delta) + unfold_offset(z, r.k)) % r.k;
     const auto u = static_cast<std::uint32_t>(m.q.size());
     m.q.push_back({0, 0, 0});
     m.vf.emplace_back();
     split(m, v, r, a, delta, u);
     if (!ring_of(m, u, ru)) return make_error(ErrorCode::kInternal, "batch: a split produced an unclean vertex");
-    const IVec3 pred = predict_new_vertex(m, u, ru);
-    const int ctx = Models::res_ctx(ru.k);
-    for (int c = 0; c < 3; ++c) {
-      const std::int64_t x = static_cast<std::int64_t>(pred[c]) + models.res[c][ctx].decode(gd);
+    const RingFrame fr = ring_frame(m, ru);
+    const int ctx = residual_context(m, ru, fr);
+    IVec3 qu{0, 0, 0};
+    for (int k = 1; k <= 3; ++k) {
+      const int ax = k == 3 ? fr.axis : (fr.axis + k) % 3;
+      const std::int32_t pred = k == 3 ? predict_normal(fr, qu, max_code) : predict_tangent(fr, ax, max_code);
+      const std::int64_t x = static_cast<std::int64_t>(pred) + models.res[k == 3 ? 1 : 0][ctx].decode(gd);
       if (x < 0 || x > max_code)
         return make_error(ErrorCode::kCorrupt, fmt::format("batch: vertex {} coordinate {} off the grid", u, x));
-      m.q[u][c] = static_cast<std::int32_t>(x);
+      qu[ax] = static_cast<std::int32_t>(x);
     }
+    m.q[u] = qu;
   }
   if (cd.overrun() || gd.overrun()) return make_error(ErrorCode::kCorrupt, "batch: range-coded data ends early");
   return {};

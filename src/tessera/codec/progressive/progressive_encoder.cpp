@@ -307,6 +307,12 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     lods.push_back(l);
   }
   codec::prog::Models models;
+  // The same split bits and cut records coded again into two side streams (never written), only to report how
+  // the connectivity bits divide between them.
+  codec::prog::Models side_models;
+  std::string side_sel, side_cut;
+  entropy::RangeEncoder side_se(side_sel), side_ce(side_cut);
+  const auto max_code = static_cast<std::int32_t>(quant.max_code());
   std::vector<std::uint32_t> rec_of, excluded;
   std::uint32_t stamp = 0;
   for (std::size_t bi = batches.size(); bi-- > 0;) {
@@ -332,6 +338,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
         continue;
       }
       ce.encode(models.sel[codec::prog::split_context(mirror, v, r)], is_split);
+      side_se.encode(side_models.sel[codec::prog::split_context(mirror, v, r)], is_split);
       if (!is_split) continue;
       chosen.push_back(v);
       for (std::uint32_t i = 0; i < r.k; ++i) excluded[r.v[i]] = stamp;
@@ -346,8 +353,11 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
       }
       if (a == r.k || b == r.k || a == b) return make_error(ErrorCode::kInternal, "progressive: cut edges not in ring");
       const std::uint32_t delta = (b + r.k - a) % r.k;
-      models.start[r.k].encode(ce, a);
+      const std::uint32_t a_pred = codec::prog::predict_start(mirror, v, r, delta);
       models.span[r.k].encode(ce, delta);
+      models.start[std::min<std::uint32_t>(delta, 11)].encode(ce, codec::prog::fold_offset((a + r.k - a_pred) % r.k, r.k));
+      side_models.span[r.k].encode(side_ce, delta);
+      side_models.start[std::min<std::uint32_t>(delta, 11)].encode(side_ce, codec::prog::fold_offset((a + r.k - a_pred) % r.k, r.k));
       const auto u = static_cast<std::uint32_t>(mirror.q.size());
       mirror.q.push_back(q_in[c.u]);
       mirror.vf.emplace_back();
@@ -355,9 +365,14 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
       dec2in.push_back(c.u);
       in2dec[c.u] = u;
       if (!ring_of(mirror, u, ru)) return make_error(ErrorCode::kInternal, "progressive: split vertex unclean");
-      const IVec3 pred = codec::prog::predict_new_vertex(mirror, u, ru);
-      const int ctx = codec::prog::Models::res_ctx(ru.k);
-      for (int k = 0; k < 3; ++k) models.res[k][ctx].encode(ge, q_in[c.u][k] - pred[k]);
+      const codec::prog::RingFrame fr = codec::prog::ring_frame(mirror, ru);
+      const int ctx = codec::prog::residual_context(mirror, ru, fr);
+      const IVec3& qu = q_in[c.u];
+      for (int k = 1; k <= 2; ++k) {
+        const int ax = (fr.axis + k) % 3;
+        models.res[0][ctx].encode(ge, qu[ax] - codec::prog::predict_tangent(fr, ax, max_code));
+      }
+      models.res[1][ctx].encode(ge, qu[fr.axis] - codec::prog::predict_normal(fr, qu, max_code));
     }
     ce.finish();
     ge.finish();
@@ -380,6 +395,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     }
     lods.push_back(l);
   }
+  side_se.finish();
+  side_ce.finish();
   if (mirror.q.size() != nv || mirror.tri.size() != nf)
     return make_error(ErrorCode::kInternal, "progressive: the replay does not end at the input's counts");
 
@@ -440,6 +457,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     stats->extra.emplace_back("base_vertices", static_cast<double>(lods[0].vertices));
     stats->extra.emplace_back("base_faces", static_cast<double>(lods[0].faces));
     stats->extra.emplace_back("base_bytes", static_cast<double>(payloads[0].size()));
+    stats->extra.emplace_back("split_bits", static_cast<double>(8 * side_sel.size()));
+    stats->extra.emplace_back("cut_bits", static_cast<double>(8 * side_cut.size()));
   }
   if (pstats) {
     pstats->base_bytes = payloads[0].size();
@@ -448,6 +467,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     pstats->base_vertices = lods[0].vertices;
     pstats->base_faces = lods[0].faces;
     pstats->batches = static_cast<std::uint32_t>(batches.size());
+    pstats->split_bits = 8 * side_sel.size();
+    pstats->cut_bits = 8 * side_cut.size();
     pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count();
     pstats->measure_seconds = measure_seconds;
     pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - measure_seconds;
