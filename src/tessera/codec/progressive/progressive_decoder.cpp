@@ -170,12 +170,7 @@ Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant
 
 Status decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quant, std::uint32_t new_vertices,
                     Models& models, Topo& m) {
-  std::size_t pos = 0;
-  std::uint64_t conn_len = 0;
-  if (!read_varint(payload, pos, conn_len) || conn_len > payload.size() - pos)
-    return make_error(ErrorCode::kCorrupt, "batch: connectivity length exceeds the LOD");
-  entropy::RangeDecoder cd(payload.data() + pos, conn_len);
-  entropy::RangeDecoder gd(payload.data() + pos + conn_len, payload.size() - pos - conn_len);
+  entropy::RangeDecoder cd(payload.data(), payload.size());
   const auto n = static_cast<std::uint32_t>(m.q.size());
   std::vector<std::uint8_t> excluded(n, 0);
   std::vector<std::uint32_t> chosen;
@@ -219,14 +214,14 @@ Status decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quan
     for (int k = 1; k <= 3; ++k) {
       const int ax = k == 3 ? fr.axis : (fr.axis + k) % 3;
       const std::int32_t pred = k == 3 ? predict_normal(fr, qu, max_code) : predict_tangent(fr, ax, max_code);
-      const std::int64_t x = static_cast<std::int64_t>(pred) + models.res[k == 3 ? 1 : 0][ctx].decode(gd);
+      const std::int64_t x = static_cast<std::int64_t>(pred) + models.res[k == 3 ? 1 : 0][ctx].decode(cd);
       if (x < 0 || x > max_code)
         return make_error(ErrorCode::kCorrupt, fmt::format("batch: vertex {} coordinate {} off the grid", u, x));
       qu[ax] = static_cast<std::int32_t>(x);
     }
     m.q[u] = qu;
   }
-  if (cd.overrun() || gd.overrun()) return make_error(ErrorCode::kCorrupt, "batch: range-coded data ends early");
+  if (cd.overrun()) return make_error(ErrorCode::kCorrupt, "batch: range-coded data ends early");
   return {};
 }
 

@@ -18,6 +18,7 @@
 // the vertex's degree and flatness.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -310,8 +311,9 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   // The same split bits and cut records coded again into two side streams (never written), only to report how
   // the connectivity bits divide between them.
   codec::prog::Models side_models;
-  std::string side_sel, side_cut;
-  entropy::RangeEncoder side_se(side_sel), side_ce(side_cut);
+  std::string side_sel, side_cut, side_geom;
+  entropy::RangeEncoder side_se(side_sel), side_ce(side_cut), side_ge(side_geom);
+  std::uint64_t batch_bytes = 0;
   const auto max_code = static_cast<std::int32_t>(quant.max_code());
   std::vector<std::uint32_t> rec_of, excluded;
   std::uint32_t stamp = 0;
@@ -327,8 +329,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
         return make_error(ErrorCode::kInternal, "progressive: a split vertex is missing from the replica");
       rec_of[dv] = j;
     }
-    std::string conn, geom;
-    entropy::RangeEncoder ce(conn), ge(geom);
+    std::string payload;
+    entropy::RangeEncoder ce(payload);
     std::vector<std::uint32_t> chosen;
     Ring r, ru;
     for (std::uint32_t v = 0; v < n; ++v) {
@@ -370,18 +372,16 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
       const IVec3& qu = q_in[c.u];
       for (int k = 1; k <= 2; ++k) {
         const int ax = (fr.axis + k) % 3;
-        models.res[0][ctx].encode(ge, qu[ax] - codec::prog::predict_tangent(fr, ax, max_code));
+        const std::int32_t res = qu[ax] - codec::prog::predict_tangent(fr, ax, max_code);
+        models.res[0][ctx].encode(ce, res);
+        side_models.res[0][ctx].encode(side_ge, res);
       }
-      models.res[1][ctx].encode(ge, qu[fr.axis] - codec::prog::predict_normal(fr, qu, max_code));
+      const std::int32_t res = qu[fr.axis] - codec::prog::predict_normal(fr, qu, max_code);
+      models.res[1][ctx].encode(ce, res);
+      side_models.res[1][ctx].encode(side_ge, res);
     }
     ce.finish();
-    ge.finish();
-    conn_bytes += conn.size();
-    geom_bytes += geom.size();
-    std::string payload = varint(conn.size());
-    conn_bytes += payload.size();
-    payload += conn;
-    payload += geom;
+    batch_bytes += payload.size();
     if (static_cast<std::uint64_t>(recs.size()) > (payload.size() + 8) * 9400 / 11)
       return make_error(ErrorCode::kInternal, "progressive: batch denser than the decoder's bound");
     payloads.push_back(std::move(payload));
@@ -397,6 +397,17 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   }
   side_se.finish();
   side_ce.finish();
+  side_ge.finish();
+  {
+    // The batches interleave connectivity and geometry in one stream; divide its bytes in the proportion of the
+    // side streams.
+    const double side_conn = static_cast<double>(side_sel.size() + side_cut.size());
+    const double side_all = side_conn + static_cast<double>(side_geom.size());
+    const auto c = static_cast<std::uint64_t>(
+        std::llround(side_all > 0 ? static_cast<double>(batch_bytes) * side_conn / side_all : 0.0));
+    conn_bytes += c;
+    geom_bytes += batch_bytes - std::min(c, batch_bytes);
+  }
   if (mirror.q.size() != nv || mirror.tri.size() != nf)
     return make_error(ErrorCode::kInternal, "progressive: the replay does not end at the input's counts");
 
