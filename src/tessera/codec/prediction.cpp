@@ -1,15 +1,27 @@
-// Multi-parallelogram position prediction with context-modelled residuals.
+// Multi-parallelogram position prediction in a greedy coding order, with per-vertex parallelogram selection and
+// context-modelled residuals.
 //
 // The parallelogram rule (Touma & Gotsman, "Triangle mesh compression", GI 1998) predicts a vertex across an
 // edge of an already decoded triangle as x + y - z. Like Draco's multi-parallelogram predictor (and Cohen-Or et
-// al. 2002's averaging over several neighbouring triangles), we decode the whole connectivity first and then
-// average every parallelogram available when vertex v is reached, walking v's fan through the opposite-corner
-// table. Residuals (per axis) go through an Exp-Golomb-style adaptive binarisation whose context is the mean
-// bit length of the same axis' residuals at the neighbours used (capped at 7: the corpus meshes are small, and
-// finer or extra contexts, tried: parallelogram count, normal direction, previous axis, all lost to dilution).
+// al. 2002's averaging over several neighbouring triangles), the whole connectivity is decoded first and the
+// prediction averages every parallelogram available when vertex v is reached, walking v's fan through the
+// opposite-corner table. Departures, each measured on the dev corpus (docs/format.md, docs/bench.md):
+// - Coding order: not vertex id order but greedy (a bucket queue): the vertex with the most parallelograms
+//   available is coded next, first in first out among equals. The residual shrinks with the number of
+//   parallelograms averaged (bunny: mean |r| 8.7 / 5.9 / 4.6 steps with 1 / 2 / 3), and the greedy order turns
+//   most one-parallelogram vertices of the id order into two-parallelogram ones (−3.3 % bytes).
+// - Selection: for 2..4 parallelograms the encoder may use any non-empty subset, chosen by an estimate of the
+//   coded size, and sends "all?" plus the subset (adaptive, one context per count) — the idea of Draco's
+//   constrained multi-parallelogram, which drops parallelograms across creases: CAD-like meshes (fandisk,
+//   cheese, horizons) lose 6–12 %.
+// - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
+//   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
+//   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
+// Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 
 namespace tessera::codec {
@@ -17,12 +29,19 @@ namespace {
 
 constexpr std::uint32_t kNone = 0xFFFFFFFFu;
 constexpr int kActivity = 8;  // context classes of the neighbours' mean residual bit length
+constexpr int kMaxSel = 4;    // parallelogram selection for 2..kMaxSel parallelograms
+constexpr int kSelBias = 6;   // the encoder keeps "all" unless a subset saves more than this many estimated bits
+
+using Bit = entropy::WarmBitModel;
 
 inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
+inline std::uint32_t mag(std::int64_t x) { return static_cast<std::uint32_t>(std::min<std::int64_t>(x < 0 ? -x : x, 0xFFFFFFFFll)); }
 
 struct Models {
-  entropy::SIntModel<25, 2> r[3][kActivity];
+  entropy::SIntModel<25, 2, Bit> r[2][kActivity];  // [0: normal axis, 1: tangential axes][context]
+  Bit all[kMaxSel + 1];
+  entropy::SymbolModel<kMaxSel, Bit> subset[kMaxSel + 1];
 };
 
 using Act = std::array<std::uint8_t, 3>;
@@ -30,9 +49,7 @@ using Act = std::array<std::uint8_t, 3>;
 // Per-axis activity of a vertex: bit length of its residual, capped.
 inline Act activity_of(const IVec3& r) {
   Act a;
-  for (int k = 0; k < 3; ++k)
-    a[k] = static_cast<std::uint8_t>(std::min(
-        entropy::bit_length(static_cast<std::uint32_t>(r[k] < 0 ? -static_cast<std::int64_t>(r[k]) : r[k])), kActivity - 1));
+  for (int k = 0; k < 3; ++k) a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1));
   return a;
 }
 
@@ -41,8 +58,107 @@ inline std::int64_t floor_div(std::int64_t num, std::int64_t den) {
   return num >= 0 ? num / den : -((-num + den - 1) / den);
 }
 
-// Runs the prediction over vertices 0..n-1 in order; `code(v, pred, act_ctx)` encodes or decodes
-// vertex v's residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
+// What the predictor found for one vertex.
+struct Prediction {
+  IVec3 pred;                      // mean of all parallelograms (or the fallback)
+  std::array<int, 3> ctx;          // per axis: neighbours' mean residual bit length
+  std::array<int, 3> axis;         // coding order of the axes: normal-most axis first
+  std::int64_t par[kMaxSel][3];    // the first kMaxSel parallelograms, in fan order
+  int n = 0;                       // number of parallelograms (all of them)
+  bool selectable = false;         // 2 <= n <= kMaxSel and the multi-parallelogram mode
+  IVec3 subset_mean(unsigned mask, std::int32_t max_code) const {
+    std::int64_t s[3] = {0, 0, 0}, c = 0;
+    for (int i = 0; i < n && i < kMaxSel; ++i)
+      if (mask >> i & 1u) {
+        for (int k = 0; k < 3; ++k) s[k] += par[i][k];
+        ++c;
+      }
+    IVec3 r;
+    for (int k = 0; k < 3; ++k)
+      r[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(2 * s[k] + c, 2 * c), 0, max_code));
+    return r;
+  }
+};
+
+// Context of the j-th coded axis: the neighbours' activity blended with the already coded axes' bit lengths.
+inline int axis_ctx(const Prediction& p, const IVec3& r, int j) {
+  const int a = p.ctx[p.axis[j]];
+  if (j == 0) return a;
+  int b = 0;
+  for (int i = 0; i < j; ++i) b = std::max(b, entropy::bit_length(mag(r[p.axis[i]])));
+  return (2 * a + std::min(b, kActivity - 1) + 1) / 3;
+}
+
+// Coding order: the uncoded vertex with the most parallelograms available next (bucket queue, FIFO among
+// equals); a vertex with a coded neighbour but no parallelogram before an untouched one; seeds in id order.
+// Both sides compute it from the connectivity and the coded set alone.
+class Order {
+ public:
+  static constexpr int kBuckets = 6;  // 0: touched, no parallelogram; b: min(count, kBuckets - 1) parallelograms
+  explicit Order(std::size_t n) : n_(n), cnt_(n, 0), state_(n, 0), nxt_(n), prv_(n) { head_.fill(kNone); }
+  bool coded(std::uint32_t v) const { return state_[v] == 2; }
+  // Next vertex to code (marked coded), or kNone when all are.
+  std::uint32_t pop() {
+    for (int b = kBuckets - 1; b >= 0; --b) {
+      const std::uint32_t v = head_[b];
+      if (v != kNone) {
+        unlink(v, b);
+        state_[v] = 2;
+        return v;
+      }
+    }
+    while (seed_ < n_ && state_[seed_] != 0) ++seed_;
+    if (seed_ == n_) return kNone;
+    state_[seed_] = 2;
+    return static_cast<std::uint32_t>(seed_++);
+  }
+  void touch(std::uint32_t u) {
+    if (state_[u] == 0) {
+      state_[u] = 1;
+      push(u, 0);
+    }
+  }
+  // u gains a parallelogram.
+  void gain(std::uint32_t u) {
+    if (state_[u] == 2) return;
+    touch(u);
+    const int b = bucket(u);
+    if (cnt_[u] < 255) ++cnt_[u];
+    const int nb = bucket(u);
+    if (nb != b) {
+      unlink(u, b);
+      push(u, nb);
+    }
+  }
+
+ private:
+  int bucket(std::uint32_t u) const { return std::min<int>(cnt_[u], kBuckets - 1); }
+  void push(std::uint32_t u, int b) {  // at the tail of bucket b's circular list
+    const std::uint32_t h = head_[b];
+    if (h == kNone) {
+      nxt_[u] = prv_[u] = u;
+      head_[b] = u;
+      return;
+    }
+    const std::uint32_t t = prv_[h];
+    nxt_[t] = u, prv_[u] = t, nxt_[u] = h, prv_[h] = u;
+  }
+  void unlink(std::uint32_t u, int b) {
+    if (nxt_[u] == u) {
+      head_[b] = kNone;
+      return;
+    }
+    nxt_[prv_[u]] = nxt_[u], prv_[nxt_[u]] = prv_[u];
+    if (head_[b] == u) head_[b] = nxt_[u];
+  }
+  std::size_t n_, seed_ = 0;
+  std::vector<std::uint8_t> cnt_, state_;  // state: 0 untouched, 1 queued, 2 coded
+  std::vector<std::uint32_t> nxt_, prv_;
+  std::array<std::uint32_t, kBuckets> head_;
+};
+
+// Runs the prediction over all n vertices in coding order; `code(v, prediction)` encodes or decodes vertex v's
+// residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
 template <class Code>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
          std::int32_t max_code, bool single, const IVec3* q, const Act* act, Code&& code) {
@@ -50,93 +166,133 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
   std::vector<std::uint32_t> v2c(n, kNone);
   for (std::uint32_t c = 0; c < nc; ++c) v2c[V[c].value] = c;
-  std::uint64_t budget = 2ull * nc + 16;
-  for (std::size_t vi = 0; vi < n; ++vi) {
-    const std::uint32_t v = static_cast<std::uint32_t>(vi);
-    std::int64_t ps[3] = {0, 0, 0}, ms[3] = {0, 0, 0}, p1[3] = {0, 0, 0};
+  std::uint64_t budget = 4ull * nc + 16;  // every fan is walked twice
+  Order order(n);
+  std::uint32_t last = kNone;
+  // Walks v's fan (one umbrella through the opposite table), calling f(c) for every corner c at v.
+  auto fan = [&](std::uint32_t v, auto&& f) -> bool {
+    const std::uint32_t s = v2c[v];
+    if (s == kNone) return true;
+    std::uint32_t c = s;
+    for (;;) {
+      if (V[c].value != v || budget-- == 0) return false;
+      f(c);
+      const std::uint32_t o = opp[prev_c(c)];
+      if (o == kNone) break;
+      c = prev_c(o);
+      if (c == s) return true;
+    }
+    c = s;
+    for (;;) {
+      const std::uint32_t o = opp[next_c(c)];
+      if (o == kNone) return true;
+      c = next_c(o);
+      if (c == s || V[c].value != v || budget-- == 0) return false;
+      f(c);
+    }
+  };
+  Prediction p;
+  for (std::size_t step = 0; step < n; ++step) {
+    const std::uint32_t v = order.pop();
+    if (v == kNone) return false;  // cannot happen: n pops for n vertices
+    auto known = [&](std::uint32_t x) { return x != v && order.coded(x); };
+    std::int64_t ps[3] = {0, 0, 0}, ms[3] = {0, 0, 0}, p1[3] = {0, 0, 0}, nrm[3] = {0, 0, 0};
     std::uint32_t first_corner = kNone;  // smallest corner giving a parallelogram: v's creation triangle
     std::uint32_t np = 0, nm = 0, nb = kNone, nact = 0;
     std::uint32_t actsum[3] = {0, 0, 0};
     auto visit = [&](std::uint32_t c) {
       const std::uint32_t x = V[next_c(c)].value, y = V[prev_c(c)].value;
-      if (x < v && y < v) {
+      const bool kx = known(x), ky = known(y);
+      if (kx && ky) {
         const std::uint32_t oc = opp[c];
-        if (oc != kNone) {
+        if (oc != kNone && known(V[oc].value)) {
           const std::uint32_t z = V[oc].value;
-          if (z < v) {
-            for (int k = 0; k < 3; ++k) ps[k] += static_cast<std::int64_t>(q[x][k]) + q[y][k] - q[z][k];
-            if (c < first_corner) {
-              first_corner = c;
-              for (int k = 0; k < 3; ++k) p1[k] = static_cast<std::int64_t>(q[x][k]) + q[y][k] - q[z][k];
-            }
-            ++np;
+          std::int64_t t[3], a[3], b[3];
+          for (int k = 0; k < 3; ++k) {
+            t[k] = static_cast<std::int64_t>(q[x][k]) + q[y][k] - q[z][k];
+            ps[k] += t[k];
+            a[k] = q[z][k] - q[x][k];
+            b[k] = q[z][k] - q[y][k];
           }
+          // Normal of the neighbour triangle (y, x, z), oriented like v's face (v, x, y).
+          nrm[0] += b[1] * a[2] - b[2] * a[1];
+          nrm[1] += b[2] * a[0] - b[0] * a[2];
+          nrm[2] += b[0] * a[1] - b[1] * a[0];
+          if (np < kMaxSel)
+            for (int k = 0; k < 3; ++k) p.par[np][k] = t[k];
+          if (c < first_corner) {
+            first_corner = c;
+            for (int k = 0; k < 3; ++k) p1[k] = t[k];
+          }
+          ++np;
         }
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(q[x][k]) + q[y][k];
         ++nm;
         for (int k = 0; k < 3; ++k) actsum[k] += act[x][k] + act[y][k];
         nact += 2;
-      } else if (x < v) {
+      } else if (kx) {
         nb = x;
-      } else if (y < v) {
+      } else if (ky) {
         nb = y;
       }
     };
-    const std::uint32_t s = v2c[v];
-    if (s != kNone) {
-      std::uint32_t c = s;
-      bool open = false;
-      for (;;) {
-        if (V[c].value != v || budget-- == 0) return false;
-        visit(c);
-        const std::uint32_t o = opp[prev_c(c)];
-        if (o == kNone) {
-          open = true;
-          break;
-        }
-        c = prev_c(o);
-        if (c == s) break;
-      }
-      if (open) {
-        c = s;
-        for (;;) {
-          const std::uint32_t o = opp[next_c(c)];
-          if (o == kNone) break;
-          c = next_c(o);
-          if (c == s || V[c].value != v || budget-- == 0) return false;
-          visit(c);
-        }
-      }
-    }
-    IVec3 pred;
+    if (!fan(v, visit)) return false;
+    IVec3& pred = p.pred;
     if (np && single) {
       for (int k = 0; k < 3; ++k) pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(p1[k], 0, max_code));
     } else if (np) {
-      for (int k = 0; k < 3; ++k) pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(2 * ps[k] + np, 2 * np), 0, max_code));
+      for (int k = 0; k < 3; ++k)
+        pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(2 * ps[k] + np, 2 * np), 0, max_code));
     } else if (nm) {
-      for (int k = 0; k < 3; ++k) pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(ms[k] + nm, 2 * nm), 0, max_code));
+      for (int k = 0; k < 3; ++k)
+        pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(ms[k] + nm, 2 * nm), 0, max_code));
     } else if (nb != kNone) {
       pred = q[nb];
       for (int k = 0; k < 3; ++k) actsum[k] = act[nb][k];
       nact = 1;
-    } else if (v > 0) {
-      pred = q[v - 1];
-      for (int k = 0; k < 3; ++k) actsum[k] = act[v - 1][k];
+    } else if (last != kNone) {
+      pred = q[last];
+      for (int k = 0; k < 3; ++k) actsum[k] = act[last][k];
       nact = 1;
     } else {
       pred = {max_code / 2, max_code / 2, max_code / 2};
     }
-    std::array<int, 3> act_ctx;
     for (int k = 0; k < 3; ++k)
-      act_ctx[k] = nact ? std::min(kActivity - 1, static_cast<int>((actsum[k] + nact / 2) / nact)) : kActivity - 1;
-    if (!code(v, pred, act_ctx)) return false;
+      p.ctx[k] = nact ? std::min(kActivity - 1, static_cast<int>((actsum[k] + nact / 2) / nact)) : kActivity - 1;
+    const std::int64_t a0 = std::abs(nrm[0]), a1 = std::abs(nrm[1]), a2 = std::abs(nrm[2]);
+    const int dom = (a0 >= a1 && a0 >= a2) ? 0 : (a1 >= a2 ? 1 : 2);
+    p.axis = {dom, (dom + 1) % 3, (dom + 2) % 3};
+    p.n = static_cast<int>(std::min<std::uint32_t>(np, 255));
+    p.selectable = !single && np >= 2 && np <= static_cast<std::uint32_t>(kMaxSel);
+    if (!code(v, p)) return false;
+    last = v;
+    // New parallelograms: each becomes available when the last of its three known vertices is coded.
+    auto update = [&](std::uint32_t c) {
+      const std::uint32_t cx = next_c(c), cy = prev_c(c);
+      const std::uint32_t x = V[cx].value, y = V[cy].value;
+      const bool kx = order.coded(x), ky = order.coded(y);
+      if (!kx) order.touch(x);
+      if (!ky) order.touch(y);
+      if (kx && ky) {
+        if (opp[c] != kNone) order.gain(V[opp[c]].value);    // across (x, y): x + y - v
+        if (opp[cy] != kNone) order.gain(V[opp[cy]].value);  // across (v, x): v + x - y
+        if (opp[cx] != kNone) order.gain(V[opp[cx]].value);  // across (y, v): v + y - x
+      }
+    };
+    if (!fan(v, update)) return false;
   }
   return true;
 }
 
-}  // namespace
-
-namespace {
+// Estimated Exp-Golomb cost of a residual vector, in bits.
+inline int residual_cost(const IVec3& q, const IVec3& pred) {
+  int b = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::int64_t d = static_cast<std::int64_t>(q[k]) - pred[k];
+    b += 2 * entropy::bit_length(mag(d)) + (d != 0);
+  }
+  return b;
+}
 
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                  std::span<const IVec3> q, std::int32_t max_code, bool single, entropy::RangeEncoder& enc) {
@@ -144,11 +300,30 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
   std::vector<Act> act(q.size(), Act{0, 0, 0});
   enc.encode_direct(single ? 1u : 0u, 1);
   run(mesh, manifold_faces, opposite, q.size(), max_code, single, q.data(), act.data(),
-      [&](std::uint32_t v, const IVec3& pred, const std::array<int, 3>& act_ctx) {
-        IVec3 r;
-        for (int k = 0; k < 3; ++k) {
+      [&](std::uint32_t v, const Prediction& p) {
+        IVec3 pred = p.pred;
+        if (p.selectable) {
+          // Rate estimate in 1/16 bit: residual cost + the cost of signalling the choice.
+          const unsigned full = (1u << p.n) - 1u;
+          const double pa = models->all[p.n].p0() / 65536.0;
+          int best_cost = residual_cost(q[v], pred) * 16 + static_cast<int>(-std::log2(pa) * 16);
+          const int other = static_cast<int>((-std::log2(1 - pa) + std::log2(full - 1.0) + kSelBias) * 16);
+          unsigned best = full;
+          for (unsigned m = 1; m < full; ++m) {
+            const int c = residual_cost(q[v], p.subset_mean(m, max_code)) * 16 + other;
+            if (c < best_cost) best_cost = c, best = m;
+          }
+          enc.encode(models->all[p.n], best != full);
+          if (best != full) {
+            models->subset[p.n].encode(enc, best);
+            pred = p.subset_mean(best, max_code);
+          }
+        }
+        IVec3 r{0, 0, 0};
+        for (int j = 0; j < 3; ++j) {
+          const int k = p.axis[j];
           r[k] = q[v][k] - pred[k];
-          models->r[k][act_ctx[k]].encode(enc, r[k]);
+          models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[k]);
         }
         act[v] = activity_of(r);
         return true;
@@ -184,10 +359,18 @@ Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::spa
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
   const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, q.data(), act.data(),
-                      [&](std::uint32_t v, const IVec3& pred, const std::array<int, 3>& act_ctx) {
-                        IVec3 r;
-                        for (int k = 0; k < 3; ++k) {
-                          r[k] = models->r[k][act_ctx[k]].decode(dec);
+                      [&](std::uint32_t v, const Prediction& p) {
+                        IVec3 pred = p.pred;
+                        if (p.selectable && dec.decode(models->all[p.n])) {
+                          const unsigned m = models->subset[p.n].decode(dec);
+                          const unsigned full = (1u << p.n) - 1u;
+                          if (m == 0 || m >= full) return false;  // never written: corrupt stream
+                          pred = p.subset_mean(m, max_code);
+                        }
+                        IVec3 r{0, 0, 0};
+                        for (int j = 0; j < 3; ++j) {
+                          const int k = p.axis[j];
+                          r[k] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
                           const std::int64_t x = static_cast<std::int64_t>(pred[k]) + r[k];
                           if (x < 0 || x > max_code) {
                             out_of_grid = true;
@@ -201,7 +384,7 @@ Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::spa
                       });
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
   if (out_of_grid) return make_error(ErrorCode::kCorrupt, "geometry section: a position leaves the quantization grid");
-  if (!ok) return make_error(ErrorCode::kCorrupt, "connectivity section: inconsistent corner table");
+  if (!ok) return make_error(ErrorCode::kCorrupt, "geometry section: corrupt parallelogram choice or corner table");
   return {};
 }
 

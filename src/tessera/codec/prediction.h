@@ -1,9 +1,11 @@
 // Geometry coding of quantized positions over a decoded connectivity: multi-parallelogram prediction and
 // context-modelled residuals. Shared bit for bit by encoder and decoder.
 //
-// Contract: vertices are coded in id order; vertex v is predicted from the faces around it whose other two
-// vertices have smaller ids: the mean of every parallelogram x + y - z whose opposite vertex z is also smaller,
-// else the mean of such edges' midpoints, else a smaller neighbour, else vertex v-1. `opposite` must come from
+// Contract: vertices are coded in a greedy order computed from the connectivity alone (most parallelograms
+// available first; positions come back indexed by vertex id); vertex v is predicted from the faces around it whose
+// other two vertices are already coded: the mean of every parallelogram x + y - z whose opposite vertex z is also
+// coded (or, with 2..4 of them, the encoder's chosen subset), else the mean of such edges' midpoints, else a coded
+// neighbour, else the previously coded vertex. `opposite` must come from
 // decode_connectivity (so both sides see the same corners); a fan walk is bounded, so inconsistent corner data
 // from a corrupt stream yields kCorrupt, never a hang. O(V + F) time, O(V) extra memory.
 #pragma once

@@ -5,6 +5,10 @@
 // and every BitModel mixes two estimators adapting at different rates (shift 4 and shift 6, tuned on the
 // dev corpus: its streams are short, so fast adaptation wins), which tracks both
 // fast-changing and stationary statistics (the "two-rate" counters of e.g. Bloom / Mahoney's lpaq family).
+// WarmBitModel (used by the Edgebreaker symbol and geometry models) adds a per-model update count: its first
+// updates use rates 1/2, 1/4, ... (a running average of the bits seen so far, like the state-counting of CABAC
+// or lpaq's adaptive-rate counters) until they settle at 2^-5 / 2^-8 after 127 updates, so the many sparse
+// contexts of a small mesh learn fast and the dense ones still converge to a steady estimate.
 // On top: a bit-length (Elias-gamma / Exp-Golomb style) binarisation of unsigned and signed integers where the
 // length prefix and every mantissa bit have their own adaptive contexts.
 //
@@ -42,10 +46,31 @@ struct BitModel {
   }
 };
 
+// Two-rate model with a warm-up: rate 2^-min(bit_length(n+1), limit) after n updates (n saturates at 127).
+struct WarmBitModel {
+  std::uint16_t fast = kProbOne / 2;
+  std::uint16_t slow = kProbOne / 2;
+  std::uint8_t n = 0;
+  std::uint32_t p0() const { return (static_cast<std::uint32_t>(fast) + slow) >> 1; }  // in [143, 65393]
+  void update(int bit) {
+    const int t = 32 - __builtin_clz(static_cast<std::uint32_t>(n) + 1u);  // 1..8
+    const int fs = t < 5 ? t : 5, ss = t;
+    n = static_cast<std::uint8_t>(n + (n < 127));
+    if (bit) {
+      fast = static_cast<std::uint16_t>(fast - (fast >> fs));
+      slow = static_cast<std::uint16_t>(slow - (slow >> ss));
+    } else {
+      fast = static_cast<std::uint16_t>(fast + ((kProbOne - fast) >> fs));
+      slow = static_cast<std::uint16_t>(slow + ((kProbOne - slow) >> ss));
+    }
+  }
+};
+
 class RangeEncoder {
  public:
   explicit RangeEncoder(std::string& out) : out_(out) {}
-  void encode(BitModel& m, int bit) {
+  template <class Model>
+  void encode(Model& m, int bit) {
     const std::uint32_t bound = (range_ >> kProbBits) * m.p0();
     if (!bit) {
       range_ = bound;
@@ -102,7 +127,8 @@ class RangeDecoder {
   RangeDecoder(const std::uint8_t* data, std::size_t size) : p_(data), end_(data + size), begin_(data) {
     for (int i = 0; i < 5; ++i) code_ = (code_ << 8) | next_byte();
   }
-  int decode(BitModel& m) {
+  template <class Model>
+  int decode(Model& m) {
     const std::uint32_t bound = (range_ >> kProbBits) * m.p0();
     int bit;
     if (code_ < bound) {
@@ -161,10 +187,10 @@ inline int bit_length(std::uint32_t v) { return v == 0 ? 0 : 32 - __builtin_clz(
 // Adaptive model of an unsigned integer in [0, 2^kMaxBits): the bit length k = bit_length(u) is sent in unary
 // (one context per step), then the k-1 bits below the leading one, each with a context per (k, position) for
 // the top kAdaptiveMantissa positions and equiprobable below. kMaxBits <= 32.
-template <int kMaxBits = 32, int kAdaptiveMantissa = 3>
+template <int kMaxBits = 32, int kAdaptiveMantissa = 3, class Bit = BitModel>
 struct UIntModel {
-  BitModel prefix[kMaxBits + 1];
-  BitModel mantissa[kMaxBits + 1][kAdaptiveMantissa];
+  Bit prefix[kMaxBits + 1];
+  Bit mantissa[kMaxBits + 1][kAdaptiveMantissa];
 
   void encode(RangeEncoder& enc, std::uint32_t u) {
     const int k = bit_length(u);
@@ -212,10 +238,10 @@ struct UIntModel {
 };
 
 // Signed integer: magnitude with a UIntModel, then an adaptive sign bit when non-zero.
-template <int kMaxBits = 32, int kAdaptiveMantissa = 3>
+template <int kMaxBits = 32, int kAdaptiveMantissa = 3, class Bit = BitModel>
 struct SIntModel {
-  UIntModel<kMaxBits, kAdaptiveMantissa> mag;
-  BitModel sign;
+  UIntModel<kMaxBits, kAdaptiveMantissa, Bit> mag;
+  Bit sign;
   void encode(RangeEncoder& enc, std::int32_t v) {
     const std::uint32_t u = v < 0 ? 0u - static_cast<std::uint32_t>(v) : static_cast<std::uint32_t>(v);
     mag.encode(enc, u);
@@ -230,9 +256,9 @@ struct SIntModel {
 };
 
 // Finite alphabet of up to 2^kBits symbols coded with a binary context tree (one BitModel per tree node).
-template <int kBits>
+template <int kBits, class Bit = BitModel>
 struct SymbolModel {
-  BitModel node[1u << kBits];
+  Bit node[1u << kBits];
   void encode(RangeEncoder& enc, std::uint32_t s) {
     std::uint32_t idx = 1;
     for (int i = kBits - 1; i >= 0; --i) {

@@ -30,7 +30,7 @@ constexpr std::uint32_t kDummy = 0xFFFFFFFEu;  // final-id placeholder for a hol
 constexpr std::uint32_t kCountCap = 11;
 constexpr std::uint32_t kCountCtx = (kCountCap + 1) * (kCountCap + 1);
 struct SymbolCoder {
-  entropy::BitModel bit[kNumSymbols * kCountCtx][5];
+  entropy::WarmBitModel bit[kNumSymbols * kCountCtx][5];
   std::uint32_t prev = kC;
   static std::uint32_t cap(std::uint32_t c) { return c < kCountCap ? c : kCountCap; }
   void encode(entropy::RangeEncoder& enc, std::uint32_t s, std::uint32_t ca, std::uint32_t cb) {
@@ -69,9 +69,9 @@ struct SymbolCoder {
 
 // Extra payload of S and M symbols (loop offsets, stack index).
 struct OffsetCoder {
-  entropy::BitModel dir;
-  entropy::UIntModel<32, 2> offset;
-  entropy::UIntModel<32, 1> stack_index;
+  entropy::WarmBitModel dir;
+  entropy::UIntModel<32, 2, entropy::WarmBitModel> offset;
+  entropy::UIntModel<32, 1, entropy::WarmBitModel> stack_index;
 };
 
 // --- entry points ---
