@@ -334,16 +334,14 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
 
 std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                              std::span<const IVec3> q, std::int32_t max_code) {
-  // Try both predictors (mean of all parallelograms; the creation triangle's alone) and keep the smaller.
-  std::string best;
-  for (bool single : {false, true}) {
-    std::string out;
-    entropy::RangeEncoder enc(out);
-    encode_mode(mesh, manifold_faces, opposite, q, max_code, single, enc);
-    enc.finish();
-    if (best.empty() || out.size() < best.size()) best = std::move(out);
-  }
-  return best;
+  // Mode 0 (mean of the selected parallelograms) only: with per-vertex selection, mode 1 (the creation triangle's
+  // parallelogram) was larger on every corpus mesh (by 3-30 %), so trying it would double the encode time for
+  // nothing. The decoder still reads both.
+  std::string out;
+  entropy::RangeEncoder enc(out);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, enc);
+  enc.finish();
+  return out;
 }
 
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
