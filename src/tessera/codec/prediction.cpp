@@ -23,6 +23,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <type_traits>
 
 namespace tessera::codec {
 namespace {
@@ -91,77 +92,81 @@ inline int axis_ctx(const Prediction& p, const IVec3& r, int j) {
 
 // Coding order: the uncoded vertex with the most parallelograms available next (bucket queue, FIFO among
 // equals); a vertex with a coded neighbour but no parallelogram before an untouched one; seeds in id order.
-// Both sides compute it from the connectivity and the coded set alone.
+// Both sides compute it from the connectivity and the coded set alone. Buckets are FIFO queues with lazy
+// deletion (a vertex that moves up leaves a stale entry behind, skipped when popped), so the memory is that of
+// the front of queued vertices, not O(V), and the order is exactly that of moving the vertex between lists.
 class Order {
  public:
   static constexpr int kBuckets = 6;  // 0: touched, no parallelogram; b: min(count, kBuckets - 1) parallelograms
-  explicit Order(std::size_t n) : n_(n), cnt_(n, 0), state_(n, 0), nxt_(n), prv_(n) { head_.fill(kNone); }
-  bool coded(std::uint32_t v) const { return state_[v] == 2; }
+  explicit Order(std::size_t n) : n_(n), state_(n, kUntouched) {}
+  bool coded(std::uint32_t v) const { return state_[v] == kCoded; }
   // Next vertex to code (marked coded), or kNone when all are.
   std::uint32_t pop() {
     for (int b = kBuckets - 1; b >= 0; --b) {
-      const std::uint32_t v = head_[b];
-      if (v != kNone) {
-        unlink(v, b);
-        state_[v] = 2;
-        return v;
+      auto& qb = queue_[b];
+      while (head_[b] < qb.size()) {
+        const std::uint32_t v = qb[head_[b]++];
+        if (state_[v] != kCoded && bucket(v) == b) {
+          state_[v] = kCoded;
+          --live_[b];
+          return v;
+        }
       }
+      qb.clear();
+      head_[b] = 0;
     }
-    while (seed_ < n_ && state_[seed_] != 0) ++seed_;
+    while (seed_ < n_ && state_[seed_] != kUntouched) ++seed_;
     if (seed_ == n_) return kNone;
-    state_[seed_] = 2;
+    state_[seed_] = kCoded;
     return static_cast<std::uint32_t>(seed_++);
   }
   void touch(std::uint32_t u) {
-    if (state_[u] == 0) {
-      state_[u] = 1;
+    if (state_[u] == kUntouched) {
+      state_[u] = kQueued0;
       push(u, 0);
     }
   }
   // u gains a parallelogram.
   void gain(std::uint32_t u) {
-    if (state_[u] == 2) return;
+    if (state_[u] == kCoded) return;
     touch(u);
     const int b = bucket(u);
-    if (cnt_[u] < 255) ++cnt_[u];
-    const int nb = bucket(u);
-    if (nb != b) {
-      unlink(u, b);
-      push(u, nb);
-    }
+    if (b == kBuckets - 1) return;
+    ++state_[u];
+    --live_[b];
+    push(u, b + 1);
   }
 
  private:
-  int bucket(std::uint32_t u) const { return std::min<int>(cnt_[u], kBuckets - 1); }
-  void push(std::uint32_t u, int b) {  // at the tail of bucket b's circular list
-    const std::uint32_t h = head_[b];
-    if (h == kNone) {
-      nxt_[u] = prv_[u] = u;
-      head_[b] = u;
-      return;
+  // state: untouched, queued with 0..kBuckets-1 parallelograms (capped), coded.
+  static constexpr std::uint8_t kUntouched = 0, kQueued0 = 1, kCoded = kQueued0 + kBuckets;
+  int bucket(std::uint32_t u) const { return state_[u] - kQueued0; }
+  // Appends u to bucket b; drops the stale entries of b (order kept) once they outnumber the live ones.
+  void push(std::uint32_t u, int b) {
+    auto& qb = queue_[b];
+    if (qb.size() > 2 * live_[b] + 1024) {
+      std::size_t w = 0;
+      for (std::size_t i = head_[b]; i < qb.size(); ++i)
+        if (state_[qb[i]] != kCoded && bucket(qb[i]) == b) qb[w++] = qb[i];
+      qb.resize(w);
+      head_[b] = 0;
     }
-    const std::uint32_t t = prv_[h];
-    nxt_[t] = u, prv_[u] = t, nxt_[u] = h, prv_[h] = u;
-  }
-  void unlink(std::uint32_t u, int b) {
-    if (nxt_[u] == u) {
-      head_[b] = kNone;
-      return;
-    }
-    nxt_[prv_[u]] = nxt_[u], prv_[nxt_[u]] = prv_[u];
-    if (head_[b] == u) head_[b] = nxt_[u];
+    qb.push_back(u);
+    ++live_[b];
   }
   std::size_t n_, seed_ = 0;
-  std::vector<std::uint8_t> cnt_, state_;  // state: 0 untouched, 1 queued, 2 coded
-  std::vector<std::uint32_t> nxt_, prv_;
-  std::array<std::uint32_t, kBuckets> head_;
+  std::vector<std::uint8_t> state_;
+  std::array<std::vector<std::uint32_t>, kBuckets> queue_;
+  std::array<std::size_t, kBuckets> head_{}, live_{};
 };
 
 // Runs the prediction over all n vertices in coding order; `code(v, prediction)` encodes or decodes vertex v's
 // residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
-template <class Code>
+// Positions as the predictor reads them: integer codes, or codes held exactly in floats (decoder, < 2^24).
+template <class Code, class P>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
-         std::int32_t max_code, bool single, const IVec3* q, const Act* act, Code&& code) {
+         std::int32_t max_code, bool single, const P* q, const Act* act, Code&& code) {
+  auto Q = [q](std::uint32_t v, int k) -> std::int32_t { return static_cast<std::int32_t>(q[v][k]); };
   const VertexId* V = mesh.indices().data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
   std::vector<std::uint32_t> v2c(n, kNone);
@@ -209,10 +214,10 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
           const std::uint32_t z = V[oc].value;
           std::int64_t t[3], a[3], b[3];
           for (int k = 0; k < 3; ++k) {
-            t[k] = static_cast<std::int64_t>(q[x][k]) + q[y][k] - q[z][k];
+            t[k] = static_cast<std::int64_t>(Q(x, k)) + Q(y, k) - Q(z, k);
             ps[k] += t[k];
-            a[k] = q[z][k] - q[x][k];
-            b[k] = q[z][k] - q[y][k];
+            a[k] = Q(z, k) - Q(x, k);
+            b[k] = Q(z, k) - Q(y, k);
           }
           // Normal of the neighbour triangle (y, x, z), oriented like v's face (v, x, y).
           nrm[0] += b[1] * a[2] - b[2] * a[1];
@@ -226,7 +231,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
           }
           ++np;
         }
-        for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(q[x][k]) + q[y][k];
+        for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
         ++nm;
         for (int k = 0; k < 3; ++k) actsum[k] += act[x][k] + act[y][k];
         nact += 2;
@@ -247,11 +252,11 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
       for (int k = 0; k < 3; ++k)
         pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(ms[k] + nm, 2 * nm), 0, max_code));
     } else if (nb != kNone) {
-      pred = q[nb];
+      for (int k = 0; k < 3; ++k) pred[k] = Q(nb, k);
       for (int k = 0; k < 3; ++k) actsum[k] = act[nb][k];
       nact = 1;
     } else if (last != kNone) {
-      pred = q[last];
+      for (int k = 0; k < 3; ++k) pred[k] = Q(last, k);
       for (int k = 0; k < 3; ++k) actsum[k] = act[last][k];
       nact = 1;
     } else {
@@ -349,14 +354,17 @@ void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<
   encode_mode(mesh, manifold_faces, opposite, q, max_code, false, enc);
 }
 
-Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                        std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q) {
+namespace {
+
+// Decodes into q (n entries, pre-sized): IVec3 codes, or Vec3f holding the codes exactly.
+template <class P>
+Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                   std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, P* q) {
   auto models = std::make_unique<Models>();
-  q.assign(n, IVec3{0, 0, 0});
   std::vector<Act> act(n, Act{0, 0, 0});
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
-  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, q.data(), act.data(),
+  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, q, act.data(),
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
                         if (p.selectable && dec.decode(models->all[p.n])) {
@@ -374,7 +382,7 @@ Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::spa
                             out_of_grid = true;
                             return false;
                           }
-                          q[v][k] = static_cast<std::int32_t>(x);
+                          q[v][k] = static_cast<std::remove_reference_t<decltype(q[v][k])>>(x);
                         }
                         if (dec.overrun()) return false;
                         act[v] = activity_of(r);
@@ -384,6 +392,21 @@ Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::spa
   if (out_of_grid) return make_error(ErrorCode::kCorrupt, "geometry section: a position leaves the quantization grid");
   if (!ok) return make_error(ErrorCode::kCorrupt, "geometry section: corrupt parallelogram choice or corner table");
   return {};
+}
+
+}  // namespace
+
+Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                        std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q) {
+  q.assign(n, IVec3{0, 0, 0});
+  return decode_into(mesh, manifold_faces, opposite, n, max_code, dec, q.data());
+}
+
+Status decode_position_codes(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                             std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes) {
+  if (max_code < 0 || max_code >= (1 << 24))
+    return make_error(ErrorCode::kInvalidInput, "decode_position_codes: codes must stay below 2^24");
+  return decode_into(mesh, manifold_faces, opposite, codes.size(), max_code, dec, codes.data());
 }
 
 }  // namespace tessera::codec

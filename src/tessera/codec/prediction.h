@@ -36,4 +36,9 @@ void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<
 Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q);
 
+// The same, writing the n = codes.size() codes straight into float positions (every code < 2^24 is exact in a
+// float), so that a decoder can dequantize in place without a second position array. max_code < 2^24.
+Status decode_position_codes(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                             std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes);
+
 }  // namespace tessera::codec

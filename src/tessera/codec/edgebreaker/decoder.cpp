@@ -296,16 +296,17 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uin
   const std::size_t n = static_cast<std::size_t>(c->num_vertices);
   if (n > justified(geom.size())) return corrupt("geometry", "too short for the announced vertex count");
   entropy::RangeDecoder dec(geom.data(), geom.size());
-  std::vector<IVec3> q;
-  TESSERA_TRY(decode_positions(c->mesh, c->manifold_faces, c->opposite, n,
-                               static_cast<std::int32_t>(quant.max_code()), dec, q));
-  c->opposite.clear();
-  c->opposite.shrink_to_fit();
+  // Codes go straight into the output positions (exact in float below 2^24) and are dequantized in place: no
+  // second position array at the decoder's peak.
   Mesh mesh = std::move(c->mesh);
   auto& pos = mesh.mutable_positions();
-  pos.resize(n);
+  pos.assign(n, Vec3f{0, 0, 0});
+  TESSERA_TRY(decode_position_codes(mesh, c->manifold_faces, c->opposite, static_cast<std::int32_t>(quant.max_code()),
+                                    dec, pos));
+  c->opposite.clear();
+  c->opposite.shrink_to_fit();
   for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(static_cast<std::uint32_t>(q[i][k]), k);
+    for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(static_cast<std::uint32_t>(pos[i][k]), k);
   return mesh;
 }
 
