@@ -1,9 +1,11 @@
 // Geometry coding of quantized positions over a decoded connectivity: multi-parallelogram prediction and
 // context-modelled residuals. Shared bit for bit by encoder and decoder.
 //
-// Contract: vertices are coded in id order; vertex v is predicted from the faces around it whose other two
-// vertices have smaller ids: the mean of every parallelogram x + y - z whose opposite vertex z is also smaller,
-// else the mean of such edges' midpoints, else a smaller neighbour, else vertex v-1. `opposite` must come from
+// Contract: vertices are coded in a greedy order computed from the connectivity alone (most parallelograms
+// available first; positions come back indexed by vertex id); vertex v is predicted from the faces around it whose
+// other two vertices are already coded: the mean of every parallelogram x + y - z whose opposite vertex z is also
+// coded (or, with 2..4 of them, the encoder's chosen subset), else the mean of such edges' midpoints, else a coded
+// neighbour, else the previously coded vertex. `opposite` must come from
 // decode_connectivity (so both sides see the same corners); a fan walk is bounded, so inconsistent corner data
 // from a corrupt stream yields kCorrupt, never a hang. O(V + F) time, O(V) extra memory.
 #pragma once
@@ -24,7 +26,7 @@ using IVec3 = std::array<std::int32_t, 3>;
 
 // Encodes q[0..n) (n = q.size()) as a complete range-coded stream; faces are the first `manifold_faces` faces
 // of `mesh`. The stream starts with one direct bit choosing the predictor (0: mean of all parallelograms,
-// 1: the parallelogram of v's creation triangle, i.e. of its lowest corner); the encoder tries both.
+// 1: the parallelogram of v's creation triangle, i.e. of its lowest corner); this encoder writes 0, decoders read both.
 std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                              std::span<const IVec3> q, std::int32_t max_code);
 // The same into an existing stream with the multi-parallelogram predictor (mode bit 0), no trial.
@@ -33,5 +35,10 @@ void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<
 // Decodes n positions into q; kCorrupt when a decoded coordinate leaves [0, max_code], kTruncated on overrun.
 Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q);
+
+// The same, writing the n = codes.size() codes straight into float positions (every code < 2^24 is exact in a
+// float), so that a decoder can dequantize in place without a second position array. max_code < 2^24.
+Status decode_position_codes(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                             std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes);
 
 }  // namespace tessera::codec
