@@ -21,6 +21,7 @@ void add_encode_command(CLI::App& app, int& exit_code) {
     double max_error = -1;
     bool json = false;
     std::string codec = "edgebreaker";
+    std::string guided_mode = "interleaved";
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("IN", a->in, "input mesh (.obj .ply .off .stl)")->required();
@@ -39,8 +40,17 @@ void add_encode_command(CLI::App& app, int& exit_code) {
   }
   codec_help.back() = '.';
   cmd->add_option("--codec", a->codec, codec_help)->check(CLI::IsMember(codec_names));
-  cmd->add_flag("--json", a->json, "print one JSON object with the sizes");
-  cmd->callback([a, &exit_code] {
+  auto* gmode = cmd->add_option("--guided-mode", a->guided_mode,
+                                "with --codec guided: interleaved (each new vertex's position at its code, default) "
+                                "or positions-first (all positions first, then connectivity ranked over them)")
+                   ->check(CLI::IsMember({"interleaved", "positions-first"}));
+  cmd->add_flag("--json", a->json, "print one JSON object with the sizes (--codec guided adds codes, "
+                                   "share_of_code_0, E_G, E_V, connectivity_bits_per_vertex)");
+  cmd->callback([a, gmode, &exit_code] {
+    if (gmode->count() > 0 && a->codec != "guided") {
+      exit_code = fail(a->in, "--guided-mode needs --codec guided");
+      return;
+    }
     auto mesh = read_mesh(a->in);
     if (!mesh) {
       exit_code = fail(a->in, mesh.error().message);
@@ -50,6 +60,7 @@ void add_encode_command(CLI::App& app, int& exit_code) {
     opt.bits = a->bits;
     opt.max_error = a->max_error;
     opt.codec = find_codec(a->codec)->id;  // CLI::IsMember guarantees a known name
+    opt.guided_positions_first = a->guided_mode == "positions-first";
     EncodeStats st;
     const auto t0 = std::chrono::steady_clock::now();
     auto enc = encode_mesh(*mesh, opt, &st);

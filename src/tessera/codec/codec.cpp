@@ -7,7 +7,9 @@
 #include "tessera/codec/container.h"
 #include "tessera/codec/direct/direct_codec.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
+#include "tessera/codec/guided/guided.h"
 #include "tessera/codec/quantization.h"
+#include "tessera/core/topology.h"
 
 namespace tessera {
 
@@ -16,6 +18,7 @@ constexpr CodecInfo kCodecs[] = {
     {CodecId::kEdgebreaker, "edgebreaker", "Edgebreaker CLERS with context-coded symbols (default)"},
     {CodecId::kStrips, "strips", "generalized triangle strips with a vertex cache"},
     {CodecId::kGtm, "gtm", "Deering's generalized triangle mesh, 16-entry mesh buffer"},
+    {CodecId::kGuided, "guided", "geometry-guided connectivity: ball-pivoting rank of the third vertex (seed 001)"},
 };
 }  // namespace
 
@@ -71,6 +74,45 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
       stats->geometry_bits = 8 * ds->geometry.size();
       stats->max_error = quant.max_error(mesh.positions());
       stats->decoded_to_input = std::move(ds->final_to_input);
+    }
+    return out;
+  }
+  if (options.codec == CodecId::kGuided) {
+    codec::guided::Options gopt;
+    gopt.positions_first = options.guided_positions_first;
+    auto gs = codec::guided::encode(mesh, quant, gopt);
+    if (!gs.ok()) return gs.take_error();
+    codec::ContainerHeader h;
+    h.codec = codec::kCodecGuided;
+    h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
+    h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
+    h.bits = static_cast<std::uint8_t>(bits);
+    h.origin = quant.origin;
+    h.side = quant.side;
+    const codec::SectionInput sections[] = {{codec::kSectionMeta, gs->meta},
+                                            {codec::kSectionConnectivity, gs->connectivity},
+                                            {codec::kSectionGeometry, gs->geometry}};
+    std::string out = codec::write_container(h, sections);
+    if (stats) {
+      stats->vertices = mesh.num_vertices();
+      stats->faces = mesh.num_faces();
+      stats->bits = bits;
+      stats->bytes = out.size();
+      stats->header_bytes = codec::kFixedHeaderBytes + 3 * codec::kSectionEntryBytes;
+      stats->connectivity_bits = 8 * (gs->meta.size() + gs->connectivity.size());
+      stats->geometry_bits = 8 * gs->geometry.size();
+      stats->max_error = quant.max_error(mesh.positions());
+      stats->decoded_to_input = std::move(gs->final_to_input);
+      const double nv = mesh.num_vertices() ? static_cast<double>(mesh.num_vertices()) : 1.0;
+      const double ncodes = static_cast<double>(gs->codes);
+      auto topo = analyze_topology(mesh);
+      stats->extra.emplace_back("positions_first", options.guided_positions_first ? 1.0 : 0.0);
+      stats->extra.emplace_back("codes", ncodes);
+      stats->extra.emplace_back("share_of_code_0",
+                                gs->codes ? static_cast<double>(gs->code_histogram[0]) / ncodes : 0.0);
+      stats->extra.emplace_back("E_G", codec::guided::entropy_bits(gs->code_histogram) * ncodes / nv);
+      stats->extra.emplace_back("E_V", topo.ok() ? topo->valence_entropy : 0.0);
+      stats->extra.emplace_back("connectivity_bits_per_vertex", static_cast<double>(stats->connectivity_bits) / nv);
     }
     return out;
   }
@@ -138,6 +180,20 @@ Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
   return codec::eb::decode(meta->bytes, conn->bytes, geom->bytes, quant, limits);
 }
 
+Result<Mesh> decode_guided(const codec::ParsedContainer& pc) {
+  const auto* meta = pc.find(codec::kSectionMeta);
+  const auto* conn = pc.find(codec::kSectionConnectivity);
+  const auto* geom = pc.find(codec::kSectionGeometry);
+  if (!meta || !conn || !geom || pc.sections.size() != 3)
+    return make_error(ErrorCode::kCorrupt, "section table: need exactly the meta, connectivity and geometry sections");
+  codec::Quantizer quant;
+  quant.origin = pc.header.origin;
+  quant.side = pc.header.side;
+  quant.bits = pc.header.bits;
+  return codec::guided::decode(meta->bytes, conn->bytes, geom->bytes, quant, pc.header.num_vertices,
+                               pc.header.num_faces);
+}
+
 }  // namespace
 
 Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
@@ -147,6 +203,7 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
     case codec::kCodecEdgebreaker: return decode_edgebreaker(*pc);
     case codec::kCodecStrips:
     case codec::kCodecGtm: return decode_direct(*pc);
+    case codec::kCodecGuided: return decode_guided(*pc);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));

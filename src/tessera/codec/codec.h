@@ -28,7 +28,7 @@ enum class CodecId : std::uint8_t {
   kGtm = 3,          // Deering's generalized triangle mesh (codec/gtm/gtm.h)
   kShelling = 4,     // De Floriani, Magillo & Puppo shelling order (codec/shelling/) — reserved until it lands
   kSurgery = 5,      // Taubin & Rossignac topological surgery (codec/surgery/) — reserved until it lands
-  kGuided = 6,       // geometry-guided connectivity, seed 001 (codec/guided/) — reserved until it lands
+  kGuided = 6,       // geometry-guided connectivity, seed 001 (codec/guided/guided.h)
   kProgressive = 7,  // progressive stream: base mesh + refinement batches (codec/progressive/) — reserved
 };
 
@@ -46,6 +46,9 @@ struct EncodeOptions {
   CodecId codec = CodecId::kEdgebreaker;
   int bits = 12;             // 1..24 quantization bits per coordinate
   double max_error = -1.0;   // if > 0: choose the smallest bits whose per-coordinate error <= max_error
+  // kGuided only: code every position first (Morton order), then the connectivity ranked with all positions
+  // known; default codes each new vertex's position right at its connectivity code (codec/guided/guided.h).
+  bool guided_positions_first = false;
 };
 
 struct EncodeStats {

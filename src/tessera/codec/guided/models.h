@@ -1,0 +1,91 @@
+// Context models of the guided codec's streams, shared bit for bit by guided_encoder.cpp and guided_decoder.cpp.
+//
+// A code (guided.h) is binarised as: is it 0? / is it 1 (boundary)? / is it 2? / k - 1 for code k + 2 (an
+// adaptive Exp-Golomb integer). Contexts: the first bit sees how close the best candidate is (the cosine of the
+// rank-0 angle in 7 classes, or "none in front of the gate"), the previous code's class and how many conquered
+// triangles the gate's two vertex occurrences already have (a valence proxy, as in the Edgebreaker coder);
+// the boundary bit sees whether the neighbouring front edges are boundary edges.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+
+#include "tessera/codec/guided/front.h"
+#include "tessera/entropy/range_coder.h"
+
+namespace tessera::codec::guided {
+
+constexpr std::uint32_t kCodeRight = 0, kCodeBoundary = 1, kCodeOther = 2;
+constexpr std::uint32_t kCosClasses = 8;  // 0: no candidate within the insert ball, 1..7: rank-0 cosine bands
+constexpr std::uint32_t kCntCap = 6;
+constexpr std::uint32_t kCntCtx = (kCntCap + 1) * (kCntCap + 1);
+
+inline std::uint32_t cos_class(bool any, double c) {
+  if (!any) return 0;
+  static constexpr double kEdges[6] = {-0.2, 0.1, 0.3, 0.42, 0.5, 0.56};
+  std::uint32_t k = 1;
+  for (double e : kEdges) k += c > e;
+  return k;
+}
+
+struct CodeContext {
+  std::uint32_t cos_class = 0, cnt_a = 0, cnt_b = 0;
+  bool bnd_prev = false, bnd_next = false;
+};
+
+struct CodeModel {
+  entropy::BitModel is_right[2][kCosClasses][kCntCtx];
+  entropy::BitModel is_boundary[2][2][2][2];
+  entropy::BitModel is_other[kCosClasses][4];
+  entropy::UIntModel<32, 2> rank[2];
+  std::uint32_t prev = 0;  // previous code class: 0, 1, other
+
+  static std::uint32_t cap(std::uint32_t c) { return std::min(c, kCntCap); }
+  entropy::BitModel& right_model(const CodeContext& c) {
+    return is_right[prev == 0 ? 0 : 1][c.cos_class][cap(c.cnt_a) * (kCntCap + 1) + cap(c.cnt_b)];
+  }
+  std::uint32_t sum_class(const CodeContext& c) const { return std::min<std::uint32_t>((c.cnt_a + c.cnt_b) / 3, 3); }
+
+  void encode(entropy::RangeEncoder& enc, std::uint32_t code, const CodeContext& c) {
+    enc.encode(right_model(c), code != kCodeRight);
+    if (code != kCodeRight) {
+      enc.encode(is_boundary[prev == 1][c.bnd_prev][c.bnd_next][c.cos_class == 0], code != kCodeBoundary);
+      if (code != kCodeBoundary) {
+        enc.encode(is_other[c.cos_class][sum_class(c)], code != kCodeOther);
+        if (code != kCodeOther) rank[c.cos_class == 0].encode(enc, code - 3);
+      }
+    }
+    prev = std::min<std::uint32_t>(code, 2);
+  }
+  // Returns the code; codes above 2^32 - 4 cannot occur (the rank model is capped at 32 bits).
+  std::uint64_t decode(entropy::RangeDecoder& dec, const CodeContext& c) {
+    std::uint64_t code = kCodeRight;
+    if (dec.decode(right_model(c))) {
+      if (!dec.decode(is_boundary[prev == 1][c.bnd_prev][c.bnd_next][c.cos_class == 0])) {
+        code = kCodeBoundary;
+      } else if (!dec.decode(is_other[c.cos_class][sum_class(c)])) {
+        code = kCodeOther;
+      } else {
+        code = static_cast<std::uint64_t>(rank[c.cos_class == 0].decode(dec)) + 3;
+      }
+    }
+    prev = static_cast<std::uint32_t>(std::min<std::uint64_t>(code, 2));
+    return code;
+  }
+};
+
+// Side information in the connectivity stream.
+struct SideModel {
+  entropy::BitModel zip_left, zip_right;  // coded only when the chosen occurrence is the gate's loop neighbour
+  entropy::BitModel glued;                // interleaved: a new vertex is a copy of an already decoded one
+  entropy::UIntModel<32, 2> id;           // explicit final vertex ids (glued copies, positions-first seeds/escapes)
+};
+
+// Residuals of parallelogram-predicted positions, per axis, context = the activity (residual bit length) of
+// the active triangle's vertices.
+constexpr int kActivity = 8;
+struct ResidualModel {
+  entropy::SIntModel<25, 2> r[3][kActivity];
+};
+
+}  // namespace tessera::codec::guided

@@ -1,0 +1,227 @@
+// Candidate ranking at a gate: the simplified ball-pivoting rule of Huang, Hua, Wang & Bao ("Geometry Based
+// Connectivity Compression of Triangle Mesh", after Bernardini, Mittleman, Rushmeier, Silva & Taubin, "The
+// Ball-Pivoting Algorithm for Surface Reconstruction", IEEE TVCG 1999), with the document's local rescaling.
+//
+// The document scores every front vertex at every step (O(N^1.5), minutes for the bunny). Here candidates live
+// in uniform hash grids (front.h, PointGrid) and a query scores only the cells around the gate that can hold a
+// candidate at least as good as the one asked for: a point that sees the rescaled gate a'b' (length r) under an
+// angle >= theta lies within max(r/2, r / (2 tan(theta/2))) of its midpoint, and the affine rescaling shrinks
+// in-plane distances by at most its smallest singular value. Ranks are therefore exactly those of the exhaustive
+// scan (tests/test_guided.cpp checks the code streams are identical). Departure from the document: candidates
+// behind the gate (on the active triangle's own side, within 45 degrees of its plane) rank after all others —
+// the plain angle rule would rank the active triangle's own neighbourhood on a par with the real third vertex.
+#include "tessera/codec/guided/ranking.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tessera::codec::guided {
+
+void PointGrid::build(const IVec3* positions, std::uint32_t count, int cell_shift) {
+  pos = positions;
+  n = count;
+  shift = cell_shift;
+  std::vector<std::uint32_t> slot(count);
+  for (std::uint32_t v = 0; v < count; ++v) {
+    const IVec3& p = pos[v];
+    slot[v] = cells.slot(cell_key(static_cast<std::uint32_t>(p[0]) >> shift, static_cast<std::uint32_t>(p[1]) >> shift,
+                                  static_cast<std::uint32_t>(p[2]) >> shift));
+  }
+  begin.assign(cells.size() + 1, 0);
+  for (std::uint32_t v = 0; v < count; ++v) ++begin[slot[v] + 1];
+  for (std::size_t s = 0; s < cells.size(); ++s) begin[s + 1] += begin[s];
+  items.resize(count);
+  std::vector<std::uint32_t> fill(begin.begin(), begin.end() - 1);
+  for (std::uint32_t v = 0; v < count; ++v) items[fill[slot[v]]++] = v;
+  live.assign(count, 1);
+  live_count = count;
+}
+
+namespace {
+inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+}  // namespace
+
+void Frame::init(const IVec3& a, const IVec3& b, const IVec3& c) {
+  double ab[3], ac[3];
+  for (int k = 0; k < 3; ++k) {
+    A[k] = a[k];
+    ab[k] = static_cast<double>(b[k]) - a[k];
+    ac[k] = static_cast<double>(c[k]) - a[k];
+    mid[k] = 0.5 * (static_cast<double>(a[k]) + b[k]);
+  }
+  const double L = std::sqrt(dot3(ab, ab));
+  zero = L == 0;
+  flat = true;
+  m00 = 1, m01 = 0, m11 = 1, inv_smin = 1;
+  r = L;
+  if (zero) return;
+  for (int k = 0; k < 3; ++k) e1[k] = ab[k] / L;
+  double nr[3] = {ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2], ab[0] * ac[1] - ab[1] * ac[0]};
+  const double nl = std::sqrt(dot3(nr, nr));
+  // twice the area = L * height of c; treat slivers (height < L / 1000) as having no usable plane
+  if (nl * 1000.0 > L * L) {
+    for (int k = 0; k < 3; ++k) nn[k] = nr[k] / nl;
+    flat = false;
+  } else {
+    // any plane through the gate: the axis least aligned with it, made orthogonal
+    int ax = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::fabs(e1[k]) < std::fabs(e1[ax])) ax = k;
+    double t[3] = {0, 0, 0};
+    t[ax] = 1;
+    double cr[3] = {e1[1] * t[2] - e1[2] * t[1], e1[2] * t[0] - e1[0] * t[2], e1[0] * t[1] - e1[1] * t[0]};
+    const double cl = std::sqrt(dot3(cr, cr));
+    for (int k = 0; k < 3; ++k) nn[k] = cr[k] / cl;
+  }
+  e2[0] = nn[1] * e1[2] - nn[2] * e1[1];
+  e2[1] = nn[2] * e1[0] - nn[0] * e1[2];
+  e2[2] = nn[0] * e1[1] - nn[1] * e1[0];
+  if (flat) return;
+  const double cx = dot3(ac, e1), cy = dot3(ac, e2);  // cy > 0
+  const double area = 0.5 * L * cy;
+  r = std::sqrt(4.0 * area / std::sqrt(3.0));
+  m00 = r / L;
+  m01 = (0.5 * r - cx * m00) / cy;
+  m11 = (0.5 * std::sqrt(3.0) * r) / cy;
+  const double fro = m00 * m00 + m01 * m01 + m11 * m11, det = m00 * m11;
+  const double smax = std::sqrt(0.5 * (fro + std::sqrt(std::max(0.0, fro * fro - 4 * det * det))));
+  inv_smin = smax / det;
+}
+
+void Frame::score(const IVec3& x, Cand& out) const {
+  const double d[3] = {x[0] - A[0], x[1] - A[1], x[2] - A[2]};
+  const double u = dot3(d, e1), w = dot3(d, e2), h = dot3(d, nn);
+  const double xp = m00 * u + m01 * w, yp = m11 * w;
+  const double bx = r - xp;
+  const double la2 = xp * xp + yp * yp + h * h, lb2 = bx * bx + yp * yp + h * h;
+  out.cos = (la2 == 0 || lb2 == 0) ? 2.0 : (-xp * bx + yp * yp + h * h) / std::sqrt(la2 * lb2);
+  out.tier = (!flat && yp > 0 && std::fabs(h) < yp) ? 1u : 0u;
+}
+
+double Frame::radius_for_cos(double c) const {
+  if (zero || c >= 0.9999999) return -1.0;
+  if (c < -1) c = -1;
+  const double rr = std::max(0.5 * r, r * (1 + c) / (2 * std::sqrt(1 - c * c)));
+  return rr * inv_smin * (1 + 1e-6) + 1e-3;
+}
+
+Cand Ranker::score_node(std::uint32_t node) const {
+  Cand c;
+  fr_.score(f_.pos[f_.vtx[node]], c);
+  c.fid = f_.fid[node];
+  c.node = node;
+  return c;
+}
+
+Cand Ranker::score_point(std::uint32_t v) const {
+  Cand c;
+  fr_.score(pts_->pos[v], c);
+  c.fid = v;
+  c.node = kNone;
+  return c;
+}
+
+template <class F>
+void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
+  const std::uint64_t live = f_.grid_count + (pts_ ? pts_->live_count : 0);
+  exhaustive = brute_ || radius < 0;
+  std::uint32_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  if (!exhaustive) {
+    std::uint64_t cells = 1;
+    for (int k = 0; k < 3; ++k) {
+      const double l = std::max(0.0, std::floor(fr_.mid[k] - radius));
+      const double h = std::min(static_cast<double>(max_code_), std::ceil(fr_.mid[k] + radius));
+      if (h < l) return;  // ball outside the grid: no candidate
+      lo[k] = static_cast<std::uint32_t>(l) >> f_.shift;
+      hi[k] = static_cast<std::uint32_t>(h) >> f_.shift;
+      cells *= hi[k] - lo[k] + 1;
+    }
+    if (cells > 4096 || cells > 4 * live + 64) exhaustive = true;
+  }
+  if (exhaustive) {
+    ++brute_queries;
+    f_.for_all([&](std::uint32_t node) { f(score_node(node)); });
+    if (pts_)
+      for (std::uint32_t v = 0; v < pts_->n; ++v)
+        if (pts_->live[v]) f(score_point(v));
+    return;
+  }
+  for (std::uint32_t z = lo[2]; z <= hi[2]; ++z)
+    for (std::uint32_t y = lo[1]; y <= hi[1]; ++y)
+      for (std::uint32_t x = lo[0]; x <= hi[0]; ++x) {
+        const std::uint64_t key = cell_key(x, y, z);
+        f_.for_cell(key, [&](std::uint32_t node) { f(score_node(node)); });
+        if (pts_) {
+          const std::uint32_t s = pts_->cells.find(key);
+          if (s != kNone)
+            for (std::uint32_t i = pts_->begin[s]; i < pts_->begin[s + 1]; ++i)
+              if (pts_->live[pts_->items[i]]) f(score_point(pts_->items[i]));
+        }
+      }
+}
+
+void Ranker::gather(double c, std::vector<Cand>& out) {
+  bool ex = false;
+  each_in_ball(fr_.radius_for_cos(c), [&](const Cand& x) {
+    ++scored;
+    if (x.tier == 0 && x.cos <= c && x.fid != fa_ && x.fid != fb_) out.push_back(x);
+  }, ex);
+}
+
+void Ranker::gather_all(std::vector<Cand>& out) {
+  bool ex = false;
+  each_in_ball(-1.0, [&](const Cand& x) {
+    ++scored;
+    if (x.fid != fa_ && x.fid != fb_) out.push_back(x);
+  }, ex);
+}
+
+void Ranker::begin(std::uint32_t n) {
+  const std::uint32_t m = f_.next[n];
+  fa_ = f_.fid[n];
+  fb_ = f_.fid[m];
+  fr_.init(f_.pos[f_.vtx[n]], f_.pos[f_.vtx[m]], f_.pos[f_.third[n]]);
+  near_.clear();
+  gather(kInsertCos, near_);
+  std::sort(near_.begin(), near_.end(), better);
+}
+
+std::uint32_t Ranker::rank_of(const Cand& d) {
+  std::uint32_t k = 0;
+  if (d.tier == 0 && d.cos <= kInsertCos) {
+    for (const Cand& x : near_) k += better(x, d);
+    return k;
+  }
+  buf_.clear();
+  if (d.tier == 0) {
+    gather(d.cos, buf_);
+  } else {
+    gather_all(buf_);
+  }
+  for (const Cand& x : buf_) k += better(x, d);
+  return k;
+}
+
+bool Ranker::kth(std::uint32_t k, Cand& out) {
+  if (k < near_.size()) {
+    out = near_[k];
+    return true;
+  }
+  for (double c : {0.8, 0.9, 0.96, 0.99, 0.998}) {
+    buf_.clear();
+    gather(c, buf_);
+    if (buf_.size() > k) {
+      std::nth_element(buf_.begin(), buf_.begin() + k, buf_.end(), better);
+      out = buf_[k];
+      return true;
+    }
+  }
+  buf_.clear();
+  gather_all(buf_);
+  if (buf_.size() <= k) return false;
+  std::nth_element(buf_.begin(), buf_.begin() + k, buf_.end(), better);
+  out = buf_[k];
+  return true;
+}
+
+}  // namespace tessera::codec::guided

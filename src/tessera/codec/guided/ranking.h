@@ -1,0 +1,98 @@
+// Ranking of candidate third vertices at a gate (Huang, Hua, Wang & Bao, "Geometry Based Connectivity
+// Compression of Triangle Mesh", Zhejiang University): the simplified ball-pivoting rule after the document's
+// local rescaling, answered through spatial grids so that only candidates near the gate are scored.
+//
+// Contract: for gate n (a = its vertex, b = the next one, c = the third vertex of its active triangle) every
+// candidate X (a front occurrence in the Front's grid, or in positions-first mode an unvisited vertex of the
+// PointGrid) whose final id is neither a's nor b's gets the key (tier, cos, fid, node): cos = cosine of the
+// angle at X' subtended by a'b' in the rescaled frame (project on the plane of abc, area-preserving affine map
+// of abc onto the regular triangle, heights kept), tier 1 when X' lies behind the gate on the active triangle's
+// side (within 45 degrees of its plane), else 0. Keys are totally ordered (smaller = better). rank_of() and kth()
+// give exactly the brute-force answer (a ranking of every candidate) while scoring only candidates inside the
+// ball that must contain every better one (the locus of points seeing a'b' under an angle >= theta lies within
+// |a'b'| / (2 tan(theta/2)) of its midpoint, mapped back through the smallest singular value of the affine map).
+// Scores are deterministic functions of integer positions and ids: encoder and decoder agree exactly.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "tessera/codec/guided/front.h"
+
+namespace tessera::codec::guided {
+
+struct Cand {
+  double cos = 2.0;
+  std::uint32_t tier = 1;
+  std::uint32_t fid = kNone;
+  std::uint32_t node = kNone;  // kNone: an unvisited vertex of the PointGrid (fid = its id)
+};
+inline bool better(const Cand& x, const Cand& y) {
+  if (x.tier != y.tier) return x.tier < y.tier;
+  if (x.cos != y.cos) return x.cos < y.cos;
+  if (x.fid != y.fid) return x.fid < y.fid;
+  return x.node < y.node;
+}
+
+// The document's insert threshold: rank 0 with cos above this (or none in front of the gate) predicts a new vertex.
+constexpr double kInsertCos = 0.6;
+
+// All vertices of positions-first mode in a static CSR grid, with a live (unvisited) flag each.
+struct PointGrid {
+  const IVec3* pos = nullptr;
+  std::uint32_t n = 0;
+  int shift = 0;
+  CellTable cells;
+  std::vector<std::uint32_t> begin, items;
+  std::vector<std::uint8_t> live;
+  std::uint32_t live_count = 0;
+  void build(const IVec3* positions, std::uint32_t count, int cell_shift);
+  void kill(std::uint32_t v) {
+    if (live[v]) live[v] = 0, --live_count;
+  }
+};
+
+// Local frame of a gate.
+struct Frame {
+  double A[3] = {0, 0, 0}, e1[3] = {1, 0, 0}, e2[3] = {0, 1, 0}, nn[3] = {0, 0, 1};
+  double m00 = 1, m01 = 0, m11 = 1, r = 0, inv_smin = 1, mid[3] = {0, 0, 0};
+  bool flat = false, zero = false;
+  void init(const IVec3& a, const IVec3& b, const IVec3& c);
+  void score(const IVec3& x, Cand& out) const;
+  // Radius (quantized units, with margin) of the ball around the gate's midpoint holding every point of cos <= c;
+  // a negative value when unbounded.
+  double radius_for_cos(double c) const;
+};
+
+class Ranker {
+ public:
+  Ranker(const Front& front, const PointGrid* points, std::int32_t max_code, bool brute_force)
+      : f_(front), pts_(points), max_code_(max_code), brute_(brute_force) {}
+  // Sets up gate n; then near() lists the tier-0 candidates with cos <= kInsertCos, best first.
+  void begin(std::uint32_t n);
+  const std::vector<Cand>& near() const { return near_; }
+  const Frame& frame() const { return fr_; }
+  Cand score_node(std::uint32_t node) const;
+  Cand score_point(std::uint32_t v) const;
+  // Number of candidates better than d (d itself a candidate).
+  std::uint32_t rank_of(const Cand& d);
+  // The candidate of rank k; false if there are at most k candidates.
+  bool kth(std::uint32_t k, Cand& out);
+  std::uint64_t scored = 0, brute_queries = 0;  // work counters (tests, docs)
+
+ private:
+  // Appends every candidate with tier 0 and cos <= c (exactly the global set), by grid or exhaustively.
+  void gather(double c, std::vector<Cand>& out);
+  void gather_all(std::vector<Cand>& out);
+  template <class F>
+  void each_in_ball(double radius, F&& f, bool& exhaustive);
+  const Front& f_;
+  const PointGrid* pts_;
+  std::int32_t max_code_;
+  bool brute_;
+  Frame fr_;
+  std::uint32_t fa_ = kNone, fb_ = kNone;
+  std::vector<Cand> near_, buf_;
+};
+
+}  // namespace tessera::codec::guided

@@ -1,0 +1,199 @@
+// `--codec guided` (codec/guided/): lossless round trips in both modes on generated, awkward and corpus meshes;
+// the grid-accelerated ranking gives exactly the brute-force code stream; decoder safety on every prefix and
+// on thousands of byte flips; the CLI's extra JSON keys.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tessera/codec/codec.h"
+#include "tessera/codec/guided/guided.h"
+#include "tessera/codec/quantization.h"
+#include "tessera/codec/verify.h"
+#include "tessera/core/generators.h"
+#include "tessera/io/mesh_io.h"
+
+using namespace tessera;
+
+namespace {
+
+std::span<const std::uint8_t> as_bytes(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+double extra(const EncodeStats& st, const char* key) {
+  for (const auto& [k, v] : st.extra)
+    if (k == key) return v;
+  ADD_FAILURE() << "missing extra key " << key;
+  return -1;
+}
+
+EncodeStats round_trip(const Mesh& in, bool positions_first, int bits = 12) {
+  EncodeOptions opt;
+  opt.codec = CodecId::kGuided;
+  opt.bits = bits;
+  opt.guided_positions_first = positions_first;
+  EncodeStats st;
+  auto enc = encode_mesh(in, opt, &st);
+  EXPECT_TRUE(enc.ok()) << (enc.ok() ? "" : enc.error().message);
+  if (!enc.ok()) return st;
+  EXPECT_EQ(st.bytes, enc->size());
+  auto dec = decode_mesh(as_bytes(*enc));
+  EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
+  if (!dec.ok()) return st;
+  auto check = codec::verify_round_trip(in, *dec, st.decoded_to_input, st.bits);
+  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
+  return st;
+}
+
+Mesh with_isolated(Mesh m, int k) {
+  for (int i = 0; i < k; ++i) m.add_vertex({0.5f * static_cast<float>(i), -2.0f, 0.25f});
+  return m;
+}
+
+class Guided : public ::testing::TestWithParam<bool> {};
+
+TEST_P(Guided, GeneratedMeshes) {
+  const bool pf = GetParam();
+  round_trip(gen::icosphere(3), pf);
+  round_trip(gen::torus(30, 12), pf);
+  round_trip(gen::genus_surface(3, 3), pf);
+  round_trip(gen::grid(20, 13), pf);
+  round_trip(gen::two_parts_one_vertex(), pf);
+  round_trip(gen::fin(), pf);
+  round_trip(gen::triangle_soup(64, 9), pf);
+  round_trip(gen::icosphere(1), pf, 4);
+  round_trip(gen::icosphere(1), pf, 24);
+  round_trip(gen::icosphere(2), pf, 1);
+}
+
+TEST_P(Guided, CodeCountsOnClosedAndOpenMeshes) {
+  const bool pf = GetParam();
+  // A closed mesh: one code per triangle but the seed; an open grid: plus one per boundary edge.
+  auto s = round_trip(gen::icosphere(2), pf);
+  EXPECT_EQ(extra(s, "codes"), 320.0 - 1.0);
+  auto g = round_trip(gen::grid(9, 6), pf);
+  EXPECT_EQ(extra(g, "codes"), 2.0 * 8 * 5 - 1 + 2 * (8 + 5));
+  EXPECT_GT(extra(s, "share_of_code_0"), 0.5);
+}
+
+TEST_P(Guided, AwkwardInputs) {
+  const bool pf = GetParam();
+  Mesh m = gen::grid(7, 5);
+  m.add_triangle(0u, 0u, 1u);  // degenerate
+  m.add_triangle(2u, 2u, 2u);
+  const auto t = m.triangle(FaceId(5));
+  m.add_triangle(t[0], t[1], t[2]);  // duplicate
+  m.add_triangle(t[1], t[0], t[2]);  // flipped duplicate
+  m.add_vertex({3, 3, 3});           // isolated
+  round_trip(m, pf);
+  round_trip(with_isolated(gen::torus(8, 5), 3), pf);
+  Mesh empty;
+  round_trip(empty, pf);
+  Mesh only_points;
+  only_points.add_vertex({1, 2, 3});
+  only_points.add_vertex({1, 2, 4});
+  round_trip(only_points, pf);
+  Mesh one;
+  one.add_vertex({0, 0, 0});
+  one.add_vertex({1, 0, 0});
+  one.add_vertex({0, 1, 0});
+  one.add_triangle(0u, 1u, 2u);
+  auto st = round_trip(one, pf);
+  EXPECT_EQ(extra(st, "codes"), 3.0);  // three boundary gates
+  // All vertices at one point (zero-length gates, no plane): ranks fall back to ids.
+  Mesh flat = gen::icosphere(1);
+  for (auto& p : flat.mutable_positions()) p = {1, 1, 1};
+  round_trip(flat, pf);
+  // Two copies of a sphere on top of each other (coincident candidates from another component).
+  Mesh twice = gen::icosphere(2);
+  const std::uint32_t nv = static_cast<std::uint32_t>(twice.num_vertices());
+  const std::size_t nf = twice.num_faces();
+  for (std::uint32_t v = 0; v < nv; ++v) twice.add_vertex(twice.position(VertexId(v)));
+  for (std::size_t f = 0; f < nf; ++f) {
+    const auto tr = twice.triangle(FaceId(static_cast<std::uint32_t>(f)));
+    twice.add_triangle(tr[0].value + nv, tr[1].value + nv, tr[2].value + nv);
+  }
+  round_trip(twice, pf);
+}
+
+TEST_P(Guided, Corpus) {
+  namespace fs = std::filesystem;
+  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
+  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
+    if (e.path().extension() != ".off") continue;
+    auto m = read_mesh(e.path().string());
+    ASSERT_TRUE(m.ok());
+    if (std::getenv("TESSERA_SANITIZER_BUILD") && m->num_faces() > 10000) continue;
+    SCOPED_TRACE(e.path().filename().string());
+    round_trip(*m, GetParam());
+  }
+}
+
+TEST_P(Guided, GridRankingEqualsBruteForce) {
+  Mesh m = gen::torus(40, 17);
+  m.add_triangle(0u, 1u, 45u);  // a non-manifold edge and a fold
+  for (bool brute : {false, true}) (void)brute;
+  const auto q = codec::Quantizer::fit(m.positions(), 12);
+  codec::guided::Options o;
+  o.positions_first = GetParam();
+  auto grid = codec::guided::encode(m, q, o);
+  o.brute_force_ranking = true;
+  auto brute = codec::guided::encode(m, q, o);
+  ASSERT_TRUE(grid.ok() && brute.ok());
+  EXPECT_EQ(grid->connectivity, brute->connectivity);
+  EXPECT_EQ(grid->meta, brute->meta);
+  EXPECT_EQ(grid->geometry, brute->geometry);
+  EXPECT_LT(grid->scored * 4, brute->scored) << "the grid should score far fewer candidates";
+  if (const char* dir = TESSERA_DATA_DIR; std::filesystem::exists(std::string(dir) + "/fandisk.off")) {
+    auto f = read_mesh(std::string(dir) + "/fandisk.off");
+    ASSERT_TRUE(f.ok());
+    const auto qf = codec::Quantizer::fit(f->positions(), 12);
+    o.brute_force_ranking = false;
+    auto g2 = codec::guided::encode(*f, qf, o);
+    o.brute_force_ranking = true;
+    auto b2 = codec::guided::encode(*f, qf, o);
+    ASSERT_TRUE(g2.ok() && b2.ok());
+    EXPECT_EQ(g2->connectivity, b2->connectivity);
+  }
+}
+
+TEST_P(Guided, EveryPrefixAndByteFlipsDecodeCleanly) {
+  Mesh m = with_isolated(gen::genus_surface(1, 1), 2);
+  m.add_triangle(0, 0, 1);
+  EncodeOptions opt;
+  opt.codec = CodecId::kGuided;
+  opt.guided_positions_first = GetParam();
+  auto enc = encode_mesh(m, opt);
+  ASSERT_TRUE(enc.ok());
+  const auto bytes = as_bytes(*enc);
+  for (std::size_t n = 0; n < bytes.size(); ++n) {
+    for (bool verify : {true, false}) {
+      DecodeOptions o;
+      o.verify_checksum = verify;
+      EXPECT_FALSE(decode_mesh(bytes.subspan(0, n), o).ok()) << "prefix of " << n << " bytes decoded";
+    }
+  }
+  ASSERT_TRUE(decode_mesh(bytes).ok());
+  std::mt19937_64 rng(777);
+  const int trials = std::getenv("TESSERA_SANITIZER_BUILD") ? 1500 : 4000;
+  DecodeOptions no_crc;
+  no_crc.verify_checksum = false;
+  for (int i = 0; i < trials; ++i) {
+    std::string b = *enc;
+    const int flips = 1 + static_cast<int>(rng() % 4);
+    for (int k = 0; k < flips; ++k) b[rng() % b.size()] ^= static_cast<char>(1 + rng() % 255);
+    auto d = decode_mesh(as_bytes(b), no_crc);
+    if (d.ok()) {
+      EXPECT_TRUE(d->validate().ok());
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, Guided, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "positions_first" : "interleaved"; });
+
+}  // namespace
