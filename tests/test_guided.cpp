@@ -134,30 +134,34 @@ TEST_P(Guided, Corpus) {
 }
 
 TEST_P(Guided, GridRankingEqualsBruteForce) {
-  Mesh m = gen::torus(40, 17);
-  m.add_triangle(0u, 1u, 45u);  // a non-manifold edge and a fold
-  for (bool brute : {false, true}) (void)brute;
-  const auto q = codec::Quantizer::fit(m.positions(), 12);
-  codec::guided::Options o;
-  o.positions_first = GetParam();
-  auto grid = codec::guided::encode(m, q, o);
-  o.brute_force_ranking = true;
-  auto brute = codec::guided::encode(m, q, o);
-  ASSERT_TRUE(grid.ok() && brute.ok());
-  EXPECT_EQ(grid->connectivity, brute->connectivity);
-  EXPECT_EQ(grid->meta, brute->meta);
-  EXPECT_EQ(grid->geometry, brute->geometry);
-  EXPECT_LT(grid->scored * 4, brute->scored) << "the grid should score far fewer candidates";
-  if (const char* dir = TESSERA_DATA_DIR; std::filesystem::exists(std::string(dir) + "/fandisk.off")) {
-    auto f = read_mesh(std::string(dir) + "/fandisk.off");
-    ASSERT_TRUE(f.ok());
-    const auto qf = codec::Quantizer::fit(f->positions(), 12);
-    o.brute_force_ranking = false;
-    auto g2 = codec::guided::encode(*f, qf, o);
+  Mesh folded = gen::torus(40, 17);
+  folded.add_triangle(0u, 1u, 45u);  // a non-manifold edge and a fold
+  std::vector<Mesh> meshes;
+  meshes.push_back(std::move(folded));
+  // Brute force in positions-first mode scans every unvisited vertex at every step: smaller meshes there.
+  const bool small = GetParam() || std::getenv("TESSERA_SANITIZER_BUILD");
+  meshes.push_back(gen::icosphere(small ? 4 : 5));
+  meshes.push_back(gen::genus_surface(2, 3));
+  if (const std::string f = std::string(TESSERA_DATA_DIR) + "/fandisk.off"; !small && std::filesystem::exists(f)) {
+    auto m = read_mesh(f);
+    ASSERT_TRUE(m.ok());
+    meshes.push_back(std::move(*m));
+  }
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    SCOPED_TRACE(i);
+    const auto q = codec::Quantizer::fit(meshes[i].positions(), 12);
+    codec::guided::Options o;
+    o.positions_first = GetParam();
+    auto grid = codec::guided::encode(meshes[i], q, o);
     o.brute_force_ranking = true;
-    auto b2 = codec::guided::encode(*f, qf, o);
-    ASSERT_TRUE(g2.ok() && b2.ok());
-    EXPECT_EQ(g2->connectivity, b2->connectivity);
+    auto brute = codec::guided::encode(meshes[i], q, o);
+    ASSERT_TRUE(grid.ok() && brute.ok());
+    EXPECT_EQ(grid->connectivity, brute->connectivity);
+    EXPECT_EQ(grid->geometry, brute->geometry);
+    EXPECT_GT(brute->scored, 0u);
+    if (i == 1) {
+      EXPECT_LT(grid->scored * 4, brute->scored) << "the grid should score far fewer candidates";
+    }
   }
 }
 

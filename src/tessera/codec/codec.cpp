@@ -89,8 +89,7 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     h.bits = static_cast<std::uint8_t>(bits);
     h.origin = quant.origin;
     h.side = quant.side;
-    const codec::SectionInput sections[] = {{codec::kSectionMeta, gs->meta},
-                                            {codec::kSectionConnectivity, gs->connectivity},
+    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, gs->connectivity},
                                             {codec::kSectionGeometry, gs->geometry}};
     std::string out = codec::write_container(h, sections);
     if (stats) {
@@ -98,8 +97,8 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
       stats->faces = mesh.num_faces();
       stats->bits = bits;
       stats->bytes = out.size();
-      stats->header_bytes = codec::kFixedHeaderBytes + 3 * codec::kSectionEntryBytes;
-      stats->connectivity_bits = 8 * (gs->meta.size() + gs->connectivity.size());
+      stats->header_bytes = codec::kFixedHeaderBytes + 2 * codec::kSectionEntryBytes;
+      stats->connectivity_bits = 8 * gs->connectivity.size();
       stats->geometry_bits = 8 * gs->geometry.size();
       stats->max_error = quant.max_error(mesh.positions());
       stats->decoded_to_input = std::move(gs->final_to_input);
@@ -181,16 +180,15 @@ Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
 }
 
 Result<Mesh> decode_guided(const codec::ParsedContainer& pc) {
-  const auto* meta = pc.find(codec::kSectionMeta);
   const auto* conn = pc.find(codec::kSectionConnectivity);
   const auto* geom = pc.find(codec::kSectionGeometry);
-  if (!meta || !conn || !geom || pc.sections.size() != 3)
-    return make_error(ErrorCode::kCorrupt, "section table: need exactly the meta, connectivity and geometry sections");
+  if (!conn || !geom || pc.sections.size() != 2)
+    return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
   codec::Quantizer quant;
   quant.origin = pc.header.origin;
   quant.side = pc.header.side;
   quant.bits = pc.header.bits;
-  return codec::guided::decode(meta->bytes, conn->bytes, geom->bytes, quant, pc.header.num_vertices,
+  return codec::guided::decode(conn->bytes, geom->bytes, quant, pc.header.num_vertices,
                                pc.header.num_faces);
 }
 

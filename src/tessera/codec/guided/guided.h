@@ -12,8 +12,9 @@
 // vertices too, so no "new vertex" guess is needed.
 //
 // Contract (encode): a validated all-triangle mesh; non-manifold input is cut into manifold pieces first
-// (edgebreaker/closed_mesh.h, its dummy hole fans ignored), degenerate faces (repeated index) go to the meta
-// section, isolated vertices are coded after the traversal. Decoded: every input vertex (final_to_input gives
+// (edgebreaker/closed_mesh.h, its dummy hole fans ignored), degenerate faces (repeated index) are listed at the
+// end of the connectivity section, isolated vertices' positions after the traversal's. Sections: connectivity
+// (a small header — mode, grid cell size, counts —, the codes and side bits, degenerate faces) and geometry. Decoded: every input vertex (final_to_input gives
 // the numbering) and every face with its orientation. decode never trusts the stream: counts are checked against
 // the header and the section sizes, every rank against the candidates present, every id against the ids decoded
 // so far; failures are kCorrupt / kTruncated naming the section. O(F) expected time on meshes with bounded
@@ -37,7 +38,7 @@ struct Options {
 };
 
 struct Streams {
-  std::string meta, connectivity, geometry;
+  std::string connectivity, geometry;
   std::vector<std::uint32_t> final_to_input;
   // Statistics of the code stream.
   std::vector<std::uint64_t> code_histogram;  // index = code
@@ -47,7 +48,7 @@ struct Streams {
 
 Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& options = {});
 
-Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uint8_t> connectivity,
+Result<Mesh> decode(std::span<const std::uint8_t> connectivity,
                     std::span<const std::uint8_t> geometry, const Quantizer& quant, std::uint64_t num_vertices,
                     std::uint64_t num_faces);
 

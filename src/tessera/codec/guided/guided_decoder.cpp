@@ -42,41 +42,47 @@ inline Act activity_of(const IVec3& r) {
 
 }  // namespace
 
-Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const std::uint8_t> conn_bytes,
+Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
                     std::span<const std::uint8_t> geom_bytes, const Quantizer& quant, std::uint64_t num_vertices,
                     std::uint64_t num_faces) {
   const int bits = quant.bits;
   const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
-  entropy::RangeDecoder meta(meta_bytes.data(), meta_bytes.size());
-  entropy::UIntModel<32, 2> mc;
-  const std::uint32_t mode = mc.decode(meta);
-  const std::uint32_t shift = mc.decode(meta);
-  const std::uint64_t components = mc.decode(meta);
-  const std::uint64_t mf = mc.decode(meta);
-  const std::uint64_t n_iso = mc.decode(meta);
-  const std::uint64_t n_deg = mc.decode(meta);
-  if (meta.overrun()) return truncated("meta");
+  entropy::RangeDecoder conn(conn_bytes.data(), conn_bytes.size());
+  entropy::UIntModel<32, 2> header;
+  const std::uint32_t mode = header.decode(conn);
+  const std::uint32_t shift = header.decode(conn);
+  const std::uint64_t n_iso = header.decode(conn);
+  const std::uint64_t n_deg = header.decode(conn);
+  if (conn.overrun()) return truncated("connectivity");
   const bool pf = mode == 1;
-  if (mode > 1) return corrupt("meta", fmt::format("unknown mode {}", mode));
+  if (mode > 1) return corrupt("connectivity", fmt::format("unknown mode {}", mode));
   if (static_cast<int>(shift) < std::max(0, bits - 21) || static_cast<int>(shift) > bits)
-    return corrupt("meta", fmt::format("grid cell shift {} invalid for {} bits", shift, bits));
-  if (mf + n_deg != num_faces || n_deg > justified(meta_bytes.size()))
-    return corrupt("meta", "face counts disagree with the header");
-  if (components > mf || mf > justified(conn_bytes.size()) + components)
-    return corrupt("meta", fmt::format("{} faces in {} components cannot come from {} bytes", mf, components,
-                                       conn_bytes.size()));
-  if (n_iso > num_vertices || (pf && n_iso != 0)) return corrupt("meta", "isolated vertex count");
+    return corrupt("connectivity", fmt::format("grid cell shift {} invalid for {} bits", shift, bits));
+  if (n_deg > num_faces || n_deg > justified(conn_bytes.size()))
+    return corrupt("connectivity", "degenerate face count disagrees with the header");
+  const std::uint64_t mf = num_faces - n_deg;
+  if (mf > justified(conn_bytes.size())) return corrupt("connectivity", "too short for the face count");
+  if (n_iso > num_vertices || (pf && n_iso != 0)) return corrupt("connectivity", "isolated vertex count");
   if (num_vertices > justified(geom_bytes.size())) return corrupt("geometry", "too short for the vertex count");
-  if (mf > 0 && num_vertices < 3) return corrupt("meta", "faces without vertices");
+  if (mf > 0 && num_vertices < 3) return corrupt("connectivity", "faces without vertices");
+  const int id_bits = num_vertices > 1 ? entropy::bit_length(static_cast<std::uint32_t>(num_vertices - 1)) : 0;
+  auto get_id = [&]() -> std::uint32_t {
+    if (id_bits > 16) {
+      const std::uint32_t hi = conn.decode_direct(id_bits - 16);
+      return (hi << 16) | conn.decode_direct(16);
+    }
+    return id_bits > 0 ? conn.decode_direct(id_bits) : 0;
+  };
   const std::uint64_t n_trav = num_vertices - n_iso;  // interleaved: vertices the traversal creates
 
-  entropy::RangeDecoder conn(conn_bytes.data(), conn_bytes.size());
   entropy::RangeDecoder geom(geom_bytes.data(), geom_bytes.size());
   std::vector<IVec3> q;
   PointGrid pts;
   if (pf) {
     TESSERA_TRY(decode_morton_gaps(static_cast<std::size_t>(num_vertices), bits, geom, q));
-    pts.build(q.data(), static_cast<std::uint32_t>(num_vertices), static_cast<int>(shift));
+    const int lo_shift = std::max(0, bits - 21);
+    const int pshift = static_cast<int>(shift) == lo_shift ? lo_shift : static_cast<int>(shift) - 1;
+    pts.build(q.data(), static_cast<std::uint32_t>(num_vertices), pshift);
   } else {
     q.assign(static_cast<std::size_t>(num_vertices), IVec3{0, 0, 0});
   }
@@ -117,13 +123,12 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
   Mesh mesh;
   mesh.reserve_faces(static_cast<std::size_t>(num_faces), static_cast<std::size_t>(3 * num_faces));
   std::uint64_t faces = 0, steps = 0;
-  const std::uint64_t max_steps = 4 * mf + 3 * components;
-  for (std::uint64_t comp = 0; comp < components; ++comp) {
-    if (faces >= mf) return corrupt("connectivity", "more components than faces");
+  const std::uint64_t max_steps = 4 * mf;
+  while (faces < mf) {  // a new component while faces remain
     std::uint32_t fids[3];
     for (int i = 0; i < 3; ++i) {
       if (pf) {
-        fids[i] = side.id.decode(conn);
+        fids[i] = get_id();
         if (fids[i] >= num_vertices) return corrupt("connectivity", "seed vertex id out of range");
         pts.kill(fids[i]);
       } else {
@@ -147,7 +152,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
       ranker.begin(n);
       const auto& near = ranker.near();
       CodeContext ctx;
-      ctx.cos_class = cos_class(!near.empty(), near.empty() ? 0.0 : near.front().cos);
+      ctx.cos_class = cos_class(ranker.best_context_cos());
       ctx.cnt_a = front.cnt[n];
       ctx.cnt_b = front.cnt[m];
       ctx.bnd_prev = front.bnd[p] != 0;
@@ -199,7 +204,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
         continue;
       }
       Cand c;
-      if (k > 0xFFFFFFF0u || !ranker.kth(static_cast<std::uint32_t>(k), c))
+      if (!ranker.at_position(k, c))
         return corrupt("connectivity", fmt::format("rank {} but fewer candidates", k));
       if (c.node == kNone) {  // positions-first: an unvisited vertex
         pts.kill(c.fid);
@@ -225,7 +230,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
   }
   if (faces != mf) return corrupt("connectivity", fmt::format("{} faces decoded, {} announced", faces, mf));
   if (!pf) {
-    if (nfinal != n_trav) return corrupt("connectivity", "decoded vertex count differs from the meta section");
+    if (nfinal != n_trav) return corrupt("connectivity", "decoded vertex count differs from the stream header");
     const int cx[3] = {kActivity - 1, kActivity - 1, kActivity - 1};
     for (std::uint64_t i = 0; i < n_iso; ++i) read_position(last_pos, cx);
     if (geom.overrun()) return truncated("geometry");
@@ -233,10 +238,10 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta_bytes, std::span<const st
   }
   for (std::uint64_t i = 0; i < n_deg; ++i) {
     std::uint32_t id[3];
-    for (auto& x : id) x = mc.decode(meta);
-    if (meta.overrun()) return truncated("meta");
+    for (auto& x : id) x = header.decode(conn);
+    if (conn.overrun()) return truncated("connectivity");
     for (auto x : id)
-      if (x >= num_vertices) return corrupt("meta", "degenerate face references a missing vertex");
+      if (x >= num_vertices) return corrupt("connectivity", "degenerate face references a missing vertex");
     mesh.add_triangle(id[0], id[1], id[2]);
   }
   auto& pos = mesh.mutable_positions();

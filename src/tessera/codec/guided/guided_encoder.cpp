@@ -41,6 +41,7 @@ double entropy_bits(std::span<const std::uint64_t> h) {
   return e;
 }
 
+namespace {
 // Cell size of the candidate grids: about twice the mean edge length, a power of two.
 int choose_shift(std::span<const IVec3> q, const std::vector<std::uint32_t>& corner_vertex, std::uint32_t faces,
                  int bits) {
@@ -57,7 +58,15 @@ int choose_shift(std::span<const IVec3> q, const std::vector<std::uint32_t>& cor
   return std::clamp(s, std::max(0, bits - 21), bits);
 }
 
-namespace {
+// A vertex id in [0, 2^bits) as raw bits.
+void put_id(entropy::RangeEncoder& enc, std::uint32_t id, int bits) {
+  if (bits > 16) {
+    enc.encode_direct(id >> 16, bits - 16);
+    enc.encode_direct(id & 0xFFFFu, 16);
+  } else if (bits > 0) {
+    enc.encode_direct(id, bits);
+  }
+}
 
 using Act = std::array<std::uint8_t, 3>;
 inline Act activity_of(const IVec3& r) {
@@ -108,7 +117,7 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
   std::uint32_t nfinal = 0;
 
   PointGrid pts;
-  if (pf) pts.build(qf.data(), nv0, shift);
+  if (pf) pts.build(qf.data(), nv0, std::max(0, std::max(0, bits - 21) == shift ? shift : shift - 1));
   Front front;
   front.init(qs.data(), shift);
   Ranker ranker(front, pf ? &pts : nullptr, max_code, opt.brute_force_ranking);
@@ -161,10 +170,15 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
     return code_position(orig, pred, ctx[0], ctx[1], ctx[2]);
   };
 
-  std::uint32_t components = 0;
+  // Stream header; the number of components is implicit (a new one starts while faces remain).
+  entropy::UIntModel<32, 2> header;
+  header.encode(conn, pf ? 1 : 0);
+  header.encode(conn, static_cast<std::uint32_t>(shift));
+  header.encode(conn, pf ? 0u : static_cast<std::uint32_t>(cm.isolated.size()));
+  header.encode(conn, static_cast<std::uint32_t>(cm.degenerate.size()));
+  const int id_bits = nv0 > 1 ? entropy::bit_length(nv0 - 1) : 0;
   for (std::uint32_t f0 = 0; f0 < nf; ++f0) {
     if (face_done[f0]) continue;
-    ++components;
     const std::uint32_t c0 = 3 * f0;
     std::uint32_t fids[3];
     for (int i = 0; i < 3; ++i) {
@@ -174,7 +188,7 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
       const std::uint32_t orig = cm.original[v];
       if (pf) {
         fids[i] = final_of_original[orig];
-        side.id.encode(conn, fids[i]);
+        put_id(conn, fids[i], id_bits);
         pts.kill(fids[i]);
       } else {
         const IVec3 pred = i == 0 ? last_pos : qs[V[c0 + i - 1]];
@@ -195,7 +209,7 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
       ranker.begin(n);
       const auto& near = ranker.near();
       CodeContext ctx;
-      ctx.cos_class = cos_class(!near.empty(), near.empty() ? 0.0 : near.front().cos);
+      ctx.cos_class = cos_class(ranker.best_context_cos());
       ctx.cnt_a = front.cnt[n];
       ctx.cnt_b = front.cnt[m];
       ctx.bnd_prev = front.bnd[p] != 0;
@@ -219,8 +233,8 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
         std::uint32_t fv;
         if (pf) {
           if (pts.live[final_of_original[orig]]) {
-            const std::uint32_t k = ranker.rank_of(ranker.score_point(final_of_original[orig]));
-            put_code(k == 0 ? kCodeRight : k + 2, ctx);
+            const std::uint64_t k = ranker.position_of(ranker.score_point(final_of_original[orig]));
+            put_code(k == 0 ? kCodeRight : static_cast<std::uint32_t>(k + 2), ctx);
             pts.kill(final_of_original[orig]);
           } else {
             put_code(kCodeOther, ctx);
@@ -283,8 +297,8 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
         }
       }
       assert(w != kNone && front.vtx[w] == v && front.in_grid[w]);
-      const std::uint32_t k = ranker.rank_of(ranker.score_node(w));
-      put_code(k >= 1 ? k + 2 : (pred_new ? kCodeOther : kCodeRight), ctx);
+      const std::uint64_t k = ranker.position_of(ranker.score_node(w));
+      put_code(k >= 1 ? static_cast<std::uint32_t>(k + 2) : (pred_new ? kCodeOther : kCodeRight), ctx);
       if (w == p) conn.encode(side.zip_left, lc);
       if (w == mm) conn.encode(side.zip_right, rc);
       if (lc && rc) {
@@ -314,20 +328,11 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
   } else {
     encode_morton_gaps(qf, bits, geom);
   }
+  for (const auto& d : cm.degenerate)
+    for (int k = 0; k < 3; ++k) header.encode(conn, final_of_original[d[k]]);
   conn.finish();
   geom.finish();
 
-  entropy::RangeEncoder meta(out.meta);
-  entropy::UIntModel<32, 2> mc;
-  mc.encode(meta, pf ? 1 : 0);
-  mc.encode(meta, static_cast<std::uint32_t>(shift));
-  mc.encode(meta, components);
-  mc.encode(meta, nf);
-  mc.encode(meta, pf ? 0u : static_cast<std::uint32_t>(cm.isolated.size()));
-  mc.encode(meta, static_cast<std::uint32_t>(cm.degenerate.size()));
-  for (const auto& d : cm.degenerate)
-    for (int k = 0; k < 3; ++k) mc.encode(meta, final_of_original[d[k]]);
-  meta.finish();
   return out;
 }
 

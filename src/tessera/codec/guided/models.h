@@ -16,13 +16,13 @@
 namespace tessera::codec::guided {
 
 constexpr std::uint32_t kCodeRight = 0, kCodeBoundary = 1, kCodeOther = 2;
-constexpr std::uint32_t kCosClasses = 8;  // 0: no candidate within the insert ball, 1..7: rank-0 cosine bands
+constexpr std::uint32_t kCosClasses = 10;  // 0: no candidate up to kContextCos, then rank-0 cosine bands
 constexpr std::uint32_t kCntCap = 6;
 constexpr std::uint32_t kCntCtx = (kCntCap + 1) * (kCntCap + 1);
 
-inline std::uint32_t cos_class(bool any, double c) {
-  if (!any) return 0;
-  static constexpr double kEdges[6] = {-0.2, 0.1, 0.3, 0.42, 0.5, 0.56};
+inline std::uint32_t cos_class(double c) {
+  if (c > 1.5) return 0;
+  static constexpr double kEdges[8] = {-0.2, 0.1, 0.3, 0.42, 0.5, 0.56, 0.6, 0.68};
   std::uint32_t k = 1;
   for (double e : kEdges) k += c > e;
   return k;
@@ -31,6 +31,7 @@ inline std::uint32_t cos_class(bool any, double c) {
 struct CodeContext {
   std::uint32_t cos_class = 0, cnt_a = 0, cnt_b = 0;
   bool bnd_prev = false, bnd_next = false;
+  bool insert_predicted() const { return cos_class == 0 || cos_class > 7; }
 };
 
 struct CodeModel {
@@ -40,6 +41,12 @@ struct CodeModel {
   entropy::UIntModel<32, 2> rank[2];
   std::uint32_t prev = 0;  // previous code class: 0, 1, other
 
+  CodeModel() {
+    // Prior: the prediction is usually right (saves the learning cost of each context on small meshes).
+    for (auto& a : is_right)
+      for (auto& b : a)
+        for (auto& m : b) m.fast = m.slow = static_cast<std::uint16_t>(entropy::kProbOne * 0.85);
+  }
   static std::uint32_t cap(std::uint32_t c) { return std::min(c, kCntCap); }
   entropy::BitModel& right_model(const CodeContext& c) {
     return is_right[prev == 0 ? 0 : 1][c.cos_class][cap(c.cnt_a) * (kCntCap + 1) + cap(c.cnt_b)];
@@ -49,10 +56,10 @@ struct CodeModel {
   void encode(entropy::RangeEncoder& enc, std::uint32_t code, const CodeContext& c) {
     enc.encode(right_model(c), code != kCodeRight);
     if (code != kCodeRight) {
-      enc.encode(is_boundary[prev == 1][c.bnd_prev][c.bnd_next][c.cos_class == 0], code != kCodeBoundary);
+      enc.encode(is_boundary[prev == 1][c.bnd_prev][c.bnd_next][c.insert_predicted()], code != kCodeBoundary);
       if (code != kCodeBoundary) {
         enc.encode(is_other[c.cos_class][sum_class(c)], code != kCodeOther);
-        if (code != kCodeOther) rank[c.cos_class == 0].encode(enc, code - 3);
+        if (code != kCodeOther) rank[c.insert_predicted()].encode(enc, code - 3);
       }
     }
     prev = std::min<std::uint32_t>(code, 2);
@@ -61,12 +68,12 @@ struct CodeModel {
   std::uint64_t decode(entropy::RangeDecoder& dec, const CodeContext& c) {
     std::uint64_t code = kCodeRight;
     if (dec.decode(right_model(c))) {
-      if (!dec.decode(is_boundary[prev == 1][c.bnd_prev][c.bnd_next][c.cos_class == 0])) {
+      if (!dec.decode(is_boundary[prev == 1][c.bnd_prev][c.bnd_next][c.insert_predicted()])) {
         code = kCodeBoundary;
       } else if (!dec.decode(is_other[c.cos_class][sum_class(c)])) {
         code = kCodeOther;
       } else {
-        code = static_cast<std::uint64_t>(rank[c.cos_class == 0].decode(dec)) + 3;
+        code = static_cast<std::uint64_t>(rank[c.insert_predicted()].decode(dec)) + 3;
       }
     }
     prev = static_cast<std::uint32_t>(std::min<std::uint64_t>(code, 2));

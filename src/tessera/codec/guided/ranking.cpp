@@ -96,6 +96,7 @@ void Frame::score(const IVec3& x, Cand& out) const {
   const double la2 = xp * xp + yp * yp + h * h, lb2 = bx * bx + yp * yp + h * h;
   out.cos = (la2 == 0 || lb2 == 0) ? 2.0 : (-xp * bx + yp * yp + h * h) / std::sqrt(la2 * lb2);
   out.tier = (!flat && yp > 0 && std::fabs(h) < yp) ? 1u : 0u;
+  out.key = out.tier ? 1.0 - kBehindWeight * (1.0 - std::min(out.cos, 1.0)) : out.cos;
 }
 
 double Frame::radius_for_cos(double c) const {
@@ -121,50 +122,79 @@ Cand Ranker::score_point(std::uint32_t v) const {
   return c;
 }
 
+namespace {
+
+// Cells of 2^shift units overlapping the ball (centre c, radius r) within [0, max_code]^3: visit(key). Returns
+// false (nothing visited) when the bounding box has more than max_cells cells.
+template <class V>
+bool for_cells_in_ball(const double* c, double r, std::int32_t max_code, int shift, std::uint64_t max_cells, V&& visit) {
+  std::uint32_t lo[3], hi[3];
+  std::uint64_t cells = 1;
+  for (int k = 0; k < 3; ++k) {
+    const double l = std::max(0.0, std::floor(c[k] - r));
+    const double h = std::min(static_cast<double>(max_code), std::ceil(c[k] + r));
+    if (h < l) return true;  // ball outside the grid: no candidate
+    lo[k] = static_cast<std::uint32_t>(l) >> shift;
+    hi[k] = static_cast<std::uint32_t>(h) >> shift;
+    cells *= hi[k] - lo[k] + 1;
+  }
+  if (cells > max_cells) return false;
+  const double side = static_cast<double>(1u << shift), r2 = r * r;
+  auto gap = [&](std::uint32_t i, int k) {  // distance from c[k] to cell i's extent on axis k
+    const double a = i * side, b = a + side;
+    return c[k] < a ? a - c[k] : (c[k] > b ? c[k] - b : 0.0);
+  };
+  for (std::uint32_t z = lo[2]; z <= hi[2]; ++z) {
+    const double dz = gap(z, 2);
+    for (std::uint32_t y = lo[1]; y <= hi[1]; ++y) {
+      const double dy = gap(y, 1);
+      if (dz * dz + dy * dy > r2) continue;
+      for (std::uint32_t x = lo[0]; x <= hi[0]; ++x) {
+        const double dx = gap(x, 0);
+        if (dz * dz + dy * dy + dx * dx <= r2) visit(cell_key(x, y, z));
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 template <class F>
 void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
-  const std::uint64_t live = f_.grid_count + (pts_ ? pts_->live_count : 0);
   exhaustive = brute_ || radius < 0;
-  std::uint32_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   if (!exhaustive) {
-    std::uint64_t cells = 1;
-    for (int k = 0; k < 3; ++k) {
-      const double l = std::max(0.0, std::floor(fr_.mid[k] - radius));
-      const double h = std::min(static_cast<double>(max_code_), std::ceil(fr_.mid[k] + radius));
-      if (h < l) return;  // ball outside the grid: no candidate
-      lo[k] = static_cast<std::uint32_t>(l) >> f_.shift;
-      hi[k] = static_cast<std::uint32_t>(h) >> f_.shift;
-      cells *= hi[k] - lo[k] + 1;
-    }
-    if (cells > 4096 || cells > 4 * live + 64) exhaustive = true;
+    // The front grid: exhaustive when the box has many more cells than the front has nodes.
+    exhaustive = !for_cells_in_ball(fr_.mid, radius, max_code_, f_.shift, std::min<std::uint64_t>(4096, 4ull * f_.grid_count + 64),
+                                    [&](std::uint64_t key) { f_.for_cell(key, [&](std::uint32_t node) { f(score_node(node)); }); });
   }
-  if (exhaustive) {
-    ++brute_queries;
-    f_.for_all([&](std::uint32_t node) { f(score_node(node)); });
-    if (pts_)
-      for (std::uint32_t v = 0; v < pts_->n; ++v)
-        if (pts_->live[v]) f(score_point(v));
+  if (exhaustive) f_.for_all([&](std::uint32_t node) { f(score_node(node)); });
+  if (!pts_) {
+    brute_queries += exhaustive;
     return;
   }
-  for (std::uint32_t z = lo[2]; z <= hi[2]; ++z)
-    for (std::uint32_t y = lo[1]; y <= hi[1]; ++y)
-      for (std::uint32_t x = lo[0]; x <= hi[0]; ++x) {
-        const std::uint64_t key = cell_key(x, y, z);
-        f_.for_cell(key, [&](std::uint32_t node) { f(score_node(node)); });
-        if (pts_) {
-          const std::uint32_t s = pts_->cells.find(key);
-          if (s != kNone)
-            for (std::uint32_t i = pts_->begin[s]; i < pts_->begin[s + 1]; ++i)
-              if (pts_->live[pts_->items[i]]) f(score_point(pts_->items[i]));
-        }
-      }
+  bool ex2 = brute_ || radius < 0;
+  if (!ex2) {
+    ex2 = !for_cells_in_ball(fr_.mid, radius, max_code_, pts_->shift, std::min<std::uint64_t>(32768, 4ull * pts_->live_count + 64),
+                             [&](std::uint64_t key) {
+                               const std::uint32_t s = pts_->cells.find(key);
+                               if (s == kNone) return;
+                               for (std::uint32_t i = pts_->begin[s]; i < pts_->begin[s + 1]; ++i)
+                                 if (pts_->live[pts_->items[i]]) f(score_point(pts_->items[i]));
+                             });
+  }
+  if (ex2) {
+    for (std::uint32_t v = 0; v < pts_->n; ++v)
+      if (pts_->live[v]) f(score_point(v));
+  }
+  brute_queries += exhaustive || ex2;
 }
 
 void Ranker::gather(double c, std::vector<Cand>& out) {
   bool ex = false;
   each_in_ball(fr_.radius_for_cos(c), [&](const Cand& x) {
     ++scored;
-    if (x.tier == 0 && x.cos <= c && x.fid != fa_ && x.fid != fb_) out.push_back(x);
+    if (x.key <= c && x.fid != fa_ && x.fid != fb_) out.push_back(x);
   }, ex);
 }
 
@@ -178,26 +208,29 @@ void Ranker::gather_all(std::vector<Cand>& out) {
 
 void Ranker::begin(std::uint32_t n) {
   const std::uint32_t m = f_.next[n];
+  gate_ = n;
   fa_ = f_.fid[n];
   fb_ = f_.fid[m];
   fr_.init(f_.pos[f_.vtx[n]], f_.pos[f_.vtx[m]], f_.pos[f_.third[n]]);
   near_.clear();
-  gather(kInsertCos, near_);
+  buf_.clear();
+  gather(kContextCos, buf_);
+  best_ctx_cos_ = 2.0;
+  for (const Cand& x : buf_) {
+    if (x.key <= kInsertCos) near_.push_back(x);
+    best_ctx_cos_ = std::min(best_ctx_cos_, x.key);
+  }
   std::sort(near_.begin(), near_.end(), better);
 }
 
 std::uint32_t Ranker::rank_of(const Cand& d) {
   std::uint32_t k = 0;
-  if (d.tier == 0 && d.cos <= kInsertCos) {
+  if (d.key <= kInsertCos) {
     for (const Cand& x : near_) k += better(x, d);
     return k;
   }
   buf_.clear();
-  if (d.tier == 0) {
-    gather(d.cos, buf_);
-  } else {
-    gather_all(buf_);
-  }
+  gather(d.key, buf_);
   for (const Cand& x : buf_) k += better(x, d);
   return k;
 }
@@ -222,6 +255,64 @@ bool Ranker::kth(std::uint32_t k, Cand& out) {
   std::nth_element(buf_.begin(), buf_.begin() + k, buf_.end(), better);
   out = buf_[k];
   return true;
+}
+
+bool Ranker::setup_specials() {
+  num_specials_ = 0;
+  if (near_.empty()) {
+    if (!kth(0, best_)) return false;
+  } else {
+    best_ = near_.front();
+  }
+  const std::uint32_t m = f_.next[gate_];
+  for (const std::uint32_t x : {f_.next[m]}) {
+    if (!f_.in_grid[x] || f_.fid[x] == fa_ || f_.fid[x] == fb_ || x == best_.node) continue;
+    if (num_specials_ == 1 && specials_[0] == x) continue;
+    specials_[num_specials_++] = x;
+  }
+  return true;
+}
+
+std::uint64_t Ranker::position_of(const Cand& d) {
+  const bool ok = setup_specials();
+  (void)ok;  // d is a candidate, so there is one
+  if (d.node == best_.node && d.fid == best_.fid) return 0;
+  for (std::uint32_t i = 0; i < num_specials_; ++i)
+    if (d.node == specials_[i]) return 1 + i;
+  const std::uint32_t r = rank_of(d);
+  std::uint32_t below = 0;  // specials before d in rule order (no rank query needed)
+  for (std::uint32_t i = 0; i < num_specials_; ++i) below += better(score_node(specials_[i]), d);
+  return 1 + num_specials_ + (r - 1 - below);
+}
+
+bool Ranker::at_position(std::uint64_t k, Cand& out) {
+  if (!setup_specials()) return false;
+  if (k == 0) {
+    out = best_;
+    return true;
+  }
+  if (k <= num_specials_) {
+    out = score_node(specials_[k - 1]);
+    return true;
+  }
+  // The (j = k - 1 - specials)-th candidate after rank 0 that is not a special: its rule rank is
+  // j + 1 + (specials before it); at most two specials, so this settles in at most three lookups.
+  const std::uint64_t j = k - 1 - num_specials_;
+  std::uint64_t r = j + 1;
+  for (int iter = 0; iter < 4; ++iter) {
+    if (r > 0xFFFFFFF0u || !kth(static_cast<std::uint32_t>(r), out)) return false;
+    std::uint32_t before = 0;
+    bool is_special = false;
+    for (std::uint32_t i = 0; i < num_specials_; ++i) {
+      const Cand sp = score_node(specials_[i]);
+      is_special |= sp.node == out.node && sp.fid == out.fid;
+      before += better(sp, out) || (sp.node == out.node && sp.fid == out.fid);
+    }
+    const std::uint64_t want = j + 1 + before;
+    if (want == r && !is_special) return true;
+    r = want;
+  }
+  return false;
 }
 
 }  // namespace tessera::codec::guided

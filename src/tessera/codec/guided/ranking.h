@@ -21,21 +21,28 @@
 
 namespace tessera::codec::guided {
 
+// Candidates behind the gate (tier 1) compete with the angle they would need to have in front of it:
+// key = 1 - kBehindWeight * (1 - cos), so they rank after in-front candidates of similar angle but ranks stay
+// local (every key <= K lies in the ball of cos <= K).
+constexpr double kBehindWeight = 0.04;
+
 struct Cand {
   double cos = 2.0;
+  double key = 2.0;  // the ranking value: smaller is better
   std::uint32_t tier = 1;
   std::uint32_t fid = kNone;
   std::uint32_t node = kNone;  // kNone: an unvisited vertex of the PointGrid (fid = its id)
 };
 inline bool better(const Cand& x, const Cand& y) {
-  if (x.tier != y.tier) return x.tier < y.tier;
-  if (x.cos != y.cos) return x.cos < y.cos;
+  if (x.key != y.key) return x.key < y.key;
   if (x.fid != y.fid) return x.fid < y.fid;
   return x.node < y.node;
 }
 
 // The document's insert threshold: rank 0 with cos above this (or none in front of the gate) predicts a new vertex.
 constexpr double kInsertCos = 0.6;
+// Tier-0 candidates up to this cosine are looked at for the code contexts (models.h).
+constexpr double kContextCos = 0.75;
 
 // All vertices of positions-first mode in a static CSR grid, with a live (unvisited) flag each.
 struct PointGrid {
@@ -68,9 +75,11 @@ class Ranker {
  public:
   Ranker(const Front& front, const PointGrid* points, std::int32_t max_code, bool brute_force)
       : f_(front), pts_(points), max_code_(max_code), brute_(brute_force) {}
-  // Sets up gate n; then near() lists the tier-0 candidates with cos <= kInsertCos, best first.
+  // Sets up gate n; then near() lists the candidates with key <= kInsertCos, best first.
   void begin(std::uint32_t n);
   const std::vector<Cand>& near() const { return near_; }
+  // Smallest key if <= kContextCos, else 2.
+  double best_context_cos() const { return best_ctx_cos_; }
   const Frame& frame() const { return fr_; }
   Cand score_node(std::uint32_t node) const;
   Cand score_point(std::uint32_t v) const;
@@ -78,10 +87,16 @@ class Ranker {
   std::uint32_t rank_of(const Cand& d);
   // The candidate of rank k; false if there are at most k candidates.
   bool kth(std::uint32_t k, Cand& out);
+  // The coded order: the rule's rank 0, then the gate's loop neighbours next[next[gate]] and prev[gate] when they
+  // are candidates (the corners of the front that Edgebreaker's R and L close, the rule's most common miss), then
+  // every other candidate in rule order. position_of(d) is d's place in it; at_position(k) inverts it (false when
+  // there are at most k candidates).
+  std::uint64_t position_of(const Cand& d);
+  bool at_position(std::uint64_t k, Cand& out);
   std::uint64_t scored = 0, brute_queries = 0;  // work counters (tests, docs)
 
  private:
-  // Appends every candidate with tier 0 and cos <= c (exactly the global set), by grid or exhaustively.
+  // Appends every candidate with key <= c (exactly the global set), by grid or exhaustively.
   void gather(double c, std::vector<Cand>& out);
   void gather_all(std::vector<Cand>& out);
   template <class F>
@@ -91,7 +106,11 @@ class Ranker {
   std::int32_t max_code_;
   bool brute_;
   Frame fr_;
-  std::uint32_t fa_ = kNone, fb_ = kNone;
+  bool setup_specials();  // best_ and specials_; false if there is no candidate at all
+  std::uint32_t fa_ = kNone, fb_ = kNone, gate_ = kNone;
+  Cand best_;
+  double best_ctx_cos_ = 2.0;
+  std::uint32_t specials_[2] = {kNone, kNone}, num_specials_ = 0;
   std::vector<Cand> near_, buf_;
 };
 
