@@ -10,6 +10,8 @@
 #include "tessera/codec/progressive/progressive.h"
 #include "tessera/codec/quantization.h"
 #include "tessera/codec/surgery/surgery.h"
+#include "tessera/codec/guided/guided.h"
+#include "tessera/core/topology.h"
 
 namespace tessera {
 
@@ -22,6 +24,7 @@ constexpr CodecInfo kCodecs[] = {
     {CodecId::kSurgery, "surgery", "Taubin-Rossignac topological surgery, vertex-tree predicted geometry"},
     {CodecId::kProgressive, "progressive",
      "progressive stream: base mesh + batches of vertex splits, every batch prefix decodes (docs/progressive.md)"},
+    {CodecId::kGuided, "guided", "geometry-guided connectivity: ball-pivoting rank of the third vertex (seed 001)"},
 };
 }  // namespace
 
@@ -87,6 +90,12 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     if (!ss.ok()) return ss.take_error();
     codec::ContainerHeader h;
     h.codec = codec::kCodecSurgery;
+  if (options.codec == CodecId::kGuided) {
+    codec::guided::Options gopt;
+    gopt.positions_first = options.guided_positions_first;
+    auto gs = codec::guided::encode(mesh, quant, gopt);
+    if (!gs.ok()) return gs.take_error();
+    h.codec = codec::kCodecGuided;
     h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
     h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
     h.bits = static_cast<std::uint8_t>(bits);
@@ -94,6 +103,8 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     h.side = quant.side;
     const codec::SectionInput sections[] = {{codec::kSectionConnectivity, ss->connectivity},
                                             {codec::kSectionGeometry, ss->geometry}};
+    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, gs->connectivity},
+                                            {codec::kSectionGeometry, gs->geometry}};
     std::string out = codec::write_container(h, sections);
     if (stats) {
       stats->vertices = mesh.num_vertices();
@@ -125,7 +136,18 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     ProgressiveOptions po;
     po.bits = bits;
     return progressive_encode(mesh, po, stats);
-  }
+      stats->connectivity_bits = 8 * gs->connectivity.size();
+      stats->geometry_bits = 8 * gs->geometry.size();
+      stats->decoded_to_input = std::move(gs->final_to_input);
+      const double ncodes = static_cast<double>(gs->codes);
+      auto topo = analyze_topology(mesh);
+      stats->extra.emplace_back("positions_first", options.guided_positions_first ? 1.0 : 0.0);
+      stats->extra.emplace_back("codes", ncodes);
+      stats->extra.emplace_back("share_of_code_0",
+                                gs->codes ? static_cast<double>(gs->code_histogram[0]) / ncodes : 0.0);
+      stats->extra.emplace_back("E_G", codec::guided::entropy_bits(gs->code_histogram) * ncodes / nv);
+      stats->extra.emplace_back("E_V", topo.ok() ? topo->valence_entropy : 0.0);
+      stats->extra.emplace_back("connectivity_bits_per_vertex", static_cast<double>(stats->connectivity_bits) / nv);
   // Each further codec adds its branch above this line.
   if (options.codec != CodecId::kEdgebreaker)
     return make_error(ErrorCode::kUnsupported,
@@ -203,6 +225,19 @@ Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
   return codec::eb::decode(meta->bytes, conn->bytes, geom->bytes, quant, limits);
 }
 
+Result<Mesh> decode_guided(const codec::ParsedContainer& pc) {
+  const auto* conn = pc.find(codec::kSectionConnectivity);
+  const auto* geom = pc.find(codec::kSectionGeometry);
+  if (!conn || !geom || pc.sections.size() != 2)
+    return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
+  codec::Quantizer quant;
+  quant.origin = pc.header.origin;
+  quant.side = pc.header.side;
+  quant.bits = pc.header.bits;
+  return codec::guided::decode(conn->bytes, geom->bytes, quant, pc.header.num_vertices,
+                               pc.header.num_faces);
+}
+
 }  // namespace
 
 Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
@@ -226,6 +261,7 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
     case codec::kCodecGtm:
     case codec::kCodecShelling: return decode_direct(*pc);
     case codec::kCodecSurgery: return decode_surgery(*pc);
+    case codec::kCodecGuided: return decode_guided(*pc);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));
