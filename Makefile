@@ -22,8 +22,9 @@ deps:
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
 	else echo "make deps: all $(words $(DEB_PACKAGES)) packages present"; fi
 
-# Peers of scripts/compare_meshlab.sh only (MeshLab is large, so `make deps` leaves it out): `make bench-deps`.
-BENCH_PACKAGES := meshlab xvfb xauth
+# Peers of scripts/compare_meshlab.sh (MeshLab is large, so `make deps` leaves it out) and gnuplot for the
+# rate-distortion plots of bench_rd: `make bench-deps`.
+BENCH_PACKAGES := meshlab xvfb xauth gnuplot-nox
 
 bench-deps: deps
 	@missing=$$(for p in $(BENCH_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `make bench` runs this after building with -DTESSERA_BUILD_BENCH=ON: tessera's codec against Draco (cl 7, 10),
 # meshoptimizer+zstd and OpenCTM MG2 on the dev corpus, then the scale run (bunny refined to 19.3 M triangles),
-# then the other bench/ programs that were built (strips, gtm, simplify, io, measure).
+# then the other bench/ programs that were built (strips, gtm, simplify, io, rd, measure).
 # Writes BUILD/bench/codecs.{md,csv}, BUILD/bench/scale.{md,csv} and one .md (and .csv where the program writes
 # one) per other program; prints the tables. See docs/bench.md.
 #
@@ -44,6 +44,8 @@ run_other bench_strips strips "$BUILD/data" --csv "$OUT/strips.csv"
 run_other bench_gtm gtm "$BUILD/data"
 run_other bench_simplify simplify "$BUILD/data" --csv "$OUT/simplify.csv"
 run_other bench_io io 8 "$OUT/work"
+# Rate-distortion of the progressive stream vs Draco files (PNG plots need gnuplot: make bench-deps).
+run_other bench_rd rd "$BUILD/data" --out "$OUT/rd"
 if [ -x "$BUILD/bench/bench_measure" ]; then
   "$BUILD/bench/bench_measure" perturb "$BUILD/data/bunny00.off" "$OUT/work/bunny00-perturbed.off" &&
     run_other bench_measure measure time "$BUILD/data/bunny00.off" "$OUT/work/bunny00-perturbed.off"

@@ -90,12 +90,6 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     if (!ss.ok()) return ss.take_error();
     codec::ContainerHeader h;
     h.codec = codec::kCodecSurgery;
-  if (options.codec == CodecId::kGuided) {
-    codec::guided::Options gopt;
-    gopt.positions_first = options.guided_positions_first;
-    auto gs = codec::guided::encode(mesh, quant, gopt);
-    if (!gs.ok()) return gs.take_error();
-    h.codec = codec::kCodecGuided;
     h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
     h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
     h.bits = static_cast<std::uint8_t>(bits);
@@ -103,8 +97,6 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     h.side = quant.side;
     const codec::SectionInput sections[] = {{codec::kSectionConnectivity, ss->connectivity},
                                             {codec::kSectionGeometry, ss->geometry}};
-    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, gs->connectivity},
-                                            {codec::kSectionGeometry, gs->geometry}};
     std::string out = codec::write_container(h, sections);
     if (stats) {
       stats->vertices = mesh.num_vertices();
@@ -136,9 +128,33 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     ProgressiveOptions po;
     po.bits = bits;
     return progressive_encode(mesh, po, stats);
+  }
+  if (options.codec == CodecId::kGuided) {
+    codec::guided::Options gopt;
+    gopt.positions_first = options.guided_positions_first;
+    auto gs = codec::guided::encode(mesh, quant, gopt);
+    if (!gs.ok()) return gs.take_error();
+    codec::ContainerHeader h;
+    h.codec = codec::kCodecGuided;
+    h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
+    h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
+    h.bits = static_cast<std::uint8_t>(bits);
+    h.origin = quant.origin;
+    h.side = quant.side;
+    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, gs->connectivity},
+                                            {codec::kSectionGeometry, gs->geometry}};
+    std::string out = codec::write_container(h, sections);
+    if (stats) {
+      stats->vertices = mesh.num_vertices();
+      stats->faces = mesh.num_faces();
+      stats->bits = bits;
+      stats->bytes = out.size();
+      stats->header_bytes = codec::kFixedHeaderBytes + 2 * codec::kSectionEntryBytes;
       stats->connectivity_bits = 8 * gs->connectivity.size();
       stats->geometry_bits = 8 * gs->geometry.size();
+      stats->max_error = quant.max_error(mesh.positions());
       stats->decoded_to_input = std::move(gs->final_to_input);
+      const double nv = mesh.num_vertices() ? static_cast<double>(mesh.num_vertices()) : 1.0;
       const double ncodes = static_cast<double>(gs->codes);
       auto topo = analyze_topology(mesh);
       stats->extra.emplace_back("positions_first", options.guided_positions_first ? 1.0 : 0.0);
@@ -148,6 +164,9 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
       stats->extra.emplace_back("E_G", codec::guided::entropy_bits(gs->code_histogram) * ncodes / nv);
       stats->extra.emplace_back("E_V", topo.ok() ? topo->valence_entropy : 0.0);
       stats->extra.emplace_back("connectivity_bits_per_vertex", static_cast<double>(stats->connectivity_bits) / nv);
+    }
+    return out;
+  }
   // Each further codec adds its branch above this line.
   if (options.codec != CodecId::kEdgebreaker)
     return make_error(ErrorCode::kUnsupported,
@@ -209,6 +228,19 @@ Result<Mesh> decode_surgery(const codec::ParsedContainer& pc) {
   return codec::surgery::decode(c->bytes, g->bytes, q, pc.header.num_vertices, pc.header.num_faces);
 }
 
+Result<Mesh> decode_guided(const codec::ParsedContainer& pc) {
+  const auto* conn = pc.find(codec::kSectionConnectivity);
+  const auto* geom = pc.find(codec::kSectionGeometry);
+  if (!conn || !geom || pc.sections.size() != 2)
+    return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
+  codec::Quantizer quant;
+  quant.origin = pc.header.origin;
+  quant.side = pc.header.side;
+  quant.bits = pc.header.bits;
+  return codec::guided::decode(conn->bytes, geom->bytes, quant, pc.header.num_vertices,
+                               pc.header.num_faces);
+}
+
 Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
   const auto* meta = pc.find(codec::kSectionMeta);
   const auto* conn = pc.find(codec::kSectionConnectivity);
@@ -223,19 +255,6 @@ Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
   limits.num_vertices = pc.header.num_vertices;
   limits.num_faces = pc.header.num_faces;
   return codec::eb::decode(meta->bytes, conn->bytes, geom->bytes, quant, limits);
-}
-
-Result<Mesh> decode_guided(const codec::ParsedContainer& pc) {
-  const auto* conn = pc.find(codec::kSectionConnectivity);
-  const auto* geom = pc.find(codec::kSectionGeometry);
-  if (!conn || !geom || pc.sections.size() != 2)
-    return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
-  codec::Quantizer quant;
-  quant.origin = pc.header.origin;
-  quant.side = pc.header.side;
-  quant.bits = pc.header.bits;
-  return codec::guided::decode(conn->bytes, geom->bytes, quant, pc.header.num_vertices,
-                               pc.header.num_faces);
 }
 
 }  // namespace
