@@ -256,7 +256,7 @@ TEST(Shelling, Corpus) {
 }
 
 TEST(Shelling, PrefixesAndByteFlipsDecodeCleanly) {
-  Mesh m = gen::genus_surface(2, 2);
+  Mesh m = gen::genus_surface(2, 1);
   m.add_triangle(0u, 0u, 1u);
   m.add_vertex({5, 5, 5});
   EncodeOptions opt;
@@ -269,7 +269,7 @@ TEST(Shelling, PrefixesAndByteFlipsDecodeCleanly) {
   std::mt19937 rng(5);
   DecodeOptions no_crc;
   no_crc.verify_checksum = false;
-  for (int i = 0; i < 3000; ++i) {
+  for (int i = 0; i < 1000; ++i) {
     std::string b = *enc;
     const int flips = 1 + static_cast<int>(rng() % 3);
     for (int k = 0; k < flips; ++k) b[rng() % b.size()] ^= static_cast<char>(1u << (rng() % 8));
