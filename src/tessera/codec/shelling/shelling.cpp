@@ -21,12 +21,12 @@
 // the paper's fixed 2 bits.
 #include "tessera/codec/shelling/shelling.h"
 
+#include <algorithm>
 #include <cassert>
 #include <optional>
 
 #include <fmt/format.h>
 
-#include "tessera/core/corner_table.h"
 #include "tessera/entropy/range_coder.h"
 
 namespace tessera::shelling {
@@ -220,6 +220,9 @@ struct Models {
   }
 };
 
+std::uint32_t nxt(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
+std::uint32_t prv(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
+
 int bits_for(std::uint32_t n) { return n <= 1 ? 0 : entropy::bit_length(n - 1); }
 
 void put_uniform(entropy::RangeEncoder& enc, std::uint32_t value, std::uint32_t n) {
@@ -242,8 +245,6 @@ std::uint32_t get_uniform(entropy::RangeDecoder& dec, std::uint32_t n) {
 }
 
 
-std::uint32_t nxt(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
-std::uint32_t prv(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
 
 class Encoder {
  public:
@@ -254,7 +255,7 @@ class Encoder {
   }
 
   Result<EncodedShelling> run() {
-    TESSERA_TRY(prepare());
+    prepare();
     enc_.emplace(out_.bytes);
     out_.bytes.push_back(static_cast<char>(models_.context | (fifo_ ? 4 : 0)));
     auto& enc = *enc_;
@@ -300,10 +301,8 @@ class Encoder {
   }
 
  private:
-  Status prepare() {
+  void prepare() {
     const std::size_t nv = mesh_.num_vertices();
-    Mesh good;
-    for (std::size_t v = 0; v < nv; ++v) good.add_vertex({0, 0, 0});
     for (std::size_t f = 0; f < mesh_.num_faces(); ++f) {
       const auto t = mesh_.triangle(FaceId(static_cast<std::uint32_t>(f)));
       const Tri x{t[0].value, t[1].value, t[2].value};
@@ -311,21 +310,39 @@ class Encoder {
         degenerate_.push_back(x);
         continue;
       }
-      good.add_triangle(x[0], x[1], x[2]);
       cv_.insert(cv_.end(), x.begin(), x.end());
     }
-    auto ct = CornerTable::build(good);
-    if (!ct.ok()) return ct.take_error();
-    // Half-edge c runs v(c) -> v(next(c)); its twin is the neighbour's reversed half-edge where the edge is glued.
-    twin_.assign(cv_.size(), kNil);
-    for (std::uint32_t c = 0; c < cv_.size(); ++c) {
-      const CornerId o = ct->opposite(CornerId(prv(c)));
-      if (o.valid()) twin_[c] = nxt(o.value);
+    // Half-edge c runs v(c) -> v(next(c)); its twin is the reversed half-edge of the one other face on that edge,
+    // where exactly two faces share the edge with opposite orientations. Half-edges are bucketed by their smaller
+    // endpoint (counting sort), then sorted by the larger one inside each bucket: O(F log d).
+    const std::uint32_t nc = static_cast<std::uint32_t>(cv_.size());
+    auto lo = [&](std::uint32_t c) { return std::min(cv_[c], cv_[nxt(c)]); };
+    auto hi = [&](std::uint32_t c) { return std::max(cv_[c], cv_[nxt(c)]); };
+    std::vector<std::uint32_t> start(nv + 1, 0), order(nc);
+    for (std::uint32_t c = 0; c < nc; ++c) ++start[lo(c) + 1];
+    for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+    {
+      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+      for (std::uint32_t c = 0; c < nc; ++c) order[fill[lo(c)]++] = c;
     }
-    covered_.assign(cv_.size() / 3, 0);
-    node_of_he_.assign(cv_.size(), kNil);
+    twin_.assign(nc, kNil);
+    for (std::size_t v = 0; v < nv; ++v) {
+      auto* b = order.data() + start[v];
+      auto* e = order.data() + start[v + 1];
+      std::sort(b, e, [&](std::uint32_t x, std::uint32_t y) { return hi(x) != hi(y) ? hi(x) < hi(y) : x < y; });
+      for (auto* g = b; g < e;) {
+        auto* h = g;
+        while (h < e && hi(*h) == hi(*g)) ++h;
+        if (h - g == 2 && cv_[g[0]] != cv_[g[1]]) {
+          twin_[g[0]] = g[1];
+          twin_[g[1]] = g[0];
+        }
+        g = h;
+      }
+    }
+    covered_.assign(nc / 3, 0);
+    node_of_he_.assign(nc, kNil);
     num_of_.assign(nv, kNil);
-    return {};
   }
 
   std::uint32_t number(std::uint32_t v) {
