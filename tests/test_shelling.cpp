@@ -234,6 +234,31 @@ TEST(Shelling, AwkwardInputsRoundTrip) {
   coder_stats(flipped);
 }
 
+TEST(Shelling, RandomlyDamagedMeshesRoundTrip) {
+  // Holes, flipped and duplicated faces, and vertices welded together (non-manifold edges and vertices, pinches,
+  // handles): whatever the damage, every face comes back.
+  std::mt19937 rng(21);
+  for (int trial = 0; trial < 40; ++trial) {
+    SCOPED_TRACE(trial);
+    const Mesh base = trial % 2 ? gen::genus_surface(1 + trial % 3, 1) : gen::torus(8 + trial % 5, 5);
+    Mesh m;
+    for (auto p : base.positions()) m.add_vertex(p);
+    std::vector<std::uint32_t> weld(base.num_vertices());
+    for (std::uint32_t v = 0; v < weld.size(); ++v) weld[v] = rng() % 9 == 0 ? rng() % weld.size() : v;
+    for (std::size_t f = 0; f < base.num_faces(); ++f) {
+      const auto t = base.triangle(FaceId(static_cast<std::uint32_t>(f)));
+      std::uint32_t a = weld[t[0].value], b = weld[t[1].value], c = weld[t[2].value];
+      const unsigned r = rng() % 20;
+      if (r == 0) continue;                 // hole
+      if (r == 1) std::swap(b, c);          // flipped
+      m.add_triangle(a, b, c);
+      if (r == 2) m.add_triangle(a, b, c);  // duplicate
+    }
+    round_trip(m);
+    coder_stats(m, 2, trial % 4 == 3);
+  }
+}
+
 TEST(Shelling, Corpus) {
   namespace fs = std::filesystem;
   if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
