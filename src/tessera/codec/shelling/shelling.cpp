@@ -12,9 +12,9 @@
 // may name an already known vertex (an escape: its first-use number, and which of its polygon nodes the new
 // triangle attaches to, or none): attaching to a node splits a cycle or merges two, which is how handles (genus),
 // pinched and non-manifold vertices and touching components are coded, so the paper's "cut into simply
-// connected pieces" costs a few escapes instead of duplicated vertices; (2) when the queue runs dry with faces
-// left, a restart names a polygon node to re-examine (the encoder then escapes instead of skipping) or seeds a
-// new piece with an explicit triangle whose vertices may be known; (3) edges are glued only where exactly two
+// connected pieces" costs a few escapes instead of duplicated vertices; (2) when the stack runs dry with faces
+// left, a restart names an earlier SKIP whose edge is re-examined (the encoder then escapes instead of skipping)
+// or seeds a new piece with an explicit triangle whose vertices may be known; (3) edges are glued only where exactly two
 // faces share them with opposite orientations (the single-rate codec's rule, closed_mesh.h), so any input works;
 // degenerate faces are listed explicitly at the end; (4) codes are range coded (entropy/range_coder.h) in the
 // context of the previous code and of how many emitted triangles the edge's endpoints already have, instead of
@@ -243,8 +243,6 @@ std::uint32_t get_uniform(entropy::RangeDecoder& dec, std::uint32_t n) {
   }
   return nb > 0 ? dec.decode_direct(nb) : 0;
 }
-
-
 
 class Encoder {
  public:
