@@ -217,27 +217,22 @@ Status decode_tree_geometry(std::span<const std::uint8_t> bytes, const Ancestry&
   auto corrupt = [](const char* what) { return make_error(ErrorCode::kCorrupt, std::string("geometry section: ") + what); };
   auto truncated = [] { return make_error(ErrorCode::kTruncated, "geometry section: truncated"); };
   if (a.count.size() != n) return make_error(ErrorCode::kInternal, "geometry: ancestry size mismatch");
-  std::size_t pos = 0;
-  if (bytes.empty()) return truncated();
-  const int order = bytes[pos++];
+  entropy::ByteReader in(bytes);
+  std::uint8_t order_byte = 0;
+  if (!in.u8(order_byte)) return truncated();
+  const int order = order_byte;
   if (order < 1 || order > kMaxOrder) return corrupt("predictor order out of range");
   std::vector<std::vector<std::int32_t>> coeffs(kMaxOrder + 1);
   for (int k = 2; k <= order; ++k)
     for (int i = 0; i < k - 1; ++i) {
       std::uint64_t u = 0;
-      int shift = 0;
-      for (;;) {
-        if (pos >= bytes.size()) return truncated();
-        const std::uint8_t b = bytes[pos++];
-        if (shift >= 35) return corrupt("coefficient varint too long");
-        u |= static_cast<std::uint64_t>(b & 0x7F) << shift;
-        shift += 7;
-        if (!(b & 0x80)) break;
-      }
-      const std::int64_t v = static_cast<std::int64_t>(u >> 1) ^ -static_cast<std::int64_t>(u & 1);
+      if (!in.varint(u)) return in.remaining() ? corrupt("coefficient varint too long") : truncated();
+      if (u > 0xFFFFFFFFu) return corrupt("coefficient out of range");
+      const std::int64_t v = static_cast<std::int64_t>(u >> 1) ^ -static_cast<std::int64_t>(u & 1);  // zigzag
       if (v < -kCoeffLimit || v > kCoeffLimit) return corrupt("coefficient out of range");
       coeffs[k].push_back(static_cast<std::int32_t>(v));
     }
+  const std::size_t pos = in.offset();
   entropy::RangeDecoder dec(bytes.data() + pos, bytes.size() - pos);
   auto models = std::make_unique<ResidualModels>();
   q.assign(n, {0, 0, 0});
