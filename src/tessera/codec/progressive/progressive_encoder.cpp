@@ -291,6 +291,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     metric::MeasureOptions mo;
     mo.samples = options.hausdorff_samples;
     mo.tolerance = 0;
+    mo.threads = 1;
     auto rep = metric::measure_distance(reference, lod, mo);
     measure_seconds += std::chrono::duration<double>(clock::now() - m0).count();
     if (!rep.ok()) return rep.take_error();
@@ -470,6 +471,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     stats->extra.emplace_back("base_bytes", static_cast<double>(payloads[0].size()));
     stats->extra.emplace_back("split_bits", static_cast<double>(8 * side_sel.size()));
     stats->extra.emplace_back("cut_bits", static_cast<double>(8 * side_cut.size()));
+    stats->extra.emplace_back("simplify_seconds", std::chrono::duration<double>(t1 - t0).count());
+    stats->extra.emplace_back("measure_seconds", measure_seconds);
   }
   if (pstats) {
     pstats->base_bytes = payloads[0].size();
