@@ -20,7 +20,6 @@ namespace tessera::codec::prog {
 constexpr std::uint32_t kMaxRing = 32;  // a vertex with more faces is never split or collapsed
 constexpr std::uint32_t kNoVertex = 0xFFFFFFFFu;
 constexpr std::size_t kFixedHeader = 40;
-constexpr std::size_t kLodEntryBytes = 20;
 constexpr std::size_t kTableHead = 8;  // u32 number of LODs, f32 diagonal
 constexpr std::uint32_t kMaxLods = 4096;
 

@@ -89,42 +89,69 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
     return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte 40: {} LODs (1..{} allowed)", nlods, kMaxLods));
   h.bits = bits;
   h.diagonal = diag;
-  const std::size_t header_end = kFixedHeader + kTableHead + kLodEntryBytes * nlods;
-  if (bytes.size() < header_end)
-    return make_error(ErrorCode::kTruncated,
-                      fmt::format("LOD table: {} bytes, need {}", bytes.size(), header_end));
+  // Raw entries first (the table has variable length: kTruncated while it is incomplete), then the CRC, then the
+  // semantic checks.
+  struct Raw {
+    std::uint64_t size, dv, df;
+    std::size_t at;
+  };
+  std::vector<Raw> raw(nlods);
+  h.lods.resize(nlods);
+  std::size_t pos = kFixedHeader + kTableHead;
+  for (std::uint32_t i = 0; i < nlods; ++i) {
+    Raw& e = raw[i];
+    e.at = pos;
+    std::uint64_t* fields[3] = {&e.size, &e.dv, &e.df};
+    for (std::uint64_t* f : fields) {
+      const std::size_t start = pos;
+      if (!read_varint(bytes, pos, *f)) {
+        if (pos >= bytes.size() && bytes.size() - start < 10)
+          return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside LOD {}'s entry", i));
+        return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: bad varint", start));
+      }
+      if (*f > 0xFFFFFFFFu)
+        return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: value {} exceeds 32 bits", start, *f));
+    }
+    if (bytes.size() - pos < 8)
+      return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside LOD {}'s entry", i));
+    std::uint32_t hv = 0, c = 0;
+    for (int k = 0; k < 4; ++k) {
+      hv |= static_cast<std::uint32_t>(bytes[pos + k]) << (8 * k);
+      c |= static_cast<std::uint32_t>(bytes[pos + 4 + k]) << (8 * k);
+    }
+    std::memcpy(&h.lods[i].hausdorff, &hv, 4);
+    h.lods[i].crc = c;
+    pos += 8;
+  }
+  const std::size_t header_end = pos;
   if (verify_checksum && header_crc(bytes, header_end) != crc)
     return make_error(ErrorCode::kCorrupt, "header byte 36: CRC-32 of the header and LOD table does not match");
   h.header_bytes = header_end;
-  h.lods.resize(nlods);
   std::uint64_t begin = header_end;
   for (std::uint32_t i = 0; i < nlods; ++i) {
     LodInfo& l = h.lods[i];
-    std::uint32_t end = 0;
-    (void)r.u32(end);
-    (void)r.u32(l.vertices);
-    (void)r.u32(l.faces);
-    (void)r.f32(l.hausdorff);
-    (void)r.u32(l.crc);
-    const std::size_t at = kFixedHeader + kTableHead + kLodEntryBytes * i;
+    const Raw& e = raw[i];
     l.begin_offset = begin;
-    l.end_offset = end;
-    if (end <= begin)
-      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} ends at {}, before it starts ({})",
-                                                         at, i, end, begin));
+    l.end_offset = begin + e.size;
+    if (e.size == 0 || l.end_offset >= 0xFFFFFFFFu)
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} has {} bytes", e.at, i, e.size));
     if (!std::isfinite(l.hausdorff) || l.hausdorff < 0)
-      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff value not finite", at + 12));
-    if (i > 0) {
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff value not finite", e.at));
+    if (i == 0) {
+      l.vertices = static_cast<std::uint32_t>(e.dv);
+      l.faces = static_cast<std::uint32_t>(e.df);
+    } else {
       const LodInfo& p = h.lods[i - 1];
-      const std::uint64_t grow = l.vertices > p.vertices ? l.vertices - p.vertices : 0;
-      if (grow == 0 || grow > p.vertices || grow > justified(end - begin) / 11 ||
-          static_cast<std::uint64_t>(l.faces) != static_cast<std::uint64_t>(p.faces) + 2 * grow)
+      if (e.dv == 0 || e.dv > p.vertices || e.dv > justified(e.size) / 11 || e.df != 2 * e.dv ||
+          p.faces + e.df > 0xFFFFFFFFu)
         return make_error(ErrorCode::kCorrupt,
-                          fmt::format("LOD table byte {}: LOD {} counts ({} vertices, {} faces) impossible after "
-                                      "LOD {} ({} vertices, {} faces) in {} bytes",
-                                      at + 4, i, l.vertices, l.faces, i - 1, p.vertices, p.faces, end - begin));
+                          fmt::format("LOD table byte {}: LOD {} adds {} vertices and {} faces to LOD {} ({} vertices) "
+                                      "in {} bytes: impossible",
+                                      e.at, i, e.dv, e.df, i - 1, p.vertices, e.size));
+      l.vertices = static_cast<std::uint32_t>(p.vertices + e.dv);
+      l.faces = static_cast<std::uint32_t>(p.faces + e.df);
     }
-    begin = end;
+    begin = l.end_offset;
   }
   if (h.lods.back().vertices != h.num_vertices || h.lods.back().faces != h.num_faces)
     return make_error(ErrorCode::kCorrupt, "LOD table: the last LOD's counts differ from the header's");

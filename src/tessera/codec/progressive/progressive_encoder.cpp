@@ -413,14 +413,23 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     return make_error(ErrorCode::kInternal, "progressive: the replay does not end at the input's counts");
 
   // (5) stream
-  const std::size_t header_end = codec::prog::kFixedHeader + codec::prog::kTableHead +
-                                 codec::prog::kLodEntryBytes * lods.size();
+  std::string table;
+  {
+    entropy::ByteWriter tw(table);
+    for (std::size_t i = 0; i < lods.size(); ++i) {
+      tw.varint(payloads[i].size());
+      tw.varint(i == 0 ? lods[i].vertices : lods[i].vertices - lods[i - 1].vertices);
+      tw.varint(i == 0 ? lods[i].faces : lods[i].faces - lods[i - 1].faces);
+      tw.f32(lods[i].hausdorff);
+      tw.u32(entropy::crc32(payloads[i].data(), payloads[i].size()));
+    }
+  }
+  const std::size_t header_end = codec::prog::kFixedHeader + codec::prog::kTableHead + table.size();
   std::uint64_t offset = header_end;
   for (std::size_t i = 0; i < lods.size(); ++i) {
     lods[i].begin_offset = offset;
     offset += payloads[i].size();
     lods[i].end_offset = offset;
-    lods[i].crc = entropy::crc32(payloads[i].data(), payloads[i].size());
   }
   if (offset >= 0xFFFFFFFFu) return make_error(ErrorCode::kLimit, "progressive stream exceeds 4 GiB");
   std::string out;
@@ -442,13 +451,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   w.u32(0);  // CRC, patched below
   w.u32(static_cast<std::uint32_t>(lods.size()));
   w.f32(static_cast<float>(reference.bounding_box().diagonal()));
-  for (const LodInfo& l : lods) {
-    w.u32(static_cast<std::uint32_t>(l.end_offset));
-    w.u32(l.vertices);
-    w.u32(l.faces);
-    w.f32(l.hausdorff);
-    w.u32(l.crc);
-  }
+  out += table;
   const std::uint32_t crc =
       codec::prog::header_crc({reinterpret_cast<const std::uint8_t*>(out.data()), out.size()}, header_end);
   for (int i = 0; i < 4; ++i) out[36 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
