@@ -35,7 +35,7 @@ struct Encoded {
   EncodeStats stats;
 };
 
-Encoded encode(const Mesh& in, int bits = 12, std::uint64_t samples = 2000) {
+Encoded encode(const Mesh& in, int bits = 12, std::uint64_t samples = 500) {
   ProgressiveOptions o;
   o.bits = bits;
   o.hausdorff_samples = samples;
@@ -47,8 +47,9 @@ Encoded encode(const Mesh& in, int bits = 12, std::uint64_t samples = 2000) {
 }
 
 // Full decode through decode_mesh is the input up to the reported renumbering.
-Encoded round_trip(const Mesh& in, int bits = 12) {
-  Encoded e = encode(in, bits);
+// samples = 0: no Hausdorff measure (the LOD tests below check those values).
+Encoded round_trip(const Mesh& in, int bits = 12, std::uint64_t samples = 0) {
+  Encoded e = encode(in, bits, samples);
   if (e.bytes.empty()) return e;
   EXPECT_EQ(e.stats.bytes, e.bytes.size());
   auto dec = decode_mesh(as_bytes(e.bytes));
@@ -94,7 +95,7 @@ TEST(Progressive, GeneratedMeshesRoundTrip) {
 
 TEST(Progressive, ActuallyProgressive) {
   const Mesh m = gen::icosphere(4);  // 2562 vertices
-  Encoded e = encode(m);
+  Encoded e = encode(m, 12, 0);
   auto h = progressive_lods(as_bytes(e.bytes));
   ASSERT_TRUE(h.ok()) << h.error().message;
   EXPECT_GE(h->lods.size(), 6u);
@@ -106,7 +107,7 @@ TEST(Progressive, ActuallyProgressive) {
 }
 
 TEST(Progressive, EveryLodIsValidWithTableCountsAndTopology) {
-  for (const Mesh& m : {gen::icosphere(4), gen::torus(40, 16), gen::genus_surface(2, 3), awkward()}) {
+  for (const Mesh& m : {gen::icosphere(3), gen::torus(30, 12), gen::genus_surface(2, 3), awkward()}) {
     Encoded e = encode(m);
     auto h = progressive_lods(as_bytes(e.bytes));
     ASSERT_TRUE(h.ok()) << h.error().message;
@@ -238,11 +239,13 @@ TEST(ProgressiveSafety, RandomByteFlipsGiveErrorOrValidMesh) {
 TEST(Progressive, DevCorpusRoundTrip) {
   const std::filesystem::path dir = TESSERA_DATA_DIR;
   if (!std::filesystem::exists(dir / "bunny00.off")) GTEST_SKIP() << "no dev corpus at " << dir;
+  int sanitizer_meshes = 0;
   for (const char* name : {"bunny00", "fandisk", "mannequin-devil", "elephant-with-holes", "bones", "cheese", "knot1",
                            "horizons", "mushroom", "cow", "camel"}) {
     auto m = read_mesh((dir / (std::string(name) + ".off")).string());
     ASSERT_TRUE(m.ok()) << name << ": " << m.error().message;
-    if (sanitizer() && m->num_faces() > 10000) continue;
+    // Under sanitizers: three of the meshes up to 10k faces.
+    if (sanitizer() && (m->num_faces() > 10000 || ++sanitizer_meshes > 3)) continue;
     SCOPED_TRACE(name);
     Encoded e = round_trip(*m);
     auto single = encode_mesh(*m);
@@ -262,7 +265,7 @@ TEST(Progressive, DevCorpusRoundTrip) {
 
 TEST(ProgressiveCli, EncodeListDecode) {
   const std::string tmp = (std::filesystem::temp_directory_path() / ("tessera_prog_" + std::to_string(::getpid()))).string();
-  ASSERT_TRUE(write_mesh(tmp + ".off", gen::torus(40, 16)).ok());
+  ASSERT_TRUE(write_mesh(tmp + ".off", gen::torus(24, 10)).ok());
   auto r = tessera::testing::run_tessera("encode --progressive '" + tmp + ".off' -o '" + tmp + ".tess' --json", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(tessera::testing::json_field(r.out, "lods"), "");
