@@ -171,7 +171,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
   std::vector<std::uint32_t> v2c(n, kNone);
   for (std::uint32_t c = 0; c < nc; ++c) v2c[V[c].value] = c;
-  std::uint64_t budget = 4ull * nc + 16;  // every fan is walked twice
+  std::uint64_t budget = 2ull * nc + 16;
   Order order(n);
   std::uint32_t last = kNone;
   // Walks v's fan (one umbrella through the opposite table), calling f(c) for every corner c at v.
@@ -205,9 +205,19 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     std::uint32_t first_corner = kNone;  // smallest corner giving a parallelogram: v's creation triangle
     std::uint32_t np = 0, nm = 0, nb = kNone, nact = 0;
     std::uint32_t actsum[3] = {0, 0, 0};
+    // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
+    // vertices are coded (v now is), so they can be counted before v's residual is coded.
     auto visit = [&](std::uint32_t c) {
-      const std::uint32_t x = V[next_c(c)].value, y = V[prev_c(c)].value;
+      const std::uint32_t cx = next_c(c), cy = prev_c(c);
+      const std::uint32_t x = V[cx].value, y = V[cy].value;
       const bool kx = known(x), ky = known(y);
+      if (!kx) order.touch(x);
+      if (!ky) order.touch(y);
+      if (kx && ky) {
+        if (opp[c] != kNone) order.gain(V[opp[c]].value);    // across (x, y): x + y - v
+        if (opp[cy] != kNone) order.gain(V[opp[cy]].value);  // across (v, x): v + x - y
+        if (opp[cx] != kNone) order.gain(V[opp[cx]].value);  // across (y, v): v + y - x
+      }
       if (kx && ky) {
         const std::uint32_t oc = opp[c];
         if (oc != kNone && known(V[oc].value)) {
@@ -271,20 +281,6 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     p.selectable = !single && np >= 2 && np <= static_cast<std::uint32_t>(kMaxSel);
     if (!code(v, p)) return false;
     last = v;
-    // New parallelograms: each becomes available when the last of its three known vertices is coded.
-    auto update = [&](std::uint32_t c) {
-      const std::uint32_t cx = next_c(c), cy = prev_c(c);
-      const std::uint32_t x = V[cx].value, y = V[cy].value;
-      const bool kx = order.coded(x), ky = order.coded(y);
-      if (!kx) order.touch(x);
-      if (!ky) order.touch(y);
-      if (kx && ky) {
-        if (opp[c] != kNone) order.gain(V[opp[c]].value);    // across (x, y): x + y - v
-        if (opp[cy] != kNone) order.gain(V[opp[cy]].value);  // across (v, x): v + x - y
-        if (opp[cx] != kNone) order.gain(V[opp[cx]].value);  // across (y, v): v + y - x
-      }
-    };
-    if (!fan(v, update)) return false;
   }
   return true;
 }
@@ -373,17 +369,19 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           if (m == 0 || m >= full) return false;  // never written: corrupt stream
                           pred = p.subset_mean(m, max_code);
                         }
-                        IVec3 r{0, 0, 0};
+                        IVec3 r{0, 0, 0}, x{0, 0, 0};
                         for (int j = 0; j < 3; ++j) {
                           const int k = p.axis[j];
                           r[k] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
-                          const std::int64_t x = static_cast<std::int64_t>(pred[k]) + r[k];
-                          if (x < 0 || x > max_code) {
+                          const std::int64_t c = static_cast<std::int64_t>(pred[k]) + r[k];
+                          if (c < 0 || c > max_code) {
                             out_of_grid = true;
                             return false;
                           }
-                          q[v][k] = static_cast<std::remove_reference_t<decltype(q[v][k])>>(x);
+                          x[k] = static_cast<std::int32_t>(c);
                         }
+                        using T = std::remove_reference_t<decltype(q[v][0])>;
+                        q[v][0] = static_cast<T>(x[0]), q[v][1] = static_cast<T>(x[1]), q[v][2] = static_cast<T>(x[2]);
                         if (dec.overrun()) return false;
                         act[v] = activity_of(r);
                         return true;
