@@ -10,10 +10,12 @@
 //   available is coded next, first in first out among equals. The residual shrinks with the number of
 //   parallelograms averaged (bunny: mean |r| 8.7 / 5.9 / 4.6 steps with 1 / 2 / 3), and the greedy order turns
 //   most one-parallelogram vertices of the id order into two-parallelogram ones (−3.3 % bytes).
-// - Selection: for 2..4 parallelograms the encoder may use any non-empty subset, chosen by an estimate of the
-//   coded size, and sends "all?" plus the subset (adaptive, one context per count) — the idea of Draco's
+// - Selection: for 2..4 parallelograms the encoder may use any non-empty subset, chosen by the coded size under
+//   the current model states (+ a 1-bit bias towards "all"), and sends "all?" plus the subset (adaptive, one
+//   context per count) — the idea of Draco's
 //   constrained multi-parallelogram, which drops parallelograms across creases: CAD-like meshes (fandisk,
-//   cheese, horizons) lose 6–12 %.
+//   cheese, horizons) gain most. Corpus: −1.5 % with an Exp-Golomb length estimate of the residual cost,
+//   −2.9 % with the exact cost under the current model states.
 // - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
 //   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
 //   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
@@ -31,9 +33,10 @@ namespace {
 constexpr std::uint32_t kNone = 0xFFFFFFFFu;
 constexpr int kActivity = 8;  // context classes of the neighbours' mean residual bit length
 constexpr int kMaxSel = 4;    // parallelogram selection for 2..kMaxSel parallelograms
-constexpr int kSelBias = 6;   // the encoder keeps "all" unless a subset saves more than this many estimated bits
+constexpr double kSelBias = 1.0;  // the encoder keeps "all" unless a subset saves more than this many bits
 
 using Bit = entropy::WarmBitModel;
+
 
 inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
@@ -285,14 +288,35 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
   return true;
 }
 
-// Estimated Exp-Golomb cost of a residual vector, in bits.
-inline int residual_cost(const IVec3& q, const IVec3& pred) {
-  int b = 0;
-  for (int k = 0; k < 3; ++k) {
-    const std::int64_t d = static_cast<std::int64_t>(q[k]) - pred[k];
-    b += 2 * entropy::bit_length(mag(d)) + (d != 0);
+// Cost in bits of coding bit `b` with model m in its current state (table of -log2 over 4096 steps).
+inline double bit_cost(const Bit& m, int b) {
+  static const std::array<float, 4096> table = [] {
+    std::array<float, 4096> t{};
+    for (int i = 0; i < 4096; ++i) t[i] = static_cast<float>(-std::log2((i + 0.5) / 4096.0));
+    return t;
+  }();
+  const std::uint32_t p = b ? entropy::kProbOne - m.p0() : m.p0();
+  return table[std::min<std::uint32_t>(p >> 4, 4095)];
+}
+
+// Cost of coding residual vector r (already in the vertex's axis order) with the current model states.
+inline double model_cost(const Models& models, const Prediction& p, const IVec3& r) {
+  double bits = 0;
+  for (int j = 0; j < 3; ++j) {
+    const auto& m = models.r[j ? 1 : 0][axis_ctx(p, r, j)];
+    const std::int32_t x = r[p.axis[j]];
+    const std::uint32_t u = mag(x);
+    const int k = entropy::bit_length(u);
+    for (int i = 0; i < k; ++i) bits += bit_cost(m.mag.prefix[i], 1);
+    if (k < 25) bits += bit_cost(m.mag.prefix[k], 0);
+    if (k >= 2) {
+      int pos = k - 2;
+      for (int i = 0; i < 2 && pos >= 0; ++i, --pos) bits += bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
+      bits += pos + 1;
+    }
+    if (u) bits += bit_cost(m.sign, x < 0);
   }
-  return b;
+  return bits;
 }
 
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
@@ -304,14 +328,18 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
         if (p.selectable) {
-          // Rate estimate in 1/16 bit: residual cost + the cost of signalling the choice.
+          // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
-          const double pa = models->all[p.n].p0() / 65536.0;
-          int best_cost = residual_cost(q[v], pred) * 16 + static_cast<int>(-std::log2(pa) * 16);
-          const int other = static_cast<int>((-std::log2(1 - pa) + std::log2(full - 1.0) + kSelBias) * 16);
+          auto resid = [&](const IVec3& pr) {
+            IVec3 r;
+            for (int k = 0; k < 3; ++k) r[k] = q[v][k] - pr[k];
+            return model_cost(*models, p, r);
+          };
+          double best_cost = resid(pred) + bit_cost(models->all[p.n], 0);
+          const double other = bit_cost(models->all[p.n], 1) + std::log2(full - 1.0) + kSelBias;
           unsigned best = full;
           for (unsigned m = 1; m < full; ++m) {
-            const int c = residual_cost(q[v], p.subset_mean(m, max_code)) * 16 + other;
+            const double c = resid(p.subset_mean(m, max_code)) + other;
             if (c < best_cost) best_cost = c, best = m;
           }
           enc.encode(models->all[p.n], best != full);
