@@ -25,7 +25,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <type_traits>
+#include <bit>
 
 namespace tessera::codec {
 namespace {
@@ -56,6 +56,49 @@ inline Act activity_of(const IVec3& r) {
   for (int k = 0; k < 3; ++k) a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1));
   return a;
 }
+
+// Per-vertex state the predictor reads: the codes and residual activity of coded vertices, and one corner of
+// every vertex not yet coded (the start of its fan walk).
+class SeparateStore {  // codes in an IVec3 array (given to the encoder, filled by the decoder), own act/corner arrays
+ public:
+  SeparateStore(IVec3* q, std::size_t n) : q_(q), act_(n, Act{0, 0, 0}), corner_(n, kNone) {}
+  std::int32_t code(std::uint32_t v, int k) const { return q_[v][k]; }
+  int act(std::uint32_t v, int k) const { return act_[v][k]; }
+  std::uint32_t corner(std::uint32_t v) const { return corner_[v]; }
+  void set_corner(std::uint32_t v, std::uint32_t c) { corner_[v] = c; }
+  void set_act(std::uint32_t v, const Act& a) { act_[v] = a; }
+  void set(std::uint32_t v, const IVec3& x, const Act& a) {
+    q_[v] = x;
+    act_[v] = a;
+  }
+
+ private:
+  IVec3* q_;
+  std::vector<Act> act_;
+  std::vector<std::uint32_t> corner_;
+};
+
+// Decoder store without extra arrays: the output positions themselves, each coordinate's 32 bits holding the code
+// (low 24 bits) and its activity (bits 24..26) once the vertex is coded, and the vertex's corner (x) before.
+class SlotStore {
+ public:
+  SlotStore(Vec3f* p, std::size_t n) : p_(p) {
+    for (std::size_t v = 0; v < n; ++v) p_[v][0] = std::bit_cast<float>(kNone);
+  }
+  std::int32_t code(std::uint32_t v, int k) const { return static_cast<std::int32_t>(bits(v, k) & 0xFFFFFFu); }
+  int act(std::uint32_t v, int k) const { return static_cast<int>(bits(v, k) >> 24); }
+  std::uint32_t corner(std::uint32_t v) const { return bits(v, 0); }
+  void set_corner(std::uint32_t v, std::uint32_t c) { p_[v][0] = std::bit_cast<float>(c); }
+  void set(std::uint32_t v, const IVec3& x, const Act& a) {
+    p_[v][0] = std::bit_cast<float>(static_cast<std::uint32_t>(x[0]) | static_cast<std::uint32_t>(a[0]) << 24);
+    p_[v][1] = std::bit_cast<float>(static_cast<std::uint32_t>(x[1]) | static_cast<std::uint32_t>(a[1]) << 24);
+    p_[v][2] = std::bit_cast<float>(static_cast<std::uint32_t>(x[2]) | static_cast<std::uint32_t>(a[2]) << 24);
+  }
+
+ private:
+  std::uint32_t bits(std::uint32_t v, int k) const { return std::bit_cast<std::uint32_t>(p_[v][k]); }
+  Vec3f* p_;
+};
 
 // floor(num / den) for den > 0.
 inline std::int64_t floor_div(std::int64_t num, std::int64_t den) {
@@ -165,21 +208,19 @@ class Order {
 
 // Runs the prediction over all n vertices in coding order; `code(v, prediction)` encodes or decodes vertex v's
 // residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
-// Positions as the predictor reads them: integer codes, or codes held exactly in floats (decoder, < 2^24).
-template <class Code, class P>
+template <class Code, class Store>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
-         std::int32_t max_code, bool single, const P* q, const Act* act, Code&& code) {
-  auto Q = [q](std::uint32_t v, int k) -> std::int32_t { return static_cast<std::int32_t>(q[v][k]); };
+         std::int32_t max_code, bool single, Store& st, Code&& code) {
+  auto Q = [&st](std::uint32_t v, int k) -> std::int32_t { return st.code(v, k); };
   const VertexId* V = mesh.indices().data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
-  std::vector<std::uint32_t> v2c(n, kNone);
-  for (std::uint32_t c = 0; c < nc; ++c) v2c[V[c].value] = c;
+  for (std::uint32_t c = 0; c < nc; ++c) st.set_corner(V[c].value, c);
   std::uint64_t budget = 2ull * nc + 16;
   Order order(n);
   std::uint32_t last = kNone;
   // Walks v's fan (one umbrella through the opposite table), calling f(c) for every corner c at v.
   auto fan = [&](std::uint32_t v, auto&& f) -> bool {
-    const std::uint32_t s = v2c[v];
+    const std::uint32_t s = st.corner(v);
     if (s == kNone) return true;
     std::uint32_t c = s;
     for (;;) {
@@ -246,7 +287,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         }
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
         ++nm;
-        for (int k = 0; k < 3; ++k) actsum[k] += act[x][k] + act[y][k];
+        for (int k = 0; k < 3; ++k) actsum[k] += st.act(x, k) + st.act(y, k);
         nact += 2;
       } else if (kx) {
         nb = x;
@@ -266,11 +307,11 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(ms[k] + nm, 2 * nm), 0, max_code));
     } else if (nb != kNone) {
       for (int k = 0; k < 3; ++k) pred[k] = Q(nb, k);
-      for (int k = 0; k < 3; ++k) actsum[k] = act[nb][k];
+      for (int k = 0; k < 3; ++k) actsum[k] = st.act(nb, k);
       nact = 1;
     } else if (last != kNone) {
       for (int k = 0; k < 3; ++k) pred[k] = Q(last, k);
-      for (int k = 0; k < 3; ++k) actsum[k] = act[last][k];
+      for (int k = 0; k < 3; ++k) actsum[k] = st.act(last, k);
       nact = 1;
     } else {
       pred = {max_code / 2, max_code / 2, max_code / 2};
@@ -322,9 +363,10 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                  std::span<const IVec3> q, std::int32_t max_code, bool single, entropy::RangeEncoder& enc) {
   auto models = std::make_unique<Models>();
-  std::vector<Act> act(q.size(), Act{0, 0, 0});
+  // The store never writes codes on the encoder side (set_act only).
+  SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   enc.encode_direct(single ? 1u : 0u, 1);
-  run(mesh, manifold_faces, opposite, q.size(), max_code, single, q.data(), act.data(),
+  run(mesh, manifold_faces, opposite, q.size(), max_code, single, st,
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
         if (p.selectable) {
@@ -354,7 +396,7 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
           r[k] = q[v][k] - pred[k];
           models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[k]);
         }
-        act[v] = activity_of(r);
+        st.set_act(v, activity_of(r));
         return true;
       });
 }
@@ -380,15 +422,14 @@ void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<
 
 namespace {
 
-// Decodes into q (n entries, pre-sized): IVec3 codes, or Vec3f holding the codes exactly.
-template <class P>
+// Decodes n vertices into the store.
+template <class Store>
 Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                   std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, P* q) {
+                   std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, Store& st) {
   auto models = std::make_unique<Models>();
-  std::vector<Act> act(n, Act{0, 0, 0});
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
-  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, q, act.data(),
+  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, st,
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
                         if (p.selectable && dec.decode(models->all[p.n])) {
@@ -408,10 +449,8 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           }
                           x[k] = static_cast<std::int32_t>(c);
                         }
-                        using T = std::remove_reference_t<decltype(q[v][0])>;
-                        q[v][0] = static_cast<T>(x[0]), q[v][1] = static_cast<T>(x[1]), q[v][2] = static_cast<T>(x[2]);
                         if (dec.overrun()) return false;
-                        act[v] = activity_of(r);
+                        st.set(v, x, activity_of(r));
                         return true;
                       });
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
@@ -425,14 +464,16 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
 Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q) {
   q.assign(n, IVec3{0, 0, 0});
-  return decode_into(mesh, manifold_faces, opposite, n, max_code, dec, q.data());
+  SeparateStore st(q.data(), n);
+  return decode_into(mesh, manifold_faces, opposite, n, max_code, dec, st);
 }
 
 Status decode_position_codes(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                              std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes) {
   if (max_code < 0 || max_code >= (1 << 24))
     return make_error(ErrorCode::kInvalidInput, "decode_position_codes: codes must stay below 2^24");
-  return decode_into(mesh, manifold_faces, opposite, codes.size(), max_code, dec, codes.data());
+  SlotStore st(codes.data(), codes.size());
+  return decode_into(mesh, manifold_faces, opposite, codes.size(), max_code, dec, st);
 }
 
 }  // namespace tessera::codec

@@ -36,8 +36,10 @@ void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<
 Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q);
 
-// The same, writing the n = codes.size() codes straight into float positions (every code < 2^24 is exact in a
-// float), so that a decoder can dequantize in place without a second position array. max_code < 2^24.
+// The same for n = codes.size() vertices, using the output positions themselves as the decoder's working memory
+// (no code, activity or corner arrays: what keeps the decode peak low): on success the low 24 bits of
+// std::bit_cast<std::uint32_t>(codes[v][k]) are the code of vertex v on axis k, the high 8 bits are scratch (mask
+// them). The contents are unspecified on failure. max_code < 2^24.
 Status decode_position_codes(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                              std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes);
 

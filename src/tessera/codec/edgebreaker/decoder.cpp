@@ -9,6 +9,7 @@
 // decision costs at least ~1/640 bit with this coder's probability bounds), every offset against the loop size,
 // every id against the ids decoded so far; reading past a section's end is kTruncated.
 #include <algorithm>
+#include <bit>
 
 #include <fmt/format.h>
 
@@ -296,8 +297,8 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uin
   const std::size_t n = static_cast<std::size_t>(c->num_vertices);
   if (n > justified(geom.size())) return corrupt("geometry", "too short for the announced vertex count");
   entropy::RangeDecoder dec(geom.data(), geom.size());
-  // Codes go straight into the output positions (exact in float below 2^24) and are dequantized in place: no
-  // second position array at the decoder's peak.
+  // The geometry decoder works inside the output positions (codes in the low 24 bits of each coordinate's bit
+  // pattern) and they are dequantized in place: no second position array at the decoder's peak.
   Mesh mesh = std::move(c->mesh);
   auto& pos = mesh.mutable_positions();
   pos.assign(n, Vec3f{0, 0, 0});
@@ -306,7 +307,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uin
   c->opposite.clear();
   c->opposite.shrink_to_fit();
   for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(static_cast<std::uint32_t>(pos[i][k]), k);
+    for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(std::bit_cast<std::uint32_t>(pos[i][k]) & 0xFFFFFFu, k);
   return mesh;
 }
 
