@@ -10,10 +10,12 @@
 //   available is coded next, first in first out among equals. The residual shrinks with the number of
 //   parallelograms averaged (bunny: mean |r| 8.7 / 5.9 / 4.6 steps with 1 / 2 / 3), and the greedy order turns
 //   most one-parallelogram vertices of the id order into two-parallelogram ones (−3.3 % bytes).
-// - Selection: for 2..4 parallelograms the encoder may use any non-empty subset, chosen by an estimate of the
-//   coded size, and sends "all?" plus the subset (adaptive, one context per count) — the idea of Draco's
+// - Selection: for 2..4 parallelograms the encoder may use any non-empty subset, chosen by the coded size under
+//   the current model states (+ a 1-bit bias towards "all"), and sends "all?" plus the subset (adaptive, one
+//   context per count) — the idea of Draco's
 //   constrained multi-parallelogram, which drops parallelograms across creases: CAD-like meshes (fandisk,
-//   cheese, horizons) lose 6–12 %.
+//   cheese, horizons) gain most. Corpus: −1.5 % with an Exp-Golomb length estimate of the residual cost,
+//   −2.9 % with the exact cost under the current model states.
 // - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
 //   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
 //   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
@@ -23,7 +25,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <type_traits>
+#include <bit>
 
 namespace tessera::codec {
 namespace {
@@ -31,9 +33,10 @@ namespace {
 constexpr std::uint32_t kNone = 0xFFFFFFFFu;
 constexpr int kActivity = 8;  // context classes of the neighbours' mean residual bit length
 constexpr int kMaxSel = 4;    // parallelogram selection for 2..kMaxSel parallelograms
-constexpr int kSelBias = 6;   // the encoder keeps "all" unless a subset saves more than this many estimated bits
+constexpr double kSelBias = 1.0;  // the encoder keeps "all" unless a subset saves more than this many bits
 
 using Bit = entropy::WarmBitModel;
+
 
 inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
@@ -53,6 +56,49 @@ inline Act activity_of(const IVec3& r) {
   for (int k = 0; k < 3; ++k) a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1));
   return a;
 }
+
+// Per-vertex state the predictor reads: the codes and residual activity of coded vertices, and one corner of
+// every vertex not yet coded (the start of its fan walk).
+class SeparateStore {  // codes in an IVec3 array (given to the encoder, filled by the decoder), own act/corner arrays
+ public:
+  SeparateStore(IVec3* q, std::size_t n) : q_(q), act_(n, Act{0, 0, 0}), corner_(n, kNone) {}
+  std::int32_t code(std::uint32_t v, int k) const { return q_[v][k]; }
+  int act(std::uint32_t v, int k) const { return act_[v][k]; }
+  std::uint32_t corner(std::uint32_t v) const { return corner_[v]; }
+  void set_corner(std::uint32_t v, std::uint32_t c) { corner_[v] = c; }
+  void set_act(std::uint32_t v, const Act& a) { act_[v] = a; }
+  void set(std::uint32_t v, const IVec3& x, const Act& a) {
+    q_[v] = x;
+    act_[v] = a;
+  }
+
+ private:
+  IVec3* q_;
+  std::vector<Act> act_;
+  std::vector<std::uint32_t> corner_;
+};
+
+// Decoder store without extra arrays: the output positions themselves, each coordinate's 32 bits holding the code
+// (low 24 bits) and its activity (bits 24..26) once the vertex is coded, and the vertex's corner (x) before.
+class SlotStore {
+ public:
+  SlotStore(Vec3f* p, std::size_t n) : p_(p) {
+    for (std::size_t v = 0; v < n; ++v) p_[v][0] = std::bit_cast<float>(kNone);
+  }
+  std::int32_t code(std::uint32_t v, int k) const { return static_cast<std::int32_t>(bits(v, k) & 0xFFFFFFu); }
+  int act(std::uint32_t v, int k) const { return static_cast<int>(bits(v, k) >> 24); }
+  std::uint32_t corner(std::uint32_t v) const { return bits(v, 0); }
+  void set_corner(std::uint32_t v, std::uint32_t c) { p_[v][0] = std::bit_cast<float>(c); }
+  void set(std::uint32_t v, const IVec3& x, const Act& a) {
+    p_[v][0] = std::bit_cast<float>(static_cast<std::uint32_t>(x[0]) | static_cast<std::uint32_t>(a[0]) << 24);
+    p_[v][1] = std::bit_cast<float>(static_cast<std::uint32_t>(x[1]) | static_cast<std::uint32_t>(a[1]) << 24);
+    p_[v][2] = std::bit_cast<float>(static_cast<std::uint32_t>(x[2]) | static_cast<std::uint32_t>(a[2]) << 24);
+  }
+
+ private:
+  std::uint32_t bits(std::uint32_t v, int k) const { return std::bit_cast<std::uint32_t>(p_[v][k]); }
+  Vec3f* p_;
+};
 
 // floor(num / den) for den > 0.
 inline std::int64_t floor_div(std::int64_t num, std::int64_t den) {
@@ -162,21 +208,19 @@ class Order {
 
 // Runs the prediction over all n vertices in coding order; `code(v, prediction)` encodes or decodes vertex v's
 // residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
-// Positions as the predictor reads them: integer codes, or codes held exactly in floats (decoder, < 2^24).
-template <class Code, class P>
+template <class Code, class Store>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
-         std::int32_t max_code, bool single, const P* q, const Act* act, Code&& code) {
-  auto Q = [q](std::uint32_t v, int k) -> std::int32_t { return static_cast<std::int32_t>(q[v][k]); };
+         std::int32_t max_code, bool single, Store& st, Code&& code) {
+  auto Q = [&st](std::uint32_t v, int k) -> std::int32_t { return st.code(v, k); };
   const VertexId* V = mesh.indices().data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
-  std::vector<std::uint32_t> v2c(n, kNone);
-  for (std::uint32_t c = 0; c < nc; ++c) v2c[V[c].value] = c;
-  std::uint64_t budget = 4ull * nc + 16;  // every fan is walked twice
+  for (std::uint32_t c = 0; c < nc; ++c) st.set_corner(V[c].value, c);
+  std::uint64_t budget = 2ull * nc + 16;
   Order order(n);
   std::uint32_t last = kNone;
   // Walks v's fan (one umbrella through the opposite table), calling f(c) for every corner c at v.
   auto fan = [&](std::uint32_t v, auto&& f) -> bool {
-    const std::uint32_t s = v2c[v];
+    const std::uint32_t s = st.corner(v);
     if (s == kNone) return true;
     std::uint32_t c = s;
     for (;;) {
@@ -205,9 +249,19 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     std::uint32_t first_corner = kNone;  // smallest corner giving a parallelogram: v's creation triangle
     std::uint32_t np = 0, nm = 0, nb = kNone, nact = 0;
     std::uint32_t actsum[3] = {0, 0, 0};
+    // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
+    // vertices are coded (v now is), so they can be counted before v's residual is coded.
     auto visit = [&](std::uint32_t c) {
-      const std::uint32_t x = V[next_c(c)].value, y = V[prev_c(c)].value;
+      const std::uint32_t cx = next_c(c), cy = prev_c(c);
+      const std::uint32_t x = V[cx].value, y = V[cy].value;
       const bool kx = known(x), ky = known(y);
+      if (!kx) order.touch(x);
+      if (!ky) order.touch(y);
+      if (kx && ky) {
+        if (opp[c] != kNone) order.gain(V[opp[c]].value);    // across (x, y): x + y - v
+        if (opp[cy] != kNone) order.gain(V[opp[cy]].value);  // across (v, x): v + x - y
+        if (opp[cx] != kNone) order.gain(V[opp[cx]].value);  // across (y, v): v + y - x
+      }
       if (kx && ky) {
         const std::uint32_t oc = opp[c];
         if (oc != kNone && known(V[oc].value)) {
@@ -233,7 +287,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         }
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
         ++nm;
-        for (int k = 0; k < 3; ++k) actsum[k] += act[x][k] + act[y][k];
+        for (int k = 0; k < 3; ++k) actsum[k] += st.act(x, k) + st.act(y, k);
         nact += 2;
       } else if (kx) {
         nb = x;
@@ -253,11 +307,11 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         pred[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(ms[k] + nm, 2 * nm), 0, max_code));
     } else if (nb != kNone) {
       for (int k = 0; k < 3; ++k) pred[k] = Q(nb, k);
-      for (int k = 0; k < 3; ++k) actsum[k] = act[nb][k];
+      for (int k = 0; k < 3; ++k) actsum[k] = st.act(nb, k);
       nact = 1;
     } else if (last != kNone) {
       for (int k = 0; k < 3; ++k) pred[k] = Q(last, k);
-      for (int k = 0; k < 3; ++k) actsum[k] = act[last][k];
+      for (int k = 0; k < 3; ++k) actsum[k] = st.act(last, k);
       nact = 1;
     } else {
       pred = {max_code / 2, max_code / 2, max_code / 2};
@@ -271,51 +325,63 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     p.selectable = !single && np >= 2 && np <= static_cast<std::uint32_t>(kMaxSel);
     if (!code(v, p)) return false;
     last = v;
-    // New parallelograms: each becomes available when the last of its three known vertices is coded.
-    auto update = [&](std::uint32_t c) {
-      const std::uint32_t cx = next_c(c), cy = prev_c(c);
-      const std::uint32_t x = V[cx].value, y = V[cy].value;
-      const bool kx = order.coded(x), ky = order.coded(y);
-      if (!kx) order.touch(x);
-      if (!ky) order.touch(y);
-      if (kx && ky) {
-        if (opp[c] != kNone) order.gain(V[opp[c]].value);    // across (x, y): x + y - v
-        if (opp[cy] != kNone) order.gain(V[opp[cy]].value);  // across (v, x): v + x - y
-        if (opp[cx] != kNone) order.gain(V[opp[cx]].value);  // across (y, v): v + y - x
-      }
-    };
-    if (!fan(v, update)) return false;
   }
   return true;
 }
 
-// Estimated Exp-Golomb cost of a residual vector, in bits.
-inline int residual_cost(const IVec3& q, const IVec3& pred) {
-  int b = 0;
-  for (int k = 0; k < 3; ++k) {
-    const std::int64_t d = static_cast<std::int64_t>(q[k]) - pred[k];
-    b += 2 * entropy::bit_length(mag(d)) + (d != 0);
+// Cost in bits of coding bit `b` with model m in its current state (table of -log2 over 4096 steps).
+inline double bit_cost(const Bit& m, int b) {
+  static const std::array<float, 4096> table = [] {
+    std::array<float, 4096> t{};
+    for (int i = 0; i < 4096; ++i) t[i] = static_cast<float>(-std::log2((i + 0.5) / 4096.0));
+    return t;
+  }();
+  const std::uint32_t p = b ? entropy::kProbOne - m.p0() : m.p0();
+  return table[std::min<std::uint32_t>(p >> 4, 4095)];
+}
+
+// Cost of coding residual vector r (already in the vertex's axis order) with the current model states.
+inline double model_cost(const Models& models, const Prediction& p, const IVec3& r) {
+  double bits = 0;
+  for (int j = 0; j < 3; ++j) {
+    const auto& m = models.r[j ? 1 : 0][axis_ctx(p, r, j)];
+    const std::int32_t x = r[p.axis[j]];
+    const std::uint32_t u = mag(x);
+    const int k = entropy::bit_length(u);
+    for (int i = 0; i < k; ++i) bits += bit_cost(m.mag.prefix[i], 1);
+    if (k < 25) bits += bit_cost(m.mag.prefix[k], 0);
+    if (k >= 2) {
+      int pos = k - 2;
+      for (int i = 0; i < 2 && pos >= 0; ++i, --pos) bits += bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
+      bits += pos + 1;
+    }
+    if (u) bits += bit_cost(m.sign, x < 0);
   }
-  return b;
+  return bits;
 }
 
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                  std::span<const IVec3> q, std::int32_t max_code, bool single, entropy::RangeEncoder& enc) {
   auto models = std::make_unique<Models>();
-  std::vector<Act> act(q.size(), Act{0, 0, 0});
+  // The store never writes codes on the encoder side (set_act only).
+  SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   enc.encode_direct(single ? 1u : 0u, 1);
-  run(mesh, manifold_faces, opposite, q.size(), max_code, single, q.data(), act.data(),
+  run(mesh, manifold_faces, opposite, q.size(), max_code, single, st,
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
         if (p.selectable) {
-          // Rate estimate in 1/16 bit: residual cost + the cost of signalling the choice.
+          // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
-          const double pa = models->all[p.n].p0() / 65536.0;
-          int best_cost = residual_cost(q[v], pred) * 16 + static_cast<int>(-std::log2(pa) * 16);
-          const int other = static_cast<int>((-std::log2(1 - pa) + std::log2(full - 1.0) + kSelBias) * 16);
+          auto resid = [&](const IVec3& pr) {
+            IVec3 r;
+            for (int k = 0; k < 3; ++k) r[k] = q[v][k] - pr[k];
+            return model_cost(*models, p, r);
+          };
+          double best_cost = resid(pred) + bit_cost(models->all[p.n], 0);
+          const double other = bit_cost(models->all[p.n], 1) + std::log2(full - 1.0) + kSelBias;
           unsigned best = full;
           for (unsigned m = 1; m < full; ++m) {
-            const int c = residual_cost(q[v], p.subset_mean(m, max_code)) * 16 + other;
+            const double c = resid(p.subset_mean(m, max_code)) + other;
             if (c < best_cost) best_cost = c, best = m;
           }
           enc.encode(models->all[p.n], best != full);
@@ -330,7 +396,7 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
           r[k] = q[v][k] - pred[k];
           models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[k]);
         }
-        act[v] = activity_of(r);
+        st.set_act(v, activity_of(r));
         return true;
       });
 }
@@ -356,15 +422,14 @@ void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<
 
 namespace {
 
-// Decodes into q (n entries, pre-sized): IVec3 codes, or Vec3f holding the codes exactly.
-template <class P>
+// Decodes n vertices into the store.
+template <class Store>
 Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                   std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, P* q) {
+                   std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, Store& st) {
   auto models = std::make_unique<Models>();
-  std::vector<Act> act(n, Act{0, 0, 0});
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
-  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, q, act.data(),
+  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, st,
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
                         if (p.selectable && dec.decode(models->all[p.n])) {
@@ -373,19 +438,19 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           if (m == 0 || m >= full) return false;  // never written: corrupt stream
                           pred = p.subset_mean(m, max_code);
                         }
-                        IVec3 r{0, 0, 0};
+                        IVec3 r{0, 0, 0}, x{0, 0, 0};
                         for (int j = 0; j < 3; ++j) {
                           const int k = p.axis[j];
                           r[k] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
-                          const std::int64_t x = static_cast<std::int64_t>(pred[k]) + r[k];
-                          if (x < 0 || x > max_code) {
+                          const std::int64_t c = static_cast<std::int64_t>(pred[k]) + r[k];
+                          if (c < 0 || c > max_code) {
                             out_of_grid = true;
                             return false;
                           }
-                          q[v][k] = static_cast<std::remove_reference_t<decltype(q[v][k])>>(x);
+                          x[k] = static_cast<std::int32_t>(c);
                         }
                         if (dec.overrun()) return false;
-                        act[v] = activity_of(r);
+                        st.set(v, x, activity_of(r));
                         return true;
                       });
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
@@ -399,14 +464,16 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
 Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q) {
   q.assign(n, IVec3{0, 0, 0});
-  return decode_into(mesh, manifold_faces, opposite, n, max_code, dec, q.data());
+  SeparateStore st(q.data(), n);
+  return decode_into(mesh, manifold_faces, opposite, n, max_code, dec, st);
 }
 
 Status decode_position_codes(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                              std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes) {
   if (max_code < 0 || max_code >= (1 << 24))
     return make_error(ErrorCode::kInvalidInput, "decode_position_codes: codes must stay below 2^24");
-  return decode_into(mesh, manifold_faces, opposite, codes.size(), max_code, dec, codes.data());
+  SlotStore st(codes.data(), codes.size());
+  return decode_into(mesh, manifold_faces, opposite, codes.size(), max_code, dec, st);
 }
 
 }  // namespace tessera::codec
