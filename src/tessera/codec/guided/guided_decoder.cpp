@@ -80,9 +80,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
   PointGrid pts;
   if (pf) {
     TESSERA_TRY(decode_morton_gaps(static_cast<std::size_t>(num_vertices), bits, geom, q));
-    const int lo_shift = std::max(0, bits - 21);
-    const int pshift = static_cast<int>(shift) == lo_shift ? lo_shift : static_cast<int>(shift) - 1;
-    pts.build(q.data(), static_cast<std::uint32_t>(num_vertices), pshift);
+    pts.build(q.data(), static_cast<std::uint32_t>(num_vertices), static_cast<int>(shift));
   } else {
     q.assign(static_cast<std::size_t>(num_vertices), IVec3{0, 0, 0});
   }
@@ -153,6 +151,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
       const auto& near = ranker.near();
       CodeContext ctx;
       ctx.cos_class = cos_class(ranker.best_context_cos());
+      ctx.best_is_point = !near.empty() && near.front().node == kNone;
       ctx.cnt_a = front.cnt[n];
       ctx.cnt_b = front.cnt[m];
       ctx.bnd_prev = front.bnd[p] != 0;

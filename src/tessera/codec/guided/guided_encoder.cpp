@@ -117,7 +117,7 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
   std::uint32_t nfinal = 0;
 
   PointGrid pts;
-  if (pf) pts.build(qf.data(), nv0, std::max(0, std::max(0, bits - 21) == shift ? shift : shift - 1));
+  if (pf) pts.build(qf.data(), nv0, shift);
   Front front;
   front.init(qs.data(), shift);
   Ranker ranker(front, pf ? &pts : nullptr, max_code, opt.brute_force_ranking);
@@ -210,6 +210,7 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
       const auto& near = ranker.near();
       CodeContext ctx;
       ctx.cos_class = cos_class(ranker.best_context_cos());
+      ctx.best_is_point = !near.empty() && near.front().node == kNone;
       ctx.cnt_a = front.cnt[n];
       ctx.cnt_b = front.cnt[m];
       ctx.bnd_prev = front.bnd[p] != 0;

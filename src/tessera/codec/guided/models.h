@@ -31,25 +31,27 @@ inline std::uint32_t cos_class(double c) {
 struct CodeContext {
   std::uint32_t cos_class = 0, cnt_a = 0, cnt_b = 0;
   bool bnd_prev = false, bnd_next = false;
+  bool best_is_point = false;  // positions-first: the rank-0 candidate is an unvisited vertex
   bool insert_predicted() const { return cos_class == 0 || cos_class > 7; }
 };
 
 struct CodeModel {
-  entropy::BitModel is_right[2][kCosClasses][kCntCtx];
+  entropy::BitModel is_right[2][2][kCosClasses][kCntCtx];
   entropy::BitModel is_boundary[2][2][2][2];
   entropy::BitModel is_other[kCosClasses][4];
-  entropy::UIntModel<32, 2> rank[2];
+  entropy::UIntModel<32, 2> rank[4];
   std::uint32_t prev = 0;  // previous code class: 0, 1, other
 
   CodeModel() {
     // Prior: the prediction is usually right (saves the learning cost of each context on small meshes).
     for (auto& a : is_right)
       for (auto& b : a)
-        for (auto& m : b) m.fast = m.slow = static_cast<std::uint16_t>(entropy::kProbOne * 0.85);
+        for (auto& c : b)
+          for (auto& m : c) m.fast = m.slow = static_cast<std::uint16_t>(entropy::kProbOne * 0.85);
   }
   static std::uint32_t cap(std::uint32_t c) { return std::min(c, kCntCap); }
   entropy::BitModel& right_model(const CodeContext& c) {
-    return is_right[prev == 0 ? 0 : 1][c.cos_class][cap(c.cnt_a) * (kCntCap + 1) + cap(c.cnt_b)];
+    return is_right[c.best_is_point][prev == 0 ? 0 : 1][c.cos_class][cap(c.cnt_a) * (kCntCap + 1) + cap(c.cnt_b)];
   }
   std::uint32_t sum_class(const CodeContext& c) const { return std::min<std::uint32_t>((c.cnt_a + c.cnt_b) / 3, 3); }
 
@@ -59,7 +61,7 @@ struct CodeModel {
       enc.encode(is_boundary[prev == 1][c.bnd_prev][c.bnd_next][c.insert_predicted()], code != kCodeBoundary);
       if (code != kCodeBoundary) {
         enc.encode(is_other[c.cos_class][sum_class(c)], code != kCodeOther);
-        if (code != kCodeOther) rank[c.insert_predicted()].encode(enc, code - 3);
+        if (code != kCodeOther) rank[c.insert_predicted() + 2 * c.best_is_point].encode(enc, code - 3);
       }
     }
     prev = std::min<std::uint32_t>(code, 2);
@@ -73,7 +75,7 @@ struct CodeModel {
       } else if (!dec.decode(is_other[c.cos_class][sum_class(c)])) {
         code = kCodeOther;
       } else {
-        code = static_cast<std::uint64_t>(rank[c.insert_predicted()].decode(dec)) + 3;
+        code = static_cast<std::uint64_t>(rank[c.insert_predicted() + 2 * c.best_is_point].decode(dec)) + 3;
       }
     }
     prev = static_cast<std::uint32_t>(std::min<std::uint64_t>(code, 2));
