@@ -152,6 +152,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
       CodeContext ctx;
       ctx.cos_class = cos_class(ranker.best_context_cos());
       ctx.best_is_point = !near.empty() && near.front().node == kNone;
+      ctx.corner = corner_class(q[front.vtx[p]], q[front.vtx[n]], q[front.vtx[m]], q[front.vtx[front.next[m]]]);
       ctx.cnt_a = front.cnt[n];
       ctx.cnt_b = front.cnt[m];
       ctx.bnd_prev = front.bnd[p] != 0;

@@ -211,6 +211,7 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
       CodeContext ctx;
       ctx.cos_class = cos_class(ranker.best_context_cos());
       ctx.best_is_point = !near.empty() && near.front().node == kNone;
+      ctx.corner = corner_class(qs[front.vtx[p]], qs[front.vtx[n]], qs[front.vtx[m]], qs[front.vtx[front.next[m]]]);
       ctx.cnt_a = front.cnt[n];
       ctx.cnt_b = front.cnt[m];
       ctx.bnd_prev = front.bnd[p] != 0;

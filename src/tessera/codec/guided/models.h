@@ -1,13 +1,16 @@
 // Context models of the guided codec's streams, shared bit for bit by guided_encoder.cpp and guided_decoder.cpp.
 //
 // A code (guided.h) is binarised as: is it 0? / is it 1 (boundary)? / is it 2? / k - 1 for code k + 2 (an
-// adaptive Exp-Golomb integer). Contexts: the first bit sees how close the best candidate is (the cosine of the
-// rank-0 angle in 7 classes, or "none in front of the gate"), the previous code's class and how many conquered
-// triangles the gate's two vertex occurrences already have (a valence proxy, as in the Edgebreaker coder);
-// the boundary bit sees whether the neighbouring front edges are boundary edges.
+// adaptive Exp-Golomb integer). Contexts of the first bit (tuned on the dev corpus): how close the best candidate
+// is (its key in 9 bands up to 0.75, or none), how sharp the free front corners at the gate's ends are (the
+// angle a Edgebreaker R or L would close; 3 classes), how many conquered triangles the gate's two vertex
+// occurrences already have (a valence proxy, as in the Edgebreaker coder) and, in positions-first mode, whether
+// the best candidate is an unvisited vertex; those models start at P(0) = 0.85. The boundary bit sees whether
+// the neighbouring front edges are boundary edges and the previous code; the rank, the prediction type.
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "tessera/codec/guided/front.h"
@@ -28,15 +31,31 @@ inline std::uint32_t cos_class(double c) {
   return k;
 }
 
+// Class of the sharpest of the two free front corners at the gate a -> b: the angle at a between a->p and a->b,
+// the angle at b between b->a and b->mm (p = the vertex before a on the loop, mm the one after b).
+inline std::uint32_t corner_class(const IVec3& p, const IVec3& a, const IVec3& b, const IVec3& mm) {
+  auto cosang = [](const IVec3& o, const IVec3& x, const IVec3& y) {
+    double d = 0, lx = 0, ly = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double u = static_cast<double>(x[k]) - o[k], v = static_cast<double>(y[k]) - o[k];
+      d += u * v, lx += u * u, ly += v * v;
+    }
+    return lx > 0 && ly > 0 ? d / std::sqrt(lx * ly) : -1.0;
+  };
+  const double c = std::max(cosang(a, p, b), cosang(b, a, mm));
+  return c < 0 ? 0u : (c < 0.5 ? 1u : 2u);
+}
+
 struct CodeContext {
   std::uint32_t cos_class = 0, cnt_a = 0, cnt_b = 0;
   bool bnd_prev = false, bnd_next = false;
-  bool best_is_point = false;  // positions-first: the rank-0 candidate is an unvisited vertex
+  bool best_is_point = false;
+  std::uint32_t corner = 0;  // sharpest free front corner at the gate's ends: 0 > 90 deg, 1 60..90, 2 < 60  // positions-first: the rank-0 candidate is an unvisited vertex
   bool insert_predicted() const { return cos_class == 0 || cos_class > 7; }
 };
 
 struct CodeModel {
-  entropy::BitModel is_right[2][2][kCosClasses][kCntCtx];
+  entropy::BitModel is_right[2][3][kCosClasses][kCntCtx];
   entropy::BitModel is_boundary[2][2][2][2];
   entropy::BitModel is_other[kCosClasses][4];
   entropy::UIntModel<32, 2> rank[4];
@@ -51,7 +70,7 @@ struct CodeModel {
   }
   static std::uint32_t cap(std::uint32_t c) { return std::min(c, kCntCap); }
   entropy::BitModel& right_model(const CodeContext& c) {
-    return is_right[c.best_is_point][prev == 0 ? 0 : 1][c.cos_class][cap(c.cnt_a) * (kCntCap + 1) + cap(c.cnt_b)];
+    return is_right[c.best_is_point][c.corner][c.cos_class][cap(c.cnt_a) * (kCntCap + 1) + cap(c.cnt_b)];
   }
   std::uint32_t sum_class(const CodeContext& c) const { return std::min<std::uint32_t>((c.cnt_a + c.cnt_b) / 3, 3); }
 
