@@ -3,7 +3,7 @@
 // A code (guided.h) is binarised as: is it 0? / is it 1 (boundary)? / is it 2? / k - 1 for code k + 2 (an
 // adaptive Exp-Golomb integer). Contexts of the first bit (tuned on the dev corpus): how close the best candidate
 // is (its key in 9 bands up to 0.75, or none), how sharp the free front corners at the gate's ends are (the
-// angle a Edgebreaker R or L would close; 3 classes), how many conquered triangles the gate's two vertex
+// angles an Edgebreaker R or L would close; 3 classes at each end), how many conquered triangles the gate's two vertex
 // occurrences already have (a valence proxy, as in the Edgebreaker coder) and, in positions-first mode, whether
 // the best candidate is an unvisited vertex; those models start at P(0) = 0.85. The boundary bit sees whether
 // the neighbouring front edges are boundary edges and the previous code; the rank, the prediction type.
@@ -20,7 +20,7 @@ namespace tessera::codec::guided {
 
 constexpr std::uint32_t kCodeRight = 0, kCodeBoundary = 1, kCodeOther = 2;
 constexpr std::uint32_t kCosClasses = 10;  // 0: no candidate up to kContextCos, then rank-0 cosine bands
-constexpr std::uint32_t kCntCap = 6;
+constexpr std::uint32_t kCntCap = 2;
 constexpr std::uint32_t kCntCtx = (kCntCap + 1) * (kCntCap + 1);
 
 inline std::uint32_t cos_class(double c) {
@@ -42,8 +42,8 @@ inline std::uint32_t corner_class(const IVec3& p, const IVec3& a, const IVec3& b
     }
     return lx > 0 && ly > 0 ? d / std::sqrt(lx * ly) : -1.0;
   };
-  const double c = std::max(cosang(a, p, b), cosang(b, a, mm));
-  return c < 0 ? 0u : (c < 0.5 ? 1u : 2u);
+  auto cls = [](double c) { return c < 0 ? 0u : (c < 0.5 ? 1u : 2u); };
+  return 3 * cls(cosang(a, p, b)) + cls(cosang(b, a, mm));
 }
 
 struct CodeContext {
@@ -55,7 +55,7 @@ struct CodeContext {
 };
 
 struct CodeModel {
-  entropy::BitModel is_right[2][3][kCosClasses][kCntCtx];
+  entropy::BitModel is_right[2][9][kCosClasses][kCntCtx];
   entropy::BitModel is_boundary[2][2][2][2];
   entropy::BitModel is_other[kCosClasses][4];
   entropy::UIntModel<32, 2> rank[4];
