@@ -3,11 +3,14 @@
 // on thousands of byte flips; the CLI's extra JSON keys.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "tessera/codec/codec.h"
 #include "tessera/codec/guided/guided.h"
@@ -195,6 +198,30 @@ TEST_P(Guided, EveryPrefixAndByteFlipsDecodeCleanly) {
       EXPECT_TRUE(d->validate().ok());
     }
   }
+}
+
+TEST(GuidedCli, JsonKeysAndModes) {
+  const auto tmp = std::filesystem::temp_directory_path() / ("tessera_guided_cli_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(tmp);
+  ASSERT_TRUE(write_mesh((tmp / "t.off").string(), gen::torus(12, 6)).ok());
+  const std::string in = (tmp / "t.off").string(), tess = (tmp / "t.tess").string();
+  for (const char* mode : {"", " --guided-mode interleaved", " --guided-mode positions-first"}) {
+    const std::string cmd = std::string(TESSERA_BINARY) + " encode " + in + " -o " + tess + " --codec guided --json" + mode;
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string out;
+    char buf[4096];
+    std::size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+    EXPECT_EQ(pclose(p), 0) << out;
+    for (const char* key : {"\"codes\": 143", "\"share_of_code_0\"", "\"E_G\"", "\"E_V\"",
+                            "\"connectivity_bits_per_vertex\"", "\"codec\": \"guided\""})
+      EXPECT_NE(out.find(key), std::string::npos) << key << " missing in " << out;
+  }
+  // --guided-mode without --codec guided is refused.
+  const std::string bad = std::string(TESSERA_BINARY) + " encode " + in + " -o " + tess + " --guided-mode interleaved 2>/dev/null";
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  std::filesystem::remove_all(tmp);
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, Guided, ::testing::Values(false, true),

@@ -1,12 +1,12 @@
 // Context models of the guided codec's streams, shared bit for bit by guided_encoder.cpp and guided_decoder.cpp.
 //
 // A code (guided.h) is binarised as: is it 0? / is it 1 (boundary)? / is it 2? / k - 1 for code k + 2 (an
-// adaptive Exp-Golomb integer). Contexts of the first bit (tuned on the dev corpus): how close the best candidate
-// is (its key in 9 bands up to 0.75, or none), how sharp the free front corners at the gate's ends are (the
-// angles an Edgebreaker R or L would close; 3 classes at each end), how many conquered triangles the gate's two vertex
-// occurrences already have (a valence proxy, as in the Edgebreaker coder) and, in positions-first mode, whether
-// the best candidate is an unvisited vertex; those models start at P(0) = 0.85. The boundary bit sees whether
-// the neighbouring front edges are boundary edges and the previous code; the rank, the prediction type.
+// adaptive Exp-Golomb integer). Contexts of the first bit (tuned on the dev corpus): how close the best
+// candidate is (its key in 9 bands up to 0.75, or none), how sharp the free front corners at the gate's two
+// ends are (the angles an Edgebreaker L or R would close; 3 classes each), whether the gate's two vertex
+// occurrences already have more than one conquered triangle and, in positions-first mode, whether the best
+// candidate is an unvisited vertex; those models start at P(0) = 0.85. The boundary bit sees whether the
+// neighbouring front edges are boundary edges and the previous code; the rank, the prediction type.
 #pragma once
 
 #include <algorithm>
