@@ -42,7 +42,7 @@ double entropy_bits(std::span<const std::uint64_t> h) {
 }
 
 namespace {
-// Cell size of the candidate grids: about twice the mean edge length, a power of two.
+// Cell size of the candidate grids: about three mean edge lengths, a power of two.
 int choose_shift(std::span<const IVec3> q, const std::vector<std::uint32_t>& corner_vertex, std::uint32_t faces,
                  int bits) {
   double sum = 0;
@@ -54,7 +54,7 @@ int choose_shift(std::span<const IVec3> q, const std::vector<std::uint32_t>& cor
     sum += std::sqrt(d2);
   }
   const double mean = faces ? sum / (3.0 * faces) : 1.0;
-  int s = static_cast<int>(std::lround(std::log2(std::max(1.0, 2.0 * mean))));
+  int s = static_cast<int>(std::lround(std::log2(std::max(1.0, 3.0 * mean))));
   return std::clamp(s, std::max(0, bits - 21), bits);
 }
 
