@@ -43,11 +43,21 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string dir = argv[1];
-  const char* corpus[] = {"bunny00", "fandisk", "mannequin-devil", "elephant-with-holes", "bones", "cheese",
-                          "knot1",   "horizons", "mushroom",       "cow",                 "camel"};
+  const char* corpus[] = {"bunny00",
+                          "fandisk",
+                          "mannequin-devil",
+                          "elephant-with-holes",
+                          "bones",
+                          "cheese",
+                          "knot1",
+                          "horizons",
+                          "mushroom",
+                          "cow",
+                          "camel"};
   double tot_eb = 0, tot[2] = {0, 0};
-  std::printf("| mesh | V | F | E_V | Edgebreaker | I: E_G | I: bits | I: code 0 | P: E_G | P: bits | P: code 0 |"
-              " I enc / dec Mtri/s | P enc / dec Mtri/s |\n");
+  std::printf(
+      "| mesh | V | F | E_V | Edgebreaker | I: E_G | I: bits | I: code 0 | P: E_G | P: bits | P: code 0 |"
+      " I enc / dec Mtri/s | P enc / dec Mtri/s |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (int i = -2; i < static_cast<int>(std::size(corpus)); ++i) {
     Mesh m;
@@ -100,14 +110,16 @@ int main(int argc, char** argv) {
     }
     if (i >= 0) tot_eb += static_cast<double>(eb.connectivity_bits);
     auto topo = analyze_topology(m);
-    std::printf("| %s | %zu | %zu | %.3f | %.3f | %.3f | %.3f | %.1f%% | %.3f | %.3f | %.1f%% | %.2f / %.2f | %.2f / %.2f |\n",
-                name.c_str(), m.num_vertices(), m.num_faces(), topo.ok() ? topo->valence_entropy : 0.0,
-                static_cast<double>(eb.connectivity_bits) / nv, r[0][0], r[0][1], 100 * r[0][2], r[1][0], r[1][1],
-                100 * r[1][2], r[0][3], r[0][4], r[1][3], r[1][4]);
+    std::printf(
+        "| %s | %zu | %zu | %.3f | %.3f | %.3f | %.3f | %.1f%% | %.3f | %.3f | %.1f%% | %.2f / %.2f | %.2f / %.2f |\n",
+        name.c_str(), m.num_vertices(), m.num_faces(), topo.ok() ? topo->valence_entropy : 0.0,
+        static_cast<double>(eb.connectivity_bits) / nv, r[0][0], r[0][1], 100 * r[0][2], r[1][0], r[1][1],
+        100 * r[1][2], r[0][3], r[0][4], r[1][3], r[1][4]);
     std::fflush(stdout);
   }
-  std::printf("\ncorpus total connectivity bits: Edgebreaker %.0f, guided interleaved %.0f (%.1f%%), "
-              "positions-first %.0f (%.1f%%)\n",
-              tot_eb, tot[0], 100 * tot[0] / tot_eb, tot[1], 100 * tot[1] / tot_eb);
+  std::printf(
+      "\ncorpus total connectivity bits: Edgebreaker %.0f, guided interleaved %.0f (%.1f%%), "
+      "positions-first %.0f (%.1f%%)\n",
+      tot_eb, tot[0], 100 * tot[0] / tot_eb, tot[1], 100 * tot[1] / tot_eb);
   return 0;
 }

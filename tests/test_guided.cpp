@@ -2,6 +2,7 @@
 // the grid-accelerated ranking gives exactly the brute-force code stream; decoder safety on every prefix and
 // on thousands of byte flips; the CLI's extra JSON keys.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -9,8 +10,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "tessera/codec/codec.h"
 #include "tessera/codec/guided/guided.h"
@@ -206,7 +205,8 @@ TEST(GuidedCli, JsonKeysAndModes) {
   ASSERT_TRUE(write_mesh((tmp / "t.off").string(), gen::torus(12, 6)).ok());
   const std::string in = (tmp / "t.off").string(), tess = (tmp / "t.tess").string();
   for (const char* mode : {"", " --guided-mode interleaved", " --guided-mode positions-first"}) {
-    const std::string cmd = std::string(TESSERA_BINARY) + " encode " + in + " -o " + tess + " --codec guided --json" + mode;
+    const std::string cmd =
+        std::string(TESSERA_BINARY) + " encode " + in + " -o " + tess + " --codec guided --json" + mode;
     FILE* p = popen(cmd.c_str(), "r");
     ASSERT_NE(p, nullptr);
     std::string out;
@@ -219,7 +219,8 @@ TEST(GuidedCli, JsonKeysAndModes) {
       EXPECT_NE(out.find(key), std::string::npos) << key << " missing in " << out;
   }
   // --guided-mode without --codec guided is refused.
-  const std::string bad = std::string(TESSERA_BINARY) + " encode " + in + " -o " + tess + " --guided-mode interleaved 2>/dev/null";
+  const std::string bad =
+      std::string(TESSERA_BINARY) + " encode " + in + " -o " + tess + " --guided-mode interleaved 2>/dev/null";
   EXPECT_NE(std::system(bad.c_str()), 0);
   std::filesystem::remove_all(tmp);
 }

@@ -62,8 +62,9 @@ void CellTable::grow() {
 
 void Front::grid_insert(std::uint32_t n) {
   const IVec3& p = pos[vtx[n]];
-  const std::uint64_t key = cell_key(static_cast<std::uint32_t>(p[0]) >> shift, static_cast<std::uint32_t>(p[1]) >> shift,
-                                     static_cast<std::uint32_t>(p[2]) >> shift);
+  const std::uint64_t key =
+      cell_key(static_cast<std::uint32_t>(p[0]) >> shift, static_cast<std::uint32_t>(p[1]) >> shift,
+               static_cast<std::uint32_t>(p[2]) >> shift);
   const std::uint32_t s = cells.slot(key);
   if (s >= head.size()) head.resize(s + 1, kNone);
   cslot[n] = s;

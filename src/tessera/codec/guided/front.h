@@ -38,13 +38,14 @@ class CellTable {
 
 // Cell key of a quantized position for cells of 2^shift units (coordinates < 2^(21 + shift)).
 inline std::uint64_t cell_key(std::uint32_t cx, std::uint32_t cy, std::uint32_t cz) {
-  return static_cast<std::uint64_t>(cx) | (static_cast<std::uint64_t>(cy) << 21) | (static_cast<std::uint64_t>(cz) << 42);
+  return static_cast<std::uint64_t>(cx) | (static_cast<std::uint64_t>(cy) << 21) |
+         (static_cast<std::uint64_t>(cz) << 42);
 }
 
 struct Front {
   // Per node.
-  std::vector<std::uint32_t> vtx;    // vertex id in the caller's numbering (indexes `pos`)
-  std::vector<std::uint32_t> fid;    // final (decoded) vertex id: tie-break and exclusion, same on both sides
+  std::vector<std::uint32_t> vtx;  // vertex id in the caller's numbering (indexes `pos`)
+  std::vector<std::uint32_t> fid;  // final (decoded) vertex id: tie-break and exclusion, same on both sides
   std::vector<std::uint32_t> next, prev, third, cnt, ver;
   std::vector<std::uint32_t> cnext, cprev, cslot;  // grid cell list
   std::vector<std::uint8_t> bnd, in_grid;

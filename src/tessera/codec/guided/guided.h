@@ -14,11 +14,11 @@
 // Contract (encode): a validated all-triangle mesh; non-manifold input is cut into manifold pieces first
 // (edgebreaker/closed_mesh.h, its dummy hole fans ignored), degenerate faces (repeated index) are listed at the
 // end of the connectivity section, isolated vertices' positions after the traversal's. Sections: connectivity
-// (a small header — mode, grid cell size, counts —, the codes and side bits, degenerate faces) and geometry. Decoded: every input vertex (final_to_input gives
-// the numbering) and every face with its orientation. decode never trusts the stream: counts are checked against
-// the header and the section sizes, every rank against the candidates present, every id against the ids decoded
-// so far; failures are kCorrupt / kTruncated naming the section. O(F) expected time on meshes with bounded
-// local sampling density, O(V + F) memory.
+// (a small header — mode, grid cell size, counts —, the codes and side bits, degenerate faces) and geometry.
+// Decoded: every input vertex (final_to_input gives the numbering) and every face with its orientation. decode
+// never trusts the stream: counts are checked against the header and the section sizes, every rank against the
+// candidates present, every id against the ids decoded so far; failures are kCorrupt / kTruncated naming the section.
+// O(F) expected time on meshes with bounded local sampling density, O(V + F) memory.
 #pragma once
 
 #include <cstdint>
@@ -48,9 +48,8 @@ struct Streams {
 
 Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& options = {});
 
-Result<Mesh> decode(std::span<const std::uint8_t> connectivity,
-                    std::span<const std::uint8_t> geometry, const Quantizer& quant, std::uint64_t num_vertices,
-                    std::uint64_t num_faces);
+Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                    const Quantizer& quant, std::uint64_t num_vertices, std::uint64_t num_faces);
 
 // Zero-order entropy of a histogram, bits per symbol.
 double entropy_bits(std::span<const std::uint64_t> histogram);

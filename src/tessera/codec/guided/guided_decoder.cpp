@@ -7,10 +7,10 @@
 // Safety: counts are checked against the header and what the section sizes can justify, a rank must name an
 // existing candidate, explicit ids must name vertices decoded so far, positions must stay on the quantization
 // grid, the number of steps is bounded by the faces announced; reading past a section is kTruncated.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <memory>
-
-#include <fmt/format.h>
 
 #include "tessera/codec/guided/guided.h"
 #include "tessera/codec/guided/models.h"
@@ -42,9 +42,8 @@ inline Act activity_of(const IVec3& r) {
 
 }  // namespace
 
-Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
-                    std::span<const std::uint8_t> geom_bytes, const Quantizer& quant, std::uint64_t num_vertices,
-                    std::uint64_t num_faces) {
+Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes, std::span<const std::uint8_t> geom_bytes,
+                    const Quantizer& quant, std::uint64_t num_vertices, std::uint64_t num_faces) {
   const int bits = quant.bits;
   const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
   entropy::RangeDecoder conn(conn_bytes.data(), conn_bytes.size());
@@ -204,8 +203,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
         continue;
       }
       Cand c;
-      if (!ranker.at_position(k, c))
-        return corrupt("connectivity", fmt::format("rank {} but fewer candidates", k));
+      if (!ranker.at_position(k, c)) return corrupt("connectivity", fmt::format("rank {} but fewer candidates", k));
       if (c.node == kNone) {  // positions-first: an unvisited vertex
         pts.kill(c.fid);
         mesh.add_triangle(b, a, c.fid);

@@ -31,8 +31,8 @@ inline std::uint32_t cos_class(double c) {
   return k;
 }
 
-// Class of the sharpest of the two free front corners at the gate a -> b: the angle at a between a->p and a->b,
-// the angle at b between b->a and b->mm (p = the vertex before a on the loop, mm the one after b).
+// Classes of the two free front corners at the gate a -> b (each > 90 deg, 60..90, < 60): the angle at a between
+// a->p and a->b, the angle at b between b->a and b->mm (p = the vertex before a on the loop, mm the one after b).
 inline std::uint32_t corner_class(const IVec3& p, const IVec3& a, const IVec3& b, const IVec3& mm) {
   auto cosang = [](const IVec3& o, const IVec3& x, const IVec3& y) {
     double d = 0, lx = 0, ly = 0;
@@ -49,8 +49,8 @@ inline std::uint32_t corner_class(const IVec3& p, const IVec3& a, const IVec3& b
 struct CodeContext {
   std::uint32_t cos_class = 0, cnt_a = 0, cnt_b = 0;
   bool bnd_prev = false, bnd_next = false;
-  bool best_is_point = false;
-  std::uint32_t corner = 0;  // sharpest free front corner at the gate's ends: 0 > 90 deg, 1 60..90, 2 < 60  // positions-first: the rank-0 candidate is an unvisited vertex
+  bool best_is_point = false;  // positions-first: the rank-0 candidate is an unvisited vertex
+  std::uint32_t corner = 0;    // corner_class(): 3 x (class at a) + (class at b)
   bool insert_predicted() const { return cos_class == 0 || cos_class > 7; }
 };
 

@@ -52,9 +52,8 @@ std::vector<std::uint32_t> morton_order(std::span<const IVec3> q, int bits) {
   for (std::size_t i = 0; i < q.size(); ++i) key[i] = morton(q[i], bits);
   std::vector<std::uint32_t> order(q.size());
   std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) {
-    return key[x] != key[y] ? key[x] < key[y] : x < y;
-  });
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t x, std::uint32_t y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
   return order;
 }
 
@@ -99,7 +98,8 @@ Status decode_morton_gaps(std::size_t n, int bits, entropy::RangeDecoder& dec, s
     }
     if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
     prev += gap;
-    if (prev >= limit) return make_error(ErrorCode::kCorrupt, "geometry section: a position leaves the quantization grid");
+    if (prev >= limit)
+      return make_error(ErrorCode::kCorrupt, "geometry section: a position leaves the quantization grid");
     q[i] = unmorton(prev, bits);
   }
   return {};

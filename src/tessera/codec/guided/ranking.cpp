@@ -127,7 +127,8 @@ namespace {
 // Cells of 2^shift units overlapping the ball (centre c, radius r) within [0, max_code]^3: visit(key). Returns
 // false (nothing visited) when the bounding box has more than max_cells cells.
 template <class V>
-bool for_cells_in_ball(const double* c, double r, std::int32_t max_code, int shift, std::uint64_t max_cells, V&& visit) {
+bool for_cells_in_ball(const double* c, double r, std::int32_t max_code, int shift, std::uint64_t max_cells,
+                       V&& visit) {
   std::uint32_t lo[3], hi[3];
   std::uint64_t cells = 1;
   for (int k = 0; k < 3; ++k) {
@@ -165,8 +166,9 @@ void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
   exhaustive = brute_ || radius < 0;
   if (!exhaustive) {
     // The front grid: exhaustive when the box has many more cells than the front has nodes.
-    exhaustive = !for_cells_in_ball(fr_.mid, radius, max_code_, f_.shift, std::min<std::uint64_t>(4096, 4ull * f_.grid_count + 64),
-                                    [&](std::uint64_t key) { f_.for_cell(key, [&](std::uint32_t node) { f(score_node(node)); }); });
+    exhaustive = !for_cells_in_ball(
+        fr_.mid, radius, max_code_, f_.shift, std::min<std::uint64_t>(4096, 4ull * f_.grid_count + 64),
+        [&](std::uint64_t key) { f_.for_cell(key, [&](std::uint32_t node) { f(score_node(node)); }); });
   }
   if (exhaustive) f_.for_all([&](std::uint32_t node) { f(score_node(node)); });
   if (!pts_) {
@@ -175,8 +177,8 @@ void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
   }
   bool ex2 = brute_ || radius < 0;
   if (!ex2) {
-    ex2 = !for_cells_in_ball(fr_.mid, radius, max_code_, pts_->shift, std::min<std::uint64_t>(32768, 4ull * pts_->live_count + 64),
-                             [&](std::uint64_t key) {
+    ex2 = !for_cells_in_ball(fr_.mid, radius, max_code_, pts_->shift,
+                             std::min<std::uint64_t>(32768, 4ull * pts_->live_count + 64), [&](std::uint64_t key) {
                                const std::uint32_t s = pts_->cells.find(key);
                                if (s == kNone) return;
                                for (std::uint32_t i = pts_->begin[s]; i < pts_->begin[s + 1]; ++i)
@@ -192,18 +194,24 @@ void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
 
 void Ranker::gather(double c, std::vector<Cand>& out) {
   bool ex = false;
-  each_in_ball(fr_.radius_for_cos(c), [&](const Cand& x) {
-    ++scored;
-    if (x.key <= c && x.fid != fa_ && x.fid != fb_) out.push_back(x);
-  }, ex);
+  each_in_ball(
+      fr_.radius_for_cos(c),
+      [&](const Cand& x) {
+        ++scored;
+        if (x.key <= c && x.fid != fa_ && x.fid != fb_) out.push_back(x);
+      },
+      ex);
 }
 
 void Ranker::gather_all(std::vector<Cand>& out) {
   bool ex = false;
-  each_in_ball(-1.0, [&](const Cand& x) {
-    ++scored;
-    if (x.fid != fa_ && x.fid != fb_) out.push_back(x);
-  }, ex);
+  each_in_ball(
+      -1.0,
+      [&](const Cand& x) {
+        ++scored;
+        if (x.fid != fa_ && x.fid != fb_) out.push_back(x);
+      },
+      ex);
 }
 
 void Ranker::begin(std::uint32_t n) {
