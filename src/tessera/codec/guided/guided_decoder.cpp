@@ -79,7 +79,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes, std::span<const st
   PointGrid pts;
   if (pf) {
     TESSERA_TRY(decode_morton_gaps(static_cast<std::size_t>(num_vertices), bits, geom, q));
-    pts.build(q.data(), static_cast<std::uint32_t>(num_vertices), static_cast<int>(shift));
+    pts.build(q.data(), static_cast<std::uint32_t>(num_vertices), static_cast<int>(shift), bits);
   } else {
     q.assign(static_cast<std::size_t>(num_vertices), IVec3{0, 0, 0});
   }

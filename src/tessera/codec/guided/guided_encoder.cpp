@@ -117,7 +117,7 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
   std::uint32_t nfinal = 0;
 
   PointGrid pts;
-  if (pf) pts.build(qf.data(), nv0, shift);
+  if (pf) pts.build(qf.data(), nv0, shift, bits);
   Front front;
   front.init(qs.data(), shift);
   Ranker ranker(front, pf ? &pts : nullptr, max_code, opt.brute_force_ranking);

@@ -17,22 +17,28 @@
 
 namespace tessera::codec::guided {
 
-void PointGrid::build(const IVec3* positions, std::uint32_t count, int cell_shift) {
+void PointGrid::build(const IVec3* positions, std::uint32_t count, int cell_shift, int bits) {
   pos = positions;
   n = count;
-  shift = cell_shift;
+  levels.clear();
   std::vector<std::uint32_t> slot(count);
-  for (std::uint32_t v = 0; v < count; ++v) {
-    const IVec3& p = pos[v];
-    slot[v] = cells.slot(cell_key(static_cast<std::uint32_t>(p[0]) >> shift, static_cast<std::uint32_t>(p[1]) >> shift,
-                                  static_cast<std::uint32_t>(p[2]) >> shift));
+  for (int shift = cell_shift;; shift += 2) {
+    Level& L = levels.emplace_back();
+    L.shift = shift;
+    for (std::uint32_t v = 0; v < count; ++v) {
+      const IVec3& p = pos[v];
+      slot[v] =
+          L.cells.slot(cell_key(static_cast<std::uint32_t>(p[0]) >> shift, static_cast<std::uint32_t>(p[1]) >> shift,
+                                static_cast<std::uint32_t>(p[2]) >> shift));
+    }
+    L.begin.assign(L.cells.size() + 1, 0);
+    for (std::uint32_t v = 0; v < count; ++v) ++L.begin[slot[v] + 1];
+    for (std::size_t c = 0; c < L.cells.size(); ++c) L.begin[c + 1] += L.begin[c];
+    L.items.resize(count);
+    std::vector<std::uint32_t> fill(L.begin.begin(), L.begin.end() - 1);
+    for (std::uint32_t v = 0; v < count; ++v) L.items[fill[slot[v]]++] = v;
+    if (shift + 2 > bits || levels.size() == 4 || L.cells.size() <= 1) break;
   }
-  begin.assign(cells.size() + 1, 0);
-  for (std::uint32_t v = 0; v < count; ++v) ++begin[slot[v] + 1];
-  for (std::size_t s = 0; s < cells.size(); ++s) begin[s + 1] += begin[s];
-  items.resize(count);
-  std::vector<std::uint32_t> fill(begin.begin(), begin.end() - 1);
-  for (std::uint32_t v = 0; v < count; ++v) items[fill[slot[v]]++] = v;
   live.assign(count, 1);
   live_count = count;
 }
@@ -177,12 +183,20 @@ void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
   }
   bool ex2 = brute_ || radius < 0;
   if (!ex2) {
-    ex2 = !for_cells_in_ball(fr_.mid, radius, max_code_, pts_->shift,
+    // The finest level whose bounding box of the ball has at most 512 cells (else the coarsest).
+    std::size_t li = 0;
+    for (; li + 1 < pts_->levels.size(); ++li) {
+      const double side = static_cast<double>(1u << pts_->levels[li].shift);
+      const double per_axis = std::floor(2 * radius / side) + 2;
+      if (per_axis * per_axis * per_axis <= 512) break;
+    }
+    const PointGrid::Level& L = pts_->levels[li];
+    ex2 = !for_cells_in_ball(fr_.mid, radius, max_code_, L.shift,
                              std::min<std::uint64_t>(32768, 4ull * pts_->live_count + 64), [&](std::uint64_t key) {
-                               const std::uint32_t s = pts_->cells.find(key);
+                               const std::uint32_t s = L.cells.find(key);
                                if (s == kNone) return;
-                               for (std::uint32_t i = pts_->begin[s]; i < pts_->begin[s + 1]; ++i)
-                                 if (pts_->live[pts_->items[i]]) f(score_point(pts_->items[i]));
+                               for (std::uint32_t i = L.begin[s]; i < L.begin[s + 1]; ++i)
+                                 if (pts_->live[L.items[i]]) f(score_point(L.items[i]));
                              });
   }
   if (ex2) {

@@ -44,16 +44,20 @@ constexpr double kInsertCos = 0.6;
 // Tier-0 candidates up to this cosine are looked at for the code contexts (models.h).
 constexpr double kContextCos = 0.75;
 
-// All vertices of positions-first mode in a static CSR grid, with a live (unvisited) flag each.
+// All vertices of positions-first mode in static CSR grids (cells of 2^shift, 2^(shift+2), ... units: a query
+// takes the finest level whose cells cover its ball in few cells), with a live (unvisited) flag each.
 struct PointGrid {
+  struct Level {
+    int shift = 0;
+    CellTable cells;
+    std::vector<std::uint32_t> begin, items;
+  };
   const IVec3* pos = nullptr;
   std::uint32_t n = 0;
-  int shift = 0;
-  CellTable cells;
-  std::vector<std::uint32_t> begin, items;
+  std::vector<Level> levels;
   std::vector<std::uint8_t> live;
   std::uint32_t live_count = 0;
-  void build(const IVec3* positions, std::uint32_t count, int cell_shift);
+  void build(const IVec3* positions, std::uint32_t count, int cell_shift, int bits);
   void kill(std::uint32_t v) {
     if (live[v]) live[v] = 0, --live_count;
   }
