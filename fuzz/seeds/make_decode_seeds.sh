@@ -22,11 +22,12 @@ printf 'OFF\n12 20 0\n-1 1.61803 0\n1 1.61803 0\n-1 -1.61803 0\n1 -1.61803 0\n0 
   for i in 0 1 2 3 4 5 6 7; do for j in 0 1 2 3 4 5; do
     awk -v i=$i -v j=$j 'BEGIN { u = i * 6.283185 / 8; v = j * 6.283185 / 6; printf "%.4f %.4f %.4f\n", (1 + 0.4 * cos(v)) * cos(u), (1 + 0.4 * cos(v)) * sin(u), 0.4 * sin(v) + 0.01 * i * j }'
   done; done
-  for i in 0 1 2 3 4 5 6 7; do for j in 0 1 2 3 4 5; do
     a=$((i * 6 + j)); b=$((((i + 1) % 8) * 6 + j)); c=$((((i + 1) % 8) * 6 + (j + 1) % 6)); d=$((i * 6 + (j + 1) % 6))
     echo "3 $a $b $c"; echo "3 $a $c $d"
-  done; done
 } >"$tmp/torus.off"
 for m in ico torus tetra fin open bowtie; do
   "$bin" encode "$tmp/$m.off" -o "$dir/progressive_$m.tess" --bits 10 --progressive >/dev/null
+for c in strips gtm guided; do
+for m in tetra fin open bowtie; do
+  "$bin" encode "$tmp/$m.off" -o "$dir/guided_pf_$m.tess" --bits 10 --codec guided --guided-mode positions-first >/dev/null
 done

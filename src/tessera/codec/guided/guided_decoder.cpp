@@ -7,10 +7,10 @@
 // Safety: counts are checked against the header and what the section sizes can justify, a rank must name an
 // existing candidate, explicit ids must name vertices decoded so far, positions must stay on the quantization
 // grid, the number of steps is bounded by the faces announced; reading past a section is kTruncated.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <memory>
-
-#include <fmt/format.h>
 
 #include "tessera/codec/guided/guided.h"
 #include "tessera/codec/guided/models.h"
@@ -42,9 +42,8 @@ inline Act activity_of(const IVec3& r) {
 
 }  // namespace
 
-Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
-                    std::span<const std::uint8_t> geom_bytes, const Quantizer& quant, std::uint64_t num_vertices,
-                    std::uint64_t num_faces) {
+Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes, std::span<const std::uint8_t> geom_bytes,
+                    const Quantizer& quant, std::uint64_t num_vertices, std::uint64_t num_faces) {
   const int bits = quant.bits;
   const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
   entropy::RangeDecoder conn(conn_bytes.data(), conn_bytes.size());
@@ -80,9 +79,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
   PointGrid pts;
   if (pf) {
     TESSERA_TRY(decode_morton_gaps(static_cast<std::size_t>(num_vertices), bits, geom, q));
-    const int lo_shift = std::max(0, bits - 21);
-    const int pshift = static_cast<int>(shift) == lo_shift ? lo_shift : static_cast<int>(shift) - 1;
-    pts.build(q.data(), static_cast<std::uint32_t>(num_vertices), pshift);
+    pts.build(q.data(), static_cast<std::uint32_t>(num_vertices), static_cast<int>(shift), bits);
   } else {
     q.assign(static_cast<std::size_t>(num_vertices), IVec3{0, 0, 0});
   }
@@ -153,6 +150,8 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
       const auto& near = ranker.near();
       CodeContext ctx;
       ctx.cos_class = cos_class(ranker.best_context_cos());
+      ctx.best_is_point = !near.empty() && near.front().node == kNone;
+      ctx.corner = corner_class(q[front.vtx[p]], q[front.vtx[n]], q[front.vtx[m]], q[front.vtx[front.next[m]]]);
       ctx.cnt_a = front.cnt[n];
       ctx.cnt_b = front.cnt[m];
       ctx.bnd_prev = front.bnd[p] != 0;
@@ -204,8 +203,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes,
         continue;
       }
       Cand c;
-      if (!ranker.at_position(k, c))
-        return corrupt("connectivity", fmt::format("rank {} but fewer candidates", k));
+      if (!ranker.at_position(k, c)) return corrupt("connectivity", fmt::format("rank {} but fewer candidates", k));
       if (c.node == kNone) {  // positions-first: an unvisited vertex
         pts.kill(c.fid);
         mesh.add_triangle(b, a, c.fid);

@@ -42,7 +42,7 @@ double entropy_bits(std::span<const std::uint64_t> h) {
 }
 
 namespace {
-// Cell size of the candidate grids: about twice the mean edge length, a power of two.
+// Cell size of the candidate grids: about three mean edge lengths, a power of two.
 int choose_shift(std::span<const IVec3> q, const std::vector<std::uint32_t>& corner_vertex, std::uint32_t faces,
                  int bits) {
   double sum = 0;
@@ -54,7 +54,7 @@ int choose_shift(std::span<const IVec3> q, const std::vector<std::uint32_t>& cor
     sum += std::sqrt(d2);
   }
   const double mean = faces ? sum / (3.0 * faces) : 1.0;
-  int s = static_cast<int>(std::lround(std::log2(std::max(1.0, 2.0 * mean))));
+  int s = static_cast<int>(std::lround(std::log2(std::max(1.0, 3.0 * mean))));
   return std::clamp(s, std::max(0, bits - 21), bits);
 }
 
@@ -117,7 +117,7 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
   std::uint32_t nfinal = 0;
 
   PointGrid pts;
-  if (pf) pts.build(qf.data(), nv0, std::max(0, std::max(0, bits - 21) == shift ? shift : shift - 1));
+  if (pf) pts.build(qf.data(), nv0, shift, bits);
   Front front;
   front.init(qs.data(), shift);
   Ranker ranker(front, pf ? &pts : nullptr, max_code, opt.brute_force_ranking);
@@ -210,6 +210,8 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
       const auto& near = ranker.near();
       CodeContext ctx;
       ctx.cos_class = cos_class(ranker.best_context_cos());
+      ctx.best_is_point = !near.empty() && near.front().node == kNone;
+      ctx.corner = corner_class(qs[front.vtx[p]], qs[front.vtx[n]], qs[front.vtx[m]], qs[front.vtx[front.next[m]]]);
       ctx.cnt_a = front.cnt[n];
       ctx.cnt_b = front.cnt[m];
       ctx.bnd_prev = front.bnd[p] != 0;

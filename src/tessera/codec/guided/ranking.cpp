@@ -17,22 +17,28 @@
 
 namespace tessera::codec::guided {
 
-void PointGrid::build(const IVec3* positions, std::uint32_t count, int cell_shift) {
+void PointGrid::build(const IVec3* positions, std::uint32_t count, int cell_shift, int bits) {
   pos = positions;
   n = count;
-  shift = cell_shift;
+  levels.clear();
   std::vector<std::uint32_t> slot(count);
-  for (std::uint32_t v = 0; v < count; ++v) {
-    const IVec3& p = pos[v];
-    slot[v] = cells.slot(cell_key(static_cast<std::uint32_t>(p[0]) >> shift, static_cast<std::uint32_t>(p[1]) >> shift,
-                                  static_cast<std::uint32_t>(p[2]) >> shift));
+  for (int shift = cell_shift;; shift += 2) {
+    Level& L = levels.emplace_back();
+    L.shift = shift;
+    for (std::uint32_t v = 0; v < count; ++v) {
+      const IVec3& p = pos[v];
+      slot[v] =
+          L.cells.slot(cell_key(static_cast<std::uint32_t>(p[0]) >> shift, static_cast<std::uint32_t>(p[1]) >> shift,
+                                static_cast<std::uint32_t>(p[2]) >> shift));
+    }
+    L.begin.assign(L.cells.size() + 1, 0);
+    for (std::uint32_t v = 0; v < count; ++v) ++L.begin[slot[v] + 1];
+    for (std::size_t c = 0; c < L.cells.size(); ++c) L.begin[c + 1] += L.begin[c];
+    L.items.resize(count);
+    std::vector<std::uint32_t> fill(L.begin.begin(), L.begin.end() - 1);
+    for (std::uint32_t v = 0; v < count; ++v) L.items[fill[slot[v]]++] = v;
+    if (shift + 2 > bits || levels.size() == 4 || L.cells.size() <= 1) break;
   }
-  begin.assign(cells.size() + 1, 0);
-  for (std::uint32_t v = 0; v < count; ++v) ++begin[slot[v] + 1];
-  for (std::size_t s = 0; s < cells.size(); ++s) begin[s + 1] += begin[s];
-  items.resize(count);
-  std::vector<std::uint32_t> fill(begin.begin(), begin.end() - 1);
-  for (std::uint32_t v = 0; v < count; ++v) items[fill[slot[v]]++] = v;
   live.assign(count, 1);
   live_count = count;
 }
@@ -127,7 +133,8 @@ namespace {
 // Cells of 2^shift units overlapping the ball (centre c, radius r) within [0, max_code]^3: visit(key). Returns
 // false (nothing visited) when the bounding box has more than max_cells cells.
 template <class V>
-bool for_cells_in_ball(const double* c, double r, std::int32_t max_code, int shift, std::uint64_t max_cells, V&& visit) {
+bool for_cells_in_ball(const double* c, double r, std::int32_t max_code, int shift, std::uint64_t max_cells,
+                       V&& visit) {
   std::uint32_t lo[3], hi[3];
   std::uint64_t cells = 1;
   for (int k = 0; k < 3; ++k) {
@@ -165,8 +172,9 @@ void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
   exhaustive = brute_ || radius < 0;
   if (!exhaustive) {
     // The front grid: exhaustive when the box has many more cells than the front has nodes.
-    exhaustive = !for_cells_in_ball(fr_.mid, radius, max_code_, f_.shift, std::min<std::uint64_t>(4096, 4ull * f_.grid_count + 64),
-                                    [&](std::uint64_t key) { f_.for_cell(key, [&](std::uint32_t node) { f(score_node(node)); }); });
+    exhaustive = !for_cells_in_ball(
+        fr_.mid, radius, max_code_, f_.shift, std::min<std::uint64_t>(4096, 4ull * f_.grid_count + 64),
+        [&](std::uint64_t key) { f_.for_cell(key, [&](std::uint32_t node) { f(score_node(node)); }); });
   }
   if (exhaustive) f_.for_all([&](std::uint32_t node) { f(score_node(node)); });
   if (!pts_) {
@@ -175,12 +183,20 @@ void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
   }
   bool ex2 = brute_ || radius < 0;
   if (!ex2) {
-    ex2 = !for_cells_in_ball(fr_.mid, radius, max_code_, pts_->shift, std::min<std::uint64_t>(32768, 4ull * pts_->live_count + 64),
-                             [&](std::uint64_t key) {
-                               const std::uint32_t s = pts_->cells.find(key);
+    // The finest level whose bounding box of the ball has at most 512 cells (else the coarsest).
+    std::size_t li = 0;
+    for (; li + 1 < pts_->levels.size(); ++li) {
+      const double side = static_cast<double>(1u << pts_->levels[li].shift);
+      const double per_axis = std::floor(2 * radius / side) + 2;
+      if (per_axis * per_axis * per_axis <= 512) break;
+    }
+    const PointGrid::Level& L = pts_->levels[li];
+    ex2 = !for_cells_in_ball(fr_.mid, radius, max_code_, L.shift,
+                             std::min<std::uint64_t>(32768, 4ull * pts_->live_count + 64), [&](std::uint64_t key) {
+                               const std::uint32_t s = L.cells.find(key);
                                if (s == kNone) return;
-                               for (std::uint32_t i = pts_->begin[s]; i < pts_->begin[s + 1]; ++i)
-                                 if (pts_->live[pts_->items[i]]) f(score_point(pts_->items[i]));
+                               for (std::uint32_t i = L.begin[s]; i < L.begin[s + 1]; ++i)
+                                 if (pts_->live[L.items[i]]) f(score_point(L.items[i]));
                              });
   }
   if (ex2) {
@@ -192,18 +208,24 @@ void Ranker::each_in_ball(double radius, F&& f, bool& exhaustive) {
 
 void Ranker::gather(double c, std::vector<Cand>& out) {
   bool ex = false;
-  each_in_ball(fr_.radius_for_cos(c), [&](const Cand& x) {
-    ++scored;
-    if (x.key <= c && x.fid != fa_ && x.fid != fb_) out.push_back(x);
-  }, ex);
+  each_in_ball(
+      fr_.radius_for_cos(c),
+      [&](const Cand& x) {
+        ++scored;
+        if (x.key <= c && x.fid != fa_ && x.fid != fb_) out.push_back(x);
+      },
+      ex);
 }
 
 void Ranker::gather_all(std::vector<Cand>& out) {
   bool ex = false;
-  each_in_ball(-1.0, [&](const Cand& x) {
-    ++scored;
-    if (x.fid != fa_ && x.fid != fb_) out.push_back(x);
-  }, ex);
+  each_in_ball(
+      -1.0,
+      [&](const Cand& x) {
+        ++scored;
+        if (x.fid != fa_ && x.fid != fb_) out.push_back(x);
+      },
+      ex);
 }
 
 void Ranker::begin(std::uint32_t n) {
