@@ -22,9 +22,9 @@ constexpr CodecInfo kCodecs[] = {
     {CodecId::kGtm, "gtm", "Deering's generalized triangle mesh, 16-entry mesh buffer"},
     {CodecId::kShelling, "shelling", "De Floriani-Magillo-Puppo shelling order, 2-bit SKIP/VERTEX/LEFT/RIGHT codes"},
     {CodecId::kSurgery, "surgery", "Taubin-Rossignac topological surgery, vertex-tree predicted geometry"},
+    {CodecId::kGuided, "guided", "geometry-guided connectivity: ball-pivoting rank of the third vertex (seed 001)"},
     {CodecId::kProgressive, "progressive",
      "progressive stream: base mesh + batches of vertex splits, every batch prefix decodes (docs/progressive.md)"},
-    {CodecId::kGuided, "guided", "geometry-guided connectivity: ball-pivoting rank of the third vertex (seed 001)"},
 };
 }  // namespace
 
