@@ -61,7 +61,7 @@ void add_lods_command(CLI::App& app, int& exit_code) {
       }
       j.end_array();
       j.end_object();
-      std::fputs((j.str() + "\n").c_str(), stdout);
+      std::fputs(j.str().c_str(), stdout);
       return;
     }
     std::string out = fmt::format("{}: progressive stream, {} vertices, {} faces, {} bits, {} bytes, {} LODs\n", a->in,

@@ -97,7 +97,7 @@ void add_strip_command(CLI::App& app, int& exit_code) {
           .value("dropped_degenerate", st.dropped_degenerate)
           .end_object();
       if (opts->out != "-") std::fputs(j.str().c_str(), stdout);
-      else std::fputs((j.str() + "\n").c_str(), stderr);
+      else std::fputs(j.str().c_str(), stderr);
     } else {
       std::string msg = fmt::format(
           "{}: {} triangles in {} strips, mean length {:.2f}, {} swaps, {:.3f} indices/triangle (restart), "
