@@ -295,8 +295,7 @@ int main(int argc, char** argv) {
         f << "set terminal pngcairo size 900,600 noenhanced\nset output '" << out_dir << "/rd_" << name << ".png'\n"
           << "set logscale xy\nset grid\nset key top right\nset xlabel 'bytes'\n"
           << "set ylabel 'symmetric Hausdorff distance / bounding-box diagonal'\n"
-          << "set title '" << name << ": progressive tessera prefixes vs Draco cl10 files (full mesh at 4-16 bits, "
-          << "meshopt-simplified at 6-14 bits)'\n"
+          << "set title '" << name << ": tessera progressive prefixes vs Draco cl10 files'\n"
           << "plot '" << dat << "' index 0 with steps lw 2 title 'tessera --progressive (prefix = last full batch)', "
           << "'' index 1 with steps lw 2 title 'best Draco file of at most that many bytes', "
           << "'' index 2 with points pt 7 ps 0.5 title 'Draco files'\n";
