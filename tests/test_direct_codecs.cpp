@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "codec_test_util.h"
 #include "tessera/codec/codec.h"
 #include "tessera/codec/quantization.h"
 #include "tessera/codec/verify.h"
@@ -19,31 +20,12 @@
 #include "tessera/io/mesh_io.h"
 
 using namespace tessera;
+using tessera::testing::as_bytes;
 
 namespace {
 
-std::span<const std::uint8_t> as_bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
-
 EncodeStats round_trip(const Mesh& in, CodecId codec, int bits = 12) {
-  EncodeOptions opt;
-  opt.codec = codec;
-  opt.bits = bits;
-  EncodeStats st;
-  auto enc = encode_mesh(in, opt, &st);
-  EXPECT_TRUE(enc.ok()) << (enc.ok() ? "" : enc.error().message);
-  if (!enc.ok()) return st;
-  EXPECT_EQ(st.bytes, enc->size());
-  auto dec = decode_mesh(as_bytes(*enc));
-  EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
-  if (!dec.ok()) return st;
-  auto check = codec::verify_round_trip(in, *dec, st.decoded_to_input, st.bits);
-  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
-  if (check.ok()) {
-    EXPECT_LE(st.max_error, check->tolerance);
-  }
-  return st;
+  return tessera::testing::round_trip_with(in, tessera::testing::codec_options(codec, bits));
 }
 
 class DirectCodec : public ::testing::TestWithParam<CodecId> {};

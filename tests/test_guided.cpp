@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "codec_test_util.h"
 #include "tessera/codec/codec.h"
 #include "tessera/codec/guided/guided.h"
 #include "tessera/codec/quantization.h"
@@ -19,36 +20,15 @@
 #include "tessera/io/mesh_io.h"
 
 using namespace tessera;
+using tessera::testing::as_bytes;
+using tessera::testing::extra_value;
 
 namespace {
 
-std::span<const std::uint8_t> as_bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
-
-double extra(const EncodeStats& st, const char* key) {
-  for (const auto& [k, v] : st.extra)
-    if (k == key) return v;
-  ADD_FAILURE() << "missing extra key " << key;
-  return -1;
-}
-
 EncodeStats round_trip(const Mesh& in, bool positions_first, int bits = 12) {
-  EncodeOptions opt;
-  opt.codec = CodecId::kGuided;
-  opt.bits = bits;
+  EncodeOptions opt = tessera::testing::codec_options(CodecId::kGuided, bits);
   opt.guided_positions_first = positions_first;
-  EncodeStats st;
-  auto enc = encode_mesh(in, opt, &st);
-  EXPECT_TRUE(enc.ok()) << (enc.ok() ? "" : enc.error().message);
-  if (!enc.ok()) return st;
-  EXPECT_EQ(st.bytes, enc->size());
-  auto dec = decode_mesh(as_bytes(*enc));
-  EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
-  if (!dec.ok()) return st;
-  auto check = codec::verify_round_trip(in, *dec, st.decoded_to_input, st.bits);
-  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
-  return st;
+  return tessera::testing::round_trip_with(in, opt);
 }
 
 Mesh with_isolated(Mesh m, int k) {
@@ -76,10 +56,10 @@ TEST_P(Guided, CodeCountsOnClosedAndOpenMeshes) {
   const bool pf = GetParam();
   // A closed mesh: one code per triangle but the seed; an open grid: plus one per boundary edge.
   auto s = round_trip(gen::icosphere(2), pf);
-  EXPECT_EQ(extra(s, "codes"), 320.0 - 1.0);
+  EXPECT_EQ(extra_value(s, "codes"), 320.0 - 1.0);
   auto g = round_trip(gen::grid(9, 6), pf);
-  EXPECT_EQ(extra(g, "codes"), 2.0 * 8 * 5 - 1 + 2 * (8 + 5));
-  EXPECT_GT(extra(s, "share_of_code_0"), 0.5);
+  EXPECT_EQ(extra_value(g, "codes"), 2.0 * 8 * 5 - 1 + 2 * (8 + 5));
+  EXPECT_GT(extra_value(s, "share_of_code_0"), 0.5);
 }
 
 TEST_P(Guided, AwkwardInputs) {
@@ -105,7 +85,7 @@ TEST_P(Guided, AwkwardInputs) {
   one.add_vertex({0, 1, 0});
   one.add_triangle(0u, 1u, 2u);
   auto st = round_trip(one, pf);
-  EXPECT_EQ(extra(st, "codes"), 3.0);  // three boundary gates
+  EXPECT_EQ(extra_value(st, "codes"), 3.0);  // three boundary gates
   // All vertices at one point (zero-length gates, no plane): ranks fall back to ids.
   Mesh flat = gen::icosphere(1);
   for (auto& p : flat.mutable_positions()) p = {1, 1, 1};

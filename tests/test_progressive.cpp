@@ -3,6 +3,8 @@
 // decoder fed byte by byte yields the same meshes, every prefix decodes to its last complete LOD or fails
 // cleanly, byte flips give an error or a valid mesh. Plus the CLI (encode --progressive, lods, decode --lod).
 #include <gtest/gtest.h>
+
+#include "codec_test_util.h"
 #include <unistd.h>
 
 #include <algorithm>
@@ -21,12 +23,9 @@
 #include "tessera/io/mesh_io.h"
 
 using namespace tessera;
+using tessera::testing::as_bytes;
 
 namespace {
-
-std::span<const std::uint8_t> as_bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
 
 bool sanitizer() { return std::getenv("TESSERA_SANITIZER_BUILD") != nullptr; }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "codec_test_util.h"
 #include "tessera/codec/codec.h"
 #include "tessera/codec/shelling/shelling.h"
 #include "tessera/codec/verify.h"
@@ -17,28 +18,12 @@
 #include "tessera/io/mesh_io.h"
 
 using namespace tessera;
+using tessera::testing::as_bytes;
 
 namespace {
 
-std::span<const std::uint8_t> as_bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
-
 EncodeStats round_trip(const Mesh& in, int bits = 12) {
-  EncodeOptions opt;
-  opt.codec = CodecId::kShelling;
-  opt.bits = bits;
-  EncodeStats st;
-  auto enc = encode_mesh(in, opt, &st);
-  EXPECT_TRUE(enc.ok()) << (enc.ok() ? "" : enc.error().message);
-  if (!enc.ok()) return st;
-  EXPECT_EQ(st.bytes, enc->size());
-  auto dec = decode_mesh(as_bytes(*enc));
-  EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
-  if (!dec.ok()) return st;
-  auto check = codec::verify_round_trip(in, *dec, st.decoded_to_input, st.bits);
-  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
-  return st;
+  return tessera::testing::round_trip_with(in, tessera::testing::codec_options(CodecId::kShelling, bits));
 }
 
 // The coder alone: encode, decode, compare the decoder's statistics with the encoder's, return them.

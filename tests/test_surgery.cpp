@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "codec_test_util.h"
 #include "tessera/codec/codec.h"
 #include "tessera/codec/surgery/surgery.h"
 #include "tessera/codec/verify.h"
@@ -16,55 +17,32 @@
 #include "tessera/io/mesh_io.h"
 
 using namespace tessera;
+using tessera::testing::as_bytes;
+using tessera::testing::extra_value;
 
 namespace {
 
-std::span<const std::uint8_t> as_bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
-
-double extra(const EncodeStats& st, const char* key) {
-  for (const auto& [k, v] : st.extra)
-    if (k == key) return v;
-  ADD_FAILURE() << "no extra key " << key;
-  return -1;
-}
-
 EncodeStats round_trip(const Mesh& in, int bits = 12) {
-  EncodeOptions opt;
-  opt.codec = CodecId::kSurgery;
-  opt.bits = bits;
-  EncodeStats st;
-  auto enc = encode_mesh(in, opt, &st);
-  EXPECT_TRUE(enc.ok()) << (enc.ok() ? "" : enc.error().message);
-  if (!enc.ok()) return st;
-  EXPECT_EQ(st.bytes, enc->size());
-  EXPECT_EQ(st.decoded_to_input.size(), in.num_vertices());
-  auto dec = decode_mesh(as_bytes(*enc));
-  EXPECT_TRUE(dec.ok()) << (dec.ok() ? "" : dec.error().message);
-  if (!dec.ok()) return st;
-  auto check = codec::verify_round_trip(in, *dec, st.decoded_to_input, st.bits);
-  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
-  return st;
+  return tessera::testing::round_trip_with(in, tessera::testing::codec_options(CodecId::kSurgery, bits));
 }
 
 TEST(Surgery, ClosedSurfacesOfAnyGenus) {
   auto st = round_trip(gen::icosphere(3));
-  EXPECT_EQ(extra(st, "pieces"), 1);
-  EXPECT_EQ(extra(st, "jump_edges"), 0);
+  EXPECT_EQ(extra_value(st, "pieces"), 1);
+  EXPECT_EQ(extra_value(st, "jump_edges"), 0);
   st = round_trip(gen::torus(30, 12));
-  EXPECT_EQ(extra(st, "jump_edges"), 2);
+  EXPECT_EQ(extra_value(st, "jump_edges"), 2);
   // The reported split covers the connectivity section exactly.
-  const double split = extra(st, "vst_bits_per_vertex") + extra(st, "jump_bits_per_vertex") +
-                       extra(st, "triangle_tree_bits_per_vertex") + extra(st, "marching_bits_per_vertex") +
-                       extra(st, "meta_bits_per_vertex");
+  const double split = extra_value(st, "vst_bits_per_vertex") + extra_value(st, "jump_bits_per_vertex") +
+                       extra_value(st, "triangle_tree_bits_per_vertex") + extra_value(st, "marching_bits_per_vertex") +
+                       extra_value(st, "meta_bits_per_vertex");
   EXPECT_NEAR(split * double(st.vertices), double(st.connectivity_bits), 1e-6);
-  EXPECT_GT(extra(st, "parallelogram_geometry_bits_per_vertex"), 0);
+  EXPECT_GT(extra_value(st, "parallelogram_geometry_bits_per_vertex"), 0);
   for (int g = 0; g <= 5; ++g) {
     SCOPED_TRACE(g);
     st = round_trip(gen::genus_surface(g, 3));
-    EXPECT_EQ(extra(st, "pieces"), 1);
-    EXPECT_EQ(extra(st, "jump_edges"), 2 * g);
+    EXPECT_EQ(extra_value(st, "pieces"), 1);
+    EXPECT_EQ(extra_value(st, "jump_edges"), 2 * g);
   }
   round_trip(gen::icosphere(1), 1);
   round_trip(gen::icosphere(1), 4);
@@ -73,21 +51,21 @@ TEST(Surgery, ClosedSurfacesOfAnyGenus) {
 
 TEST(Surgery, BoundariesAndNonManifoldInput) {
   auto st = round_trip(gen::grid(20, 13));
-  EXPECT_EQ(extra(st, "pieces"), 1);  // the hole closed by a dummy vertex: a sphere
-  EXPECT_EQ(extra(st, "jump_edges"), 0);
+  EXPECT_EQ(extra_value(st, "pieces"), 1);  // the hole closed by a dummy vertex: a sphere
+  EXPECT_EQ(extra_value(st, "jump_edges"), 0);
   st = round_trip(gen::two_parts_one_vertex());
-  EXPECT_EQ(extra(st, "pieces"), 2);
+  EXPECT_EQ(extra_value(st, "pieces"), 2);
   st = round_trip(gen::fin());
-  EXPECT_EQ(extra(st, "pieces"), 3);  // every fin triangle is cut free
+  EXPECT_EQ(extra_value(st, "pieces"), 3);  // every fin triangle is cut free
   st = round_trip(gen::triangle_soup(64, 9));
-  EXPECT_EQ(extra(st, "pieces"), 64);
+  EXPECT_EQ(extra_value(st, "pieces"), 64);
   Mesh one;
   one.add_vertex({0, 0, 0});
   one.add_vertex({1, 0, 0});
   one.add_vertex({0, 1, 0});
   one.add_triangle(0u, 1u, 2u);
   st = round_trip(one);
-  EXPECT_EQ(extra(st, "pieces"), 1);
+  EXPECT_EQ(extra_value(st, "pieces"), 1);
 }
 
 TEST(Surgery, AwkwardInputs) {

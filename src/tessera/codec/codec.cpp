@@ -42,6 +42,38 @@ const char* codec_name(CodecId id) {
   return "unknown";
 }
 
+namespace {
+
+// Writes the .tess container around a codec's sections and fills the statistics every codec reports. The last
+// section is the geometry; the ones before it count as connectivity.
+std::string package(const Mesh& mesh, const codec::Quantizer& quant, std::uint8_t codec_id,
+                    std::span<const codec::SectionInput> sections, std::vector<std::uint32_t>&& final_to_input,
+                    EncodeStats* stats) {
+  codec::ContainerHeader h;
+  h.codec = codec_id;
+  h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
+  h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
+  h.bits = static_cast<std::uint8_t>(quant.bits);
+  h.origin = quant.origin;
+  h.side = quant.side;
+  std::string out = codec::write_container(h, sections);
+  if (stats) {
+    stats->vertices = mesh.num_vertices();
+    stats->faces = mesh.num_faces();
+    stats->bits = quant.bits;
+    stats->bytes = out.size();
+    stats->header_bytes = codec::kFixedHeaderBytes + sections.size() * codec::kSectionEntryBytes;
+    stats->connectivity_bits = 0;
+    for (std::size_t k = 0; k + 1 < sections.size(); ++k) stats->connectivity_bits += 8 * sections[k].bytes.size();
+    stats->geometry_bits = sections.empty() ? 0 : 8 * sections.back().bytes.size();
+    stats->max_error = quant.max_error(mesh.positions());
+    stats->decoded_to_input = std::move(final_to_input);
+  }
+  return out;
+}
+
+}  // namespace
+
 Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, EncodeStats* stats) {
   TESSERA_TRY(mesh.validate());
   if (!mesh.all_triangles())
@@ -55,148 +87,83 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     return make_error(ErrorCode::kInvalidInput, fmt::format("bits must be in 1..24 (got {})", bits));
   }
   const codec::Quantizer quant = codec::Quantizer::fit(mesh.positions(), bits);
-  if (options.codec == CodecId::kStrips || options.codec == CodecId::kGtm || options.codec == CodecId::kShelling) {
-    const auto method = options.codec == CodecId::kGtm        ? codec::direct::Method::kGtm
-                        : options.codec == CodecId::kShelling ? codec::direct::Method::kShelling
-                                                              : codec::direct::Method::kStrips;
-    auto ds = codec::direct::encode(mesh, quant, method);
-    if (!ds.ok()) return ds.take_error();
-    codec::ContainerHeader h;
-    h.codec = static_cast<std::uint8_t>(options.codec);
-    h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
-    h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
-    h.bits = static_cast<std::uint8_t>(bits);
-    h.origin = quant.origin;
-    h.side = quant.side;
-    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, ds->connectivity},
-                                            {codec::kSectionGeometry, ds->geometry}};
-    std::string out = codec::write_container(h, sections);
-    if (stats) {
-      stats->vertices = mesh.num_vertices();
-      stats->faces = mesh.num_faces();
-      stats->bits = bits;
-      stats->bytes = out.size();
-      stats->header_bytes = codec::kFixedHeaderBytes + 2 * codec::kSectionEntryBytes;
-      stats->connectivity_bits = 8 * ds->connectivity.size();
-      stats->geometry_bits = 8 * ds->geometry.size();
-      stats->max_error = quant.max_error(mesh.positions());
-      stats->decoded_to_input = std::move(ds->final_to_input);
-      stats->extra = std::move(ds->extra);
+  const double nv = mesh.num_vertices() ? static_cast<double>(mesh.num_vertices()) : 1.0;
+  switch (options.codec) {
+    case CodecId::kStrips:
+    case CodecId::kGtm:
+    case CodecId::kShelling: {
+      const auto method = options.codec == CodecId::kGtm        ? codec::direct::Method::kGtm
+                          : options.codec == CodecId::kShelling ? codec::direct::Method::kShelling
+                                                                : codec::direct::Method::kStrips;
+      auto ds = codec::direct::encode(mesh, quant, method);
+      if (!ds.ok()) return ds.take_error();
+      const codec::SectionInput sections[] = {{codec::kSectionConnectivity, ds->connectivity},
+                                              {codec::kSectionGeometry, ds->geometry}};
+      std::string out = package(mesh, quant, static_cast<std::uint8_t>(options.codec), sections,
+                                std::move(ds->final_to_input), stats);
+      if (stats) stats->extra = std::move(ds->extra);
+      return out;
     }
-    return out;
-  }
-  if (options.codec == CodecId::kSurgery) {
-    auto ss = codec::surgery::encode(mesh, quant, stats != nullptr);
-    if (!ss.ok()) return ss.take_error();
-    codec::ContainerHeader h;
-    h.codec = codec::kCodecSurgery;
-    h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
-    h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
-    h.bits = static_cast<std::uint8_t>(bits);
-    h.origin = quant.origin;
-    h.side = quant.side;
-    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, ss->connectivity},
-                                            {codec::kSectionGeometry, ss->geometry}};
-    std::string out = codec::write_container(h, sections);
-    if (stats) {
-      stats->vertices = mesh.num_vertices();
-      stats->faces = mesh.num_faces();
-      stats->bits = bits;
-      stats->bytes = out.size();
-      stats->header_bytes = codec::kFixedHeaderBytes + 2 * codec::kSectionEntryBytes;
-      stats->connectivity_bits = 8 * ss->connectivity.size();
-      stats->geometry_bits = 8 * ss->geometry.size();
-      stats->max_error = quant.max_error(mesh.positions());
-      stats->decoded_to_input = std::move(ss->final_to_input);
-      const double nv = mesh.num_vertices() ? static_cast<double>(mesh.num_vertices()) : 1.0;
-      stats->extra = {{"vst_bits_per_vertex", static_cast<double>(ss->vst_bits) / nv},
-                      {"jump_bits_per_vertex", static_cast<double>(ss->jump_bits) / nv},
-                      {"triangle_tree_bits_per_vertex", static_cast<double>(ss->tree_bits) / nv},
-                      {"marching_bits_per_vertex", static_cast<double>(ss->marching_bits) / nv},
-                      {"meta_bits_per_vertex", static_cast<double>(ss->meta_bits) / nv},
-                      {"parallelogram_geometry_bits_per_vertex", static_cast<double>(ss->parallelogram_bits) / nv},
-                      {"parallelogram_comparison_seconds", ss->parallelogram_seconds},
-                      {"predictor_order", static_cast<double>(ss->predictor_order)},
-                      {"pieces", static_cast<double>(ss->components)},
-                      {"jump_edges", static_cast<double>(ss->jump_edges)},
-                      {"vst_runs", static_cast<double>(ss->vst_runs)},
-                      {"triangle_runs", static_cast<double>(ss->triangle_runs)}};
+    case CodecId::kSurgery: {
+      auto ss = codec::surgery::encode(mesh, quant, stats != nullptr);
+      if (!ss.ok()) return ss.take_error();
+      const codec::SectionInput sections[] = {{codec::kSectionConnectivity, ss->connectivity},
+                                              {codec::kSectionGeometry, ss->geometry}};
+      std::string out = package(mesh, quant, codec::kCodecSurgery, sections, std::move(ss->final_to_input), stats);
+      if (stats) {
+        stats->extra = {{"vst_bits_per_vertex", static_cast<double>(ss->vst_bits) / nv},
+                        {"jump_bits_per_vertex", static_cast<double>(ss->jump_bits) / nv},
+                        {"triangle_tree_bits_per_vertex", static_cast<double>(ss->tree_bits) / nv},
+                        {"marching_bits_per_vertex", static_cast<double>(ss->marching_bits) / nv},
+                        {"meta_bits_per_vertex", static_cast<double>(ss->meta_bits) / nv},
+                        {"parallelogram_geometry_bits_per_vertex", static_cast<double>(ss->parallelogram_bits) / nv},
+                        {"parallelogram_comparison_seconds", ss->parallelogram_seconds},
+                        {"predictor_order", static_cast<double>(ss->predictor_order)},
+                        {"pieces", static_cast<double>(ss->components)},
+                        {"jump_edges", static_cast<double>(ss->jump_edges)},
+                        {"vst_runs", static_cast<double>(ss->vst_runs)},
+                        {"triangle_runs", static_cast<double>(ss->triangle_runs)}};
+      }
+      return out;
     }
-    return out;
-  }
-  if (options.codec == CodecId::kProgressive) {
-    ProgressiveOptions po;
-    po.bits = bits;
-    return progressive_encode(mesh, po, stats);
-  }
-  if (options.codec == CodecId::kGuided) {
-    codec::guided::Options gopt;
-    gopt.positions_first = options.guided_positions_first;
-    auto gs = codec::guided::encode(mesh, quant, gopt);
-    if (!gs.ok()) return gs.take_error();
-    codec::ContainerHeader h;
-    h.codec = codec::kCodecGuided;
-    h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
-    h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
-    h.bits = static_cast<std::uint8_t>(bits);
-    h.origin = quant.origin;
-    h.side = quant.side;
-    const codec::SectionInput sections[] = {{codec::kSectionConnectivity, gs->connectivity},
-                                            {codec::kSectionGeometry, gs->geometry}};
-    std::string out = codec::write_container(h, sections);
-    if (stats) {
-      stats->vertices = mesh.num_vertices();
-      stats->faces = mesh.num_faces();
-      stats->bits = bits;
-      stats->bytes = out.size();
-      stats->header_bytes = codec::kFixedHeaderBytes + 2 * codec::kSectionEntryBytes;
-      stats->connectivity_bits = 8 * gs->connectivity.size();
-      stats->geometry_bits = 8 * gs->geometry.size();
-      stats->max_error = quant.max_error(mesh.positions());
-      stats->decoded_to_input = std::move(gs->final_to_input);
-      const double nv = mesh.num_vertices() ? static_cast<double>(mesh.num_vertices()) : 1.0;
-      const double ncodes = static_cast<double>(gs->codes);
-      auto topo = analyze_topology(mesh);
-      stats->extra.emplace_back("positions_first", options.guided_positions_first ? 1.0 : 0.0);
-      stats->extra.emplace_back("codes", ncodes);
-      stats->extra.emplace_back("share_of_code_0",
-                                gs->codes ? static_cast<double>(gs->code_histogram[0]) / ncodes : 0.0);
-      stats->extra.emplace_back("E_G", codec::guided::entropy_bits(gs->code_histogram) * ncodes / nv);
-      stats->extra.emplace_back("E_V", topo.ok() ? topo->valence_entropy : 0.0);
-      stats->extra.emplace_back("connectivity_bits_per_vertex", static_cast<double>(stats->connectivity_bits) / nv);
+    case CodecId::kProgressive: {
+      ProgressiveOptions po;
+      po.bits = bits;
+      return progressive_encode(mesh, po, stats);
     }
-    return out;
+    case CodecId::kGuided: {
+      codec::guided::Options gopt;
+      gopt.positions_first = options.guided_positions_first;
+      auto gs = codec::guided::encode(mesh, quant, gopt);
+      if (!gs.ok()) return gs.take_error();
+      const codec::SectionInput sections[] = {{codec::kSectionConnectivity, gs->connectivity},
+                                              {codec::kSectionGeometry, gs->geometry}};
+      std::string out = package(mesh, quant, codec::kCodecGuided, sections, std::move(gs->final_to_input), stats);
+      if (stats) {
+        const double ncodes = static_cast<double>(gs->codes);
+        auto topo = analyze_topology(mesh);
+        stats->extra.emplace_back("positions_first", options.guided_positions_first ? 1.0 : 0.0);
+        stats->extra.emplace_back("codes", ncodes);
+        stats->extra.emplace_back("share_of_code_0",
+                                  gs->codes ? static_cast<double>(gs->code_histogram[0]) / ncodes : 0.0);
+        stats->extra.emplace_back("E_G", codec::guided::entropy_bits(gs->code_histogram) * ncodes / nv);
+        stats->extra.emplace_back("E_V", topo.ok() ? topo->valence_entropy : 0.0);
+        stats->extra.emplace_back("connectivity_bits_per_vertex", static_cast<double>(stats->connectivity_bits) / nv);
+      }
+      return out;
+    }
+    case CodecId::kEdgebreaker: {
+      auto encoded = codec::eb::encode(mesh, quant);
+      if (!encoded.ok()) return encoded.take_error();
+      codec::eb::EncodedStreams& streams = *encoded;
+      const codec::SectionInput sections[] = {{codec::kSectionMeta, streams.meta},
+                                              {codec::kSectionConnectivity, streams.connectivity},
+                                              {codec::kSectionGeometry, streams.geometry}};
+      return package(mesh, quant, codec::kCodecEdgebreaker, sections, std::move(streams.final_to_input), stats);
+    }
   }
-  // Each further codec adds its branch above this line.
-  if (options.codec != CodecId::kEdgebreaker)
-    return make_error(ErrorCode::kUnsupported,
-                      fmt::format("codec id {} is not available in this build", static_cast<int>(options.codec)));
-  auto encoded = codec::eb::encode(mesh, quant);
-  if (!encoded.ok()) return encoded.take_error();
-  codec::eb::EncodedStreams& streams = *encoded;
-
-  codec::ContainerHeader h;
-  h.num_vertices = static_cast<std::uint32_t>(mesh.num_vertices());
-  h.num_faces = static_cast<std::uint32_t>(mesh.num_faces());
-  h.bits = static_cast<std::uint8_t>(bits);
-  h.origin = quant.origin;
-  h.side = quant.side;
-  const codec::SectionInput sections[] = {{codec::kSectionMeta, streams.meta},
-                                          {codec::kSectionConnectivity, streams.connectivity},
-                                          {codec::kSectionGeometry, streams.geometry}};
-  std::string out = codec::write_container(h, sections);
-  if (stats) {
-    stats->vertices = mesh.num_vertices();
-    stats->faces = mesh.num_faces();
-    stats->bits = bits;
-    stats->bytes = out.size();
-    stats->header_bytes = codec::kFixedHeaderBytes + 3 * codec::kSectionEntryBytes;
-    stats->connectivity_bits = 8 * (streams.meta.size() + streams.connectivity.size());
-    stats->geometry_bits = 8 * streams.geometry.size();
-    stats->max_error = quant.max_error(mesh.positions());
-    stats->decoded_to_input = std::move(streams.final_to_input);
-  }
-  return out;
+  return make_error(ErrorCode::kUnsupported,
+                    fmt::format("codec id {} is not available in this build", static_cast<int>(options.codec)));
 }
 
 namespace {
