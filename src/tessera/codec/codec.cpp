@@ -168,44 +168,41 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
 
 namespace {
 
-Result<Mesh> decode_direct(const codec::ParsedContainer& pc) {
+codec::Quantizer quantizer_of(const codec::ContainerHeader& h) {
+  codec::Quantizer q;
+  q.origin = h.origin;
+  q.side = h.side;
+  q.bits = h.bits;
+  return q;
+}
+
+// The connectivity and geometry sections of the two-section codecs (2-6).
+struct TwoSections {
+  std::span<const std::uint8_t> connectivity, geometry;
+};
+Result<TwoSections> two_sections(const codec::ParsedContainer& pc) {
   const auto* c = pc.find(codec::kSectionConnectivity);
   const auto* g = pc.find(codec::kSectionGeometry);
   if (!c || !g || pc.sections.size() != 2)
     return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
-  codec::Quantizer q;
-  q.origin = pc.header.origin;
-  q.side = pc.header.side;
-  q.bits = pc.header.bits;
-  const auto method = pc.header.codec == codec::kCodecGtm        ? codec::direct::Method::kGtm
-                      : pc.header.codec == codec::kCodecShelling ? codec::direct::Method::kShelling
-                                                                 : codec::direct::Method::kStrips;
-  return codec::direct::decode(c->bytes, g->bytes, q, pc.header.num_vertices, pc.header.num_faces, method);
+  return TwoSections{c->bytes, g->bytes};
 }
 
-Result<Mesh> decode_surgery(const codec::ParsedContainer& pc) {
-  const auto* c = pc.find(codec::kSectionConnectivity);
-  const auto* g = pc.find(codec::kSectionGeometry);
-  if (!c || !g || pc.sections.size() != 2)
-    return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
-  codec::Quantizer q;
-  q.origin = pc.header.origin;
-  q.side = pc.header.side;
-  q.bits = pc.header.bits;
-  return codec::surgery::decode(c->bytes, g->bytes, q, pc.header.num_vertices, pc.header.num_faces);
-}
-
-Result<Mesh> decode_guided(const codec::ParsedContainer& pc) {
-  const auto* conn = pc.find(codec::kSectionConnectivity);
-  const auto* geom = pc.find(codec::kSectionGeometry);
-  if (!conn || !geom || pc.sections.size() != 2)
-    return make_error(ErrorCode::kCorrupt, "section table: need exactly the connectivity and geometry sections");
-  codec::Quantizer quant;
-  quant.origin = pc.header.origin;
-  quant.side = pc.header.side;
-  quant.bits = pc.header.bits;
-  return codec::guided::decode(conn->bytes, geom->bytes, quant, pc.header.num_vertices,
-                               pc.header.num_faces);
+Result<Mesh> decode_two_section(const codec::ParsedContainer& pc) {
+  auto s = two_sections(pc);
+  if (!s.ok()) return s.take_error();
+  const codec::Quantizer q = quantizer_of(pc.header);
+  const auto nv = pc.header.num_vertices, nf = pc.header.num_faces;
+  switch (pc.header.codec) {
+    case codec::kCodecSurgery: return codec::surgery::decode(s->connectivity, s->geometry, q, nv, nf);
+    case codec::kCodecGuided: return codec::guided::decode(s->connectivity, s->geometry, q, nv, nf);
+    default: {
+      const auto method = pc.header.codec == codec::kCodecGtm        ? codec::direct::Method::kGtm
+                          : pc.header.codec == codec::kCodecShelling ? codec::direct::Method::kShelling
+                                                                     : codec::direct::Method::kStrips;
+      return codec::direct::decode(s->connectivity, s->geometry, q, nv, nf, method);
+    }
+  }
 }
 
 Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
@@ -214,10 +211,7 @@ Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
   const auto* geom = pc.find(codec::kSectionGeometry);
   if (!meta || !conn || !geom || pc.sections.size() != 3)
     return make_error(ErrorCode::kCorrupt, "section table: need exactly the meta, connectivity and geometry sections");
-  codec::Quantizer quant;
-  quant.origin = pc.header.origin;
-  quant.side = pc.header.side;
-  quant.bits = pc.header.bits;
+  const codec::Quantizer quant = quantizer_of(pc.header);
   codec::eb::DecodeLimits limits;
   limits.num_vertices = pc.header.num_vertices;
   limits.num_faces = pc.header.num_faces;
@@ -245,9 +239,9 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
     case codec::kCodecEdgebreaker: return decode_edgebreaker(*pc);
     case codec::kCodecStrips:
     case codec::kCodecGtm:
-    case codec::kCodecShelling: return decode_direct(*pc);
-    case codec::kCodecSurgery: return decode_surgery(*pc);
-    case codec::kCodecGuided: return decode_guided(*pc);
+    case codec::kCodecShelling:
+    case codec::kCodecSurgery:
+    case codec::kCodecGuided: return decode_two_section(*pc);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));
