@@ -80,12 +80,9 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
     return make_error(ErrorCode::kUnsupported, "the codec encodes triangle meshes only (triangulate first)");
   if (mesh.num_vertices() >= 0xFFFFFFF0u || mesh.num_faces() >= 0x3FFFFFFFu)
     return make_error(ErrorCode::kLimit, "mesh too large for the .tess format");
-  int bits = options.bits;
-  if (options.max_error > 0) {
-    bits = codec::choose_bits(mesh.positions(), options.max_error);
-  } else if (bits < 1 || bits > 24) {
-    return make_error(ErrorCode::kInvalidInput, fmt::format("bits must be in 1..24 (got {})", bits));
-  }
+  auto resolved = codec::resolve_bits(mesh.positions(), options.bits, options.max_error);
+  if (!resolved.ok()) return resolved.take_error();
+  const int bits = *resolved;
   const codec::Quantizer quant = codec::Quantizer::fit(mesh.positions(), bits);
   const double nv = mesh.num_vertices() ? static_cast<double>(mesh.num_vertices()) : 1.0;
   switch (options.codec) {

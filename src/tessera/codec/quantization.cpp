@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 namespace tessera::codec {
 
 Quantizer Quantizer::fit(std::span<const Vec3f> points, int bits) {
@@ -52,6 +54,13 @@ int choose_bits(std::span<const Vec3f> points, double max_error) {
     if (probe.max_error(points) <= max_error) return b;
   }
   return 24;
+}
+
+Result<int> resolve_bits(std::span<const Vec3f> points, int bits, double max_error) {
+  if (max_error > 0) return choose_bits(points, max_error);
+  if (bits < 1 || bits > 24)
+    return make_error(ErrorCode::kInvalidInput, fmt::format("bits must be in 1..24 (got {})", bits));
+  return bits;
 }
 
 }  // namespace tessera::codec

@@ -9,6 +9,7 @@
 #include <span>
 #include <vector>
 
+#include "tessera/core/result.h"
 #include "tessera/core/vec.h"
 
 namespace tessera::codec {
@@ -32,5 +33,9 @@ struct Quantizer {
 
 // Smallest bits in [1, 24] whose measured max error is <= max_error (24 if none is).
 int choose_bits(std::span<const Vec3f> points, double max_error);
+
+// The encoders' rule for their options: max_error > 0 picks choose_bits(points, max_error), otherwise `bits`
+// must be in 1..24 (kInvalidInput).
+Result<int> resolve_bits(std::span<const Vec3f> points, int bits, double max_error);
 
 }  // namespace tessera::codec

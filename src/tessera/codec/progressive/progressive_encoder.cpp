@@ -205,12 +205,9 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     return make_error(ErrorCode::kUnsupported, "the codec encodes triangle meshes only (triangulate first)");
   if (mesh.num_vertices() >= 0x7FFFFFF0u || mesh.num_faces() >= 0x3FFFFFFFu)
     return make_error(ErrorCode::kLimit, "mesh too large for the .tess format");
-  int bits = options.bits;
-  if (options.max_error > 0) {
-    bits = codec::choose_bits(mesh.positions(), options.max_error);
-  } else if (bits < 1 || bits > 24) {
-    return make_error(ErrorCode::kInvalidInput, fmt::format("bits must be in 1..24 (got {})", bits));
-  }
+  auto resolved = codec::resolve_bits(mesh.positions(), options.bits, options.max_error);
+  if (!resolved.ok()) return resolved.take_error();
+  const int bits = *resolved;
   if (options.max_batches + 1 > codec::prog::kMaxLods)
     return make_error(ErrorCode::kInvalidInput, fmt::format("at most {} batches", codec::prog::kMaxLods - 1));
   const codec::Quantizer quant = codec::Quantizer::fit(mesh.positions(), bits);
