@@ -34,9 +34,11 @@ struct Encoded {
   EncodeStats stats;
 };
 
-Encoded encode(const Mesh& in, int bits = 12, std::uint64_t samples = 500) {
+Encoded encode(const Mesh& in, int bits = 12, std::uint64_t samples = 500,
+               ProgressiveMethod method = ProgressiveMethod::kCollapse) {
   ProgressiveOptions o;
   o.bits = bits;
+  o.method = method;
   o.hausdorff_samples = samples;
   Encoded e;
   auto r = progressive_encode(in, o, &e.stats);
@@ -47,8 +49,9 @@ Encoded encode(const Mesh& in, int bits = 12, std::uint64_t samples = 500) {
 
 // Full decode through decode_mesh is the input up to the reported renumbering.
 // samples = 0: no Hausdorff measure (the LOD tests below check those values).
-Encoded round_trip(const Mesh& in, int bits = 12, std::uint64_t samples = 0) {
-  Encoded e = encode(in, bits, samples);
+Encoded round_trip(const Mesh& in, int bits = 12, std::uint64_t samples = 0,
+                   ProgressiveMethod method = ProgressiveMethod::kCollapse) {
+  Encoded e = encode(in, bits, samples, method);
   if (e.bytes.empty()) return e;
   EXPECT_EQ(e.stats.bytes, e.bytes.size());
   auto dec = decode_mesh(as_bytes(e.bytes));
@@ -321,4 +324,238 @@ TEST(ProgressiveCli, EncodeListDecode) {
   EXPECT_FALSE(std::filesystem::exists(tmp + "_bad.off"));
   for (const char* s : {".off", ".tess", "_0.off", "_cut.tess", "_cut.off", "_b.off", "_e.off", "_bad.tess"})
     std::remove((tmp + s).c_str());
+}
+
+// --- the vertex-removal method (codec/progressive/removal.h) ---
+
+namespace {
+constexpr ProgressiveMethod kRemoval = ProgressiveMethod::kRemoval;
+
+double extra(const EncodeStats& s, const char* key) {
+  for (const auto& [k, v] : s.extra)
+    if (k == key) return v;
+  return -1;
+}
+}  // namespace
+
+TEST(ProgressiveRemoval, GeneratedMeshesRoundTrip) {
+  for (const Mesh& m : {gen::icosphere(4), gen::torus(40, 16), gen::genus_surface(3, 3), gen::grid(20, 13),
+                        gen::two_parts_one_vertex(), gen::fin(), gen::triangle_soup(64, 9), awkward()}) {
+    Encoded e = round_trip(m, 12, 0, kRemoval);
+    ASSERT_FALSE(e.bytes.empty());
+    EXPECT_EQ(static_cast<std::uint8_t>(e.bytes[17]), 1u) << "method byte";
+    auto h = progressive_lods(as_bytes(e.bytes));
+    ASSERT_TRUE(h.ok()) << h.error().message;
+    EXPECT_EQ(h->method, kRemoval);
+  }
+  round_trip(gen::icosphere(3), 4, 0, kRemoval);
+  round_trip(gen::icosphere(3), 24, 0, kRemoval);
+  Mesh empty;
+  round_trip(empty, 12, 0, kRemoval);
+}
+
+TEST(ProgressiveRemoval, ActuallyProgressive) {
+  const Mesh m = gen::icosphere(4);  // 2562 vertices, all of degree 5 or 6
+  Encoded e = encode(m, 12, 0, kRemoval);
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok()) << h.error().message;
+  EXPECT_GE(h->lods.size(), 6u);
+  EXPECT_LT(h->lods[0].vertices, m.num_vertices() / 4);
+  EXPECT_EQ(h->lods.back().vertices, m.num_vertices());
+  EXPECT_EQ(h->lods.back().faces, m.num_faces());
+  EXPECT_EQ(h->lods.back().end_offset, e.bytes.size());
+  EXPECT_LE(extra(e.stats, "max_removed_degree"), 8.0);
+  EXPECT_EQ(extra(e.stats, "removed_vertices"), static_cast<double>(m.num_vertices() - h->lods[0].vertices));
+}
+
+TEST(ProgressiveRemoval, EveryLodIsValidWithTableCountsAndTopology) {
+  for (const Mesh& m : {gen::icosphere(3), gen::torus(30, 12), gen::genus_surface(2, 3), awkward()}) {
+    Encoded e = encode(m, 12, 500, kRemoval);
+    auto h = progressive_lods(as_bytes(e.bytes));
+    ASSERT_TRUE(h.ok()) << h.error().message;
+    const auto& lods = h->lods;
+    EXPECT_GE(lods.size(), 3u);
+    const long long euler_full = static_cast<long long>(m.num_vertices()) - static_cast<long long>(m.num_faces()) / 2;
+    for (std::size_t k = 0; k < lods.size(); ++k) {
+      SCOPED_TRACE(k);
+      ProgressiveDecodeInfo info;
+      auto d = progressive_decode(as_bytes(e.bytes), static_cast<int>(k), &info);
+      ASSERT_TRUE(d.ok()) << d.error().message;
+      EXPECT_TRUE(d->validate().ok());
+      EXPECT_EQ(d->num_vertices(), lods[k].vertices);
+      EXPECT_EQ(d->num_faces(), lods[k].faces);
+      EXPECT_EQ(info.lod, static_cast<int>(k));
+      // A removal of a degree-d vertex takes d faces and gives back d - 2: V - F/2 never changes.
+      EXPECT_EQ(static_cast<long long>(d->num_vertices()) - static_cast<long long>(d->num_faces()) / 2, euler_full);
+      ProgressiveDecodeInfo pinfo;
+      auto p = progressive_decode(as_bytes(e.bytes).subspan(0, lods[k].end_offset), -1, &pinfo);
+      ASSERT_TRUE(p.ok()) << p.error().message;
+      EXPECT_TRUE(*p == *d);
+      EXPECT_EQ(pinfo.truncated, k + 1 < lods.size());
+    }
+    EXPECT_EQ(lods.back().hausdorff, 0.0f);
+    if (lods.size() > 2) {
+      EXPECT_GT(lods[0].hausdorff, 0.0f);
+      EXPECT_GE(lods[0].hausdorff, lods[lods.size() - 2].hausdorff);
+    }
+  }
+}
+
+TEST(ProgressiveRemoval, StreamingByteByByteGivesTheSameMeshes) {
+  const Mesh m = sanitizer() ? gen::icosphere(3) : gen::torus(40, 16);
+  Encoded e = encode(m, 12, 0, kRemoval);
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok());
+  ProgressiveDecoder dec;
+  int seen = 0;
+  const auto bytes = as_bytes(e.bytes);
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    ASSERT_TRUE(dec.feed(bytes.subspan(i, 1)).ok());
+    if (dec.complete_lods() != seen) {
+      ASSERT_EQ(dec.complete_lods(), seen + 1);
+      EXPECT_EQ(i + 1, h->lods[static_cast<std::size_t>(seen)].end_offset);
+      auto ref = progressive_decode(bytes, seen);
+      ASSERT_TRUE(ref.ok());
+      EXPECT_TRUE(dec.mesh() == *ref);
+      ++seen;
+    }
+  }
+  EXPECT_TRUE(dec.done());
+  EXPECT_EQ(seen, static_cast<int>(h->lods.size()));
+}
+
+TEST(ProgressiveRemovalSafety, EveryPrefixDecodesToALodOrFailsCleanly) {
+  const Mesh m = awkward();
+  Encoded e = encode(m, 12, 500, kRemoval);
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok());
+  ASSERT_GE(h->lods.size(), 2u);
+  const auto bytes = as_bytes(e.bytes);
+  for (std::size_t n = 0; n <= bytes.size(); ++n) {
+    for (bool verify : {true, false}) {
+      ProgressiveDecodeInfo info;
+      auto d = progressive_decode(bytes.subspan(0, n), -1, &info, verify);
+      if (n < h->lods[0].end_offset) {
+        ASSERT_FALSE(d.ok()) << n;
+        EXPECT_TRUE(d.error().code == ErrorCode::kTruncated || d.error().code == ErrorCode::kParse) << n;
+        continue;
+      }
+      ASSERT_TRUE(d.ok()) << n << ": " << d.error().message;
+      int want = 0;
+      while (want + 1 < static_cast<int>(h->lods.size()) && h->lods[static_cast<std::size_t>(want + 1)].end_offset <= n)
+        ++want;
+      EXPECT_EQ(info.lod, want);
+      EXPECT_EQ(d->num_vertices(), h->lods[static_cast<std::size_t>(want)].vertices);
+    }
+  }
+}
+
+TEST(ProgressiveRemovalSafety, RandomByteFlipsGiveErrorOrValidMesh) {
+  const Mesh m = awkward();
+  Encoded e = encode(m, 12, 500, kRemoval);
+  std::mt19937_64 rng(4242);
+  const int trials = sanitizer() ? 1500 : 4000;
+  int checksum_rejects = 0, decoded = 0, batch_errors = 0;
+  for (int i = 0; i < trials; ++i) {
+    std::string b = e.bytes;
+    const int flips = 1 + static_cast<int>(rng() % 4);
+    // Half of the trials flip only batch bytes (past the base mesh), to reach the removal decoder.
+    auto h = progressive_lods(as_bytes(e.bytes));
+    ASSERT_TRUE(h.ok());
+    const std::size_t lo = i % 2 ? h->lods[0].end_offset : 0;
+    for (int k = 0; k < flips; ++k) b[lo + rng() % (b.size() - lo)] ^= static_cast<char>(1 + rng() % 255);
+    const bool verify = i % 4 == 0;
+    ProgressiveDecodeInfo info;
+    auto d = progressive_decode(as_bytes(b), -1, &info, verify);
+    if (d.ok()) {
+      ++decoded;
+      EXPECT_TRUE(d->validate().ok());
+      EXPECT_FALSE(verify) << "the CRCs must catch every flip";
+    } else {
+      if (verify) ++checksum_rejects;
+      EXPECT_NE(d.error().code, ErrorCode::kInternal) << d.error().message;
+      if (!verify && d.error().message.find("batch") != std::string::npos) ++batch_errors;
+    }
+    ProgressiveDecoder s(verify);
+    Status st;
+    for (std::size_t p = 0; p < b.size() && st.ok(); p += 97)
+      st = s.feed(as_bytes(b).subspan(p, std::min<std::size_t>(97, b.size() - p)));
+    if (st.ok() && d.ok() && info.lod + 1 == s.complete_lods()) {
+      EXPECT_TRUE(s.mesh() == *d);
+    }
+  }
+  EXPECT_EQ(checksum_rejects, (trials + 3) / 4);
+  EXPECT_GT(decoded, 0);
+  EXPECT_GT(batch_errors, 0) << "the removal decoder's own checks were never reached";
+}
+
+// Removal vs collapse vs the seed's formula vs the single-rate file, per corpus mesh (figures in
+// docs/progressive.md).
+TEST(ProgressiveRemoval, DevCorpusRoundTrip) {
+  const std::filesystem::path dir = TESSERA_DATA_DIR;
+  if (!std::filesystem::exists(dir / "bunny00.off")) GTEST_SKIP() << "no dev corpus at " << dir;
+  int sanitizer_meshes = 0;
+  for (const char* name : {"bunny00", "fandisk", "mannequin-devil", "elephant-with-holes", "bones", "cheese", "knot1",
+                           "horizons", "mushroom", "cow", "camel"}) {
+    auto m = read_mesh((dir / (std::string(name) + ".off")).string());
+    ASSERT_TRUE(m.ok()) << name << ": " << m.error().message;
+    if (sanitizer() && (m->num_faces() > 10000 || ++sanitizer_meshes > 3)) continue;
+    SCOPED_TRACE(name);
+    Encoded r = round_trip(*m, 12, 0, kRemoval);
+    Encoded c = encode(*m, 12, 0);
+    auto single = encode_mesh(*m);
+    ASSERT_TRUE(single.ok());
+    auto h = progressive_lods(as_bytes(r.bytes));
+    ASSERT_TRUE(h.ok());
+    EXPECT_GE(h->lods.size(), 3u);
+    const double nv = static_cast<double>(m->num_vertices());
+    const double removed = extra(r.stats, "removed_vertices");
+    std::printf("%-20s V=%7.0f  removal %8zu B conn %5.2f bpv (batches %5.2f b/removed: select %.2f swap %.2f; seed "
+                "%.1f)  collapse %8zu B conn %5.2f bpv  single-rate %8zu B  lods %zu base V=%u\n",
+                name, nv, r.bytes.size(), static_cast<double>(r.stats.connectivity_bits) / nv,
+                (extra(r.stats, "select_bits") + extra(r.stats, "swap_bits")) / std::max(1.0, removed),
+                extra(r.stats, "select_bits") / std::max(1.0, removed),
+                extra(r.stats, "swap_bits") / std::max(1.0, removed),
+                extra(r.stats, "seed_formula_bits") / std::max(1.0, removed), c.bytes.size(),
+                static_cast<double>(c.stats.connectivity_bits) / nv, single->size(), h->lods.size(),
+                h->lods[0].vertices);
+  }
+}
+
+TEST(ProgressiveRemovalCli, EncodeListDecode) {
+  const std::string tmp =
+      (std::filesystem::temp_directory_path() / ("tessera_rem_" + std::to_string(::getpid()))).string();
+  const Mesh m = gen::torus(24, 10);
+  ASSERT_TRUE(write_mesh(tmp + ".off", m).ok());
+  auto r = tessera::testing::run_tessera(
+      "encode --progressive --method removal '" + tmp + ".off' -o '" + tmp + ".tess' --json", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(tessera::testing::json_field(r.out, "swap_bits"), "");
+  const std::string bytes = tessera::testing::slurp(tmp + ".tess");
+  auto h = progressive_lods(as_bytes(bytes));
+  ASSERT_TRUE(h.ok());
+  ASSERT_GE(h->lods.size(), 3u);
+  EXPECT_EQ(h->method, kRemoval);
+  r = tessera::testing::run_tessera("lods '" + tmp + ".tess' --json", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"hausdorff\""), std::string::npos);
+  r = tessera::testing::run_tessera("decode '" + tmp + ".tess' -o '" + tmp + "_1.off' --lod 1", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto lod1 = read_mesh(tmp + "_1.off");
+  ASSERT_TRUE(lod1.ok());
+  EXPECT_EQ(lod1->num_vertices(), h->lods[1].vertices);
+  r = tessera::testing::run_tessera("decode '" + tmp + ".tess' -o '" + tmp + "_b.off' --bytes " +
+                                        std::to_string(h->lods[2].end_offset + 1),
+                                    tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto byb = read_mesh(tmp + "_b.off");
+  ASSERT_TRUE(byb.ok());
+  EXPECT_EQ(byb->num_vertices(), h->lods[2].vertices);
+  r = tessera::testing::run_tessera("decode '" + tmp + ".tess' -o '" + tmp + "_e.off' --max-error 0", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto full = read_mesh(tmp + "_e.off");
+  ASSERT_TRUE(full.ok());
+  EXPECT_EQ(full->num_vertices(), m.num_vertices());
+  EXPECT_EQ(full->num_faces(), m.num_faces());
+  for (const char* s : {".off", ".tess", "_1.off", "_b.off", "_e.off"}) std::remove((tmp + s).c_str());
 }

@@ -9,6 +9,7 @@
 
 #include "common.h"
 #include "tessera/codec/codec.h"
+#include "tessera/codec/progressive/progressive.h"
 #include "tessera/io/mesh_io.h"
 
 namespace tessera::cli {
@@ -45,8 +46,10 @@ void add_encode_command(CLI::App& app, int& exit_code) {
   auto* prog = cmd->add_flag("--progressive", a->progressive,
                              "progressive stream (same as --codec progressive): base mesh + batches of vertex splits; "
                              "every batch prefix decodes (see `tessera lods`, `tessera decode --lod`)");
-  cmd->add_option("--method", a->method, "progressive simplification: collapse (half-edge collapses)")
-      ->check(CLI::IsMember({"collapse"}))
+  cmd->add_option("--method", a->method,
+                  "progressive simplification: collapse (half-edge collapses, default) or removal (vertex removal "
+                  "of degree <= 8, coded as triangle + edge swaps)")
+      ->check(CLI::IsMember({"collapse", "removal"}))
       ->needs(prog);
   auto* gmode = cmd->add_option("--guided-mode", a->guided_mode,
                                 "with --codec guided: interleaved (each new vertex's position at its code, default) "
@@ -79,7 +82,14 @@ void add_encode_command(CLI::App& app, int& exit_code) {
     opt.guided_positions_first = a->guided_mode == "positions-first";
     EncodeStats st;
     const auto t0 = std::chrono::steady_clock::now();
-    auto enc = encode_mesh(*mesh, opt, &st);
+    auto enc = [&]() -> Result<std::string> {
+      if (!a->progressive || a->method != "removal") return encode_mesh(*mesh, opt, &st);
+      ProgressiveOptions po;  // the vertex-removal method (docs/progressive.md)
+      po.bits = a->bits;
+      po.max_error = a->max_error;
+      po.method = ProgressiveMethod::kRemoval;
+      return progressive_encode(*mesh, po, &st);
+    }();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!enc) {
       exit_code = fail(a->in, enc.error().message);

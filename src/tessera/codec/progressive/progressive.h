@@ -38,7 +38,12 @@
 
 namespace tessera {
 
+// How the encoder simplifies (header byte 17): half-edge collapses coded as vertex splits, or removals of
+// vertices of degree <= 8 coded as triangle + edge-swap sequence (docs/progressive.md, codec/progressive/removal.h).
+enum class ProgressiveMethod : std::uint8_t { kCollapse = 0, kRemoval = 1 };
+
 struct ProgressiveOptions {
+  ProgressiveMethod method = ProgressiveMethod::kCollapse;
   int bits = 12;                 // 1..24 quantization bits per coordinate
   double max_error = -1.0;       // if > 0: choose bits as encode_mesh does
   std::uint32_t max_batches = 40;         // at most this many refinement batches (LODs = batches + 1)
@@ -58,6 +63,7 @@ struct LodInfo {
 struct ProgressiveHeader {
   std::uint32_t num_vertices = 0, num_faces = 0;  // of the full mesh
   int bits = 0;
+  ProgressiveMethod method = ProgressiveMethod::kCollapse;
   Vec3f origin{0, 0, 0};
   float side = 0;
   double diagonal = 0;   // bounding-box diagonal of the full decoded mesh (for relative errors); 0 if unknown

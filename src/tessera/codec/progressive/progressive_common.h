@@ -258,4 +258,10 @@ std::uint32_t header_crc(std::span<const std::uint8_t> bytes, std::size_t header
 Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant, std::uint32_t nv, std::uint32_t nf,
                    Topo& out);
 
+// progressive_encoder.cpp: writes the fixed header (method in byte 17), the LOD table (fills the offsets of
+// `lods`) and the payloads; both methods.
+Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Quantizer& quant, float diagonal,
+                                    ProgressiveMethod method, std::vector<LodInfo>& lods,
+                                    const std::vector<std::string>& payloads, std::size_t& header_end);
+
 }  // namespace tessera::codec::prog

@@ -18,6 +18,7 @@
 #include "tessera/codec/edgebreaker/edgebreaker.h"
 #include "tessera/codec/progressive/progressive.h"
 #include "tessera/codec/progressive/progressive_common.h"
+#include "tessera/codec/progressive/removal.h"
 #include "tessera/entropy/bytes.h"
 
 namespace tessera {
@@ -82,7 +83,9 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
   if (codec != 7) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 5: codec {} is not progressive", codec));
   if (flags != 0) return make_error(ErrorCode::kUnsupported, fmt::format("header byte 6: unknown flags {:#x}", flags));
   if (bits < 1 || bits > 24) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 16: bits {} not in 1..24", bits));
-  if (nsec != 0 || reserved != 0) return make_error(ErrorCode::kCorrupt, "header byte 17: reserved fields are not zero");
+  if (nsec > 1) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 17: unknown method {}", nsec));
+  if (reserved != 0) return make_error(ErrorCode::kCorrupt, "header byte 18: reserved field is not zero");
+  h.method = static_cast<ProgressiveMethod>(nsec);
   if (!is_finite(h.origin) || !std::isfinite(h.side) || h.side < 0 || !std::isfinite(diag) || diag < 0)
     return make_error(ErrorCode::kCorrupt, "header byte 20: origin/side/diagonal not finite");
   if (nlods < 1 || nlods > kMaxLods)
@@ -264,6 +267,7 @@ struct ProgressiveDecoder::State {
   codec::Quantizer quant;
   Topo topo;
   codec::prog::Models models;
+  codec::prog::RemovalModels rmodels;
   int done_lods = 0;
   bool failed = false;
   Error error;
@@ -309,7 +313,9 @@ struct ProgressiveDecoder::State {
         s = codec::prog::decode_base(payload, quant, l.vertices, l.faces, topo);
       } else {
         const LodInfo& p = header.lods[static_cast<std::size_t>(done_lods - 1)];
-        s = codec::prog::decode_batch(payload, quant, l.vertices - p.vertices, models, topo);
+        s = header.method == ProgressiveMethod::kRemoval
+                ? codec::prog::removal_decode_batch(payload, quant, l.vertices - p.vertices, rmodels, topo)
+                : codec::prog::decode_batch(payload, quant, l.vertices - p.vertices, models, topo);
       }
       if (!s.ok()) {
         Error e = s.take_error();

@@ -27,6 +27,7 @@
 #include "tessera/codec/progressive/progressive.h"
 #include "tessera/codec/progressive/progressive_common.h"
 #include "tessera/codec/progressive/quadric.h"
+#include "tessera/codec/progressive/removal.h"
 #include "tessera/entropy/bytes.h"
 #include "tessera/metric/hausdorff.h"
 
@@ -196,8 +197,66 @@ std::string varint(std::uint64_t v) {
 
 }  // namespace
 
+namespace codec::prog {
+
+// Header, LOD table and payloads: the layout parse_header reads (docs/progressive.md); shared by both methods.
+Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Quantizer& quant, float diagonal,
+                                    ProgressiveMethod method, std::vector<LodInfo>& lods,
+                                    const std::vector<std::string>& payloads, std::size_t& header_end) {
+  const int bits = quant.bits;
+  std::string table;
+  {
+    entropy::ByteWriter tw(table);
+    for (std::size_t i = 0; i < lods.size(); ++i) {
+      tw.varint(payloads[i].size());
+      tw.varint(i == 0 ? lods[i].vertices : lods[i].vertices - lods[i - 1].vertices);
+      tw.varint(i == 0 ? lods[i].faces : lods[i].faces - lods[i - 1].faces);
+      tw.f32(lods[i].hausdorff);
+      tw.u32(entropy::crc32(payloads[i].data(), payloads[i].size()));
+    }
+  }
+  header_end = codec::prog::kFixedHeader + codec::prog::kTableHead + table.size();
+  std::uint64_t offset = header_end;
+  for (std::size_t i = 0; i < lods.size(); ++i) {
+    lods[i].begin_offset = offset;
+    offset += payloads[i].size();
+    lods[i].end_offset = offset;
+  }
+  if (offset >= 0xFFFFFFFFu) return make_error(ErrorCode::kLimit, "progressive stream exceeds 4 GiB");
+  std::string out;
+  out.reserve(offset);
+  entropy::ByteWriter w(out);
+  for (char c : {'T', 'E', 'S', 'S'}) w.u8(static_cast<std::uint8_t>(c));
+  w.u8(1);
+  w.u8(static_cast<std::uint8_t>(CodecId::kProgressive));
+  w.u16(0);
+  w.u32(nv);
+  w.u32(nf);
+  w.u8(static_cast<std::uint8_t>(bits));
+  w.u8(static_cast<std::uint8_t>(method));  // byte 17: method
+  w.u16(0);
+  w.f32(quant.origin.x);
+  w.f32(quant.origin.y);
+  w.f32(quant.origin.z);
+  w.f32(quant.side);
+  w.u32(0);  // CRC, patched below
+  w.u32(static_cast<std::uint32_t>(lods.size()));
+  w.f32(diagonal);
+  out += table;
+  const std::uint32_t crc =
+      codec::prog::header_crc({reinterpret_cast<const std::uint8_t*>(out.data()), out.size()}, header_end);
+  for (int i = 0; i < 4; ++i) out[36 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
+  for (const auto& p : payloads) out += p;
+
+  return out;
+}
+
+}  // namespace codec::prog
+
 Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOptions& options, EncodeStats* stats,
                                        ProgressiveStats* pstats) {
+  if (options.method == ProgressiveMethod::kRemoval)
+    return codec::prog::removal_encode(mesh, options, stats, pstats);  // removal_encoder.cpp
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   TESSERA_TRY(mesh.validate());
@@ -410,49 +469,11 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     return make_error(ErrorCode::kInternal, "progressive: the replay does not end at the input's counts");
 
   // (5) stream
-  std::string table;
-  {
-    entropy::ByteWriter tw(table);
-    for (std::size_t i = 0; i < lods.size(); ++i) {
-      tw.varint(payloads[i].size());
-      tw.varint(i == 0 ? lods[i].vertices : lods[i].vertices - lods[i - 1].vertices);
-      tw.varint(i == 0 ? lods[i].faces : lods[i].faces - lods[i - 1].faces);
-      tw.f32(lods[i].hausdorff);
-      tw.u32(entropy::crc32(payloads[i].data(), payloads[i].size()));
-    }
-  }
-  const std::size_t header_end = codec::prog::kFixedHeader + codec::prog::kTableHead + table.size();
-  std::uint64_t offset = header_end;
-  for (std::size_t i = 0; i < lods.size(); ++i) {
-    lods[i].begin_offset = offset;
-    offset += payloads[i].size();
-    lods[i].end_offset = offset;
-  }
-  if (offset >= 0xFFFFFFFFu) return make_error(ErrorCode::kLimit, "progressive stream exceeds 4 GiB");
-  std::string out;
-  out.reserve(offset);
-  entropy::ByteWriter w(out);
-  for (char c : {'T', 'E', 'S', 'S'}) w.u8(static_cast<std::uint8_t>(c));
-  w.u8(1);
-  w.u8(static_cast<std::uint8_t>(CodecId::kProgressive));
-  w.u16(0);
-  w.u32(nv);
-  w.u32(nf);
-  w.u8(static_cast<std::uint8_t>(bits));
-  w.u8(0);
-  w.u16(0);
-  w.f32(quant.origin.x);
-  w.f32(quant.origin.y);
-  w.f32(quant.origin.z);
-  w.f32(quant.side);
-  w.u32(0);  // CRC, patched below
-  w.u32(static_cast<std::uint32_t>(lods.size()));
-  w.f32(static_cast<float>(reference.bounding_box().diagonal()));
-  out += table;
-  const std::uint32_t crc =
-      codec::prog::header_crc({reinterpret_cast<const std::uint8_t*>(out.data()), out.size()}, header_end);
-  for (int i = 0; i < 4; ++i) out[36 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
-  for (const auto& p : payloads) out += p;
+  std::size_t header_end = 0;
+  auto assembled = codec::prog::assemble_stream(nv, nf, quant, static_cast<float>(reference.bounding_box().diagonal()),
+                                                ProgressiveMethod::kCollapse, lods, payloads, header_end);
+  if (!assembled.ok()) return assembled.take_error();
+  std::string out = std::move(*assembled);
 
   const auto t2 = clock::now();
   if (stats) {

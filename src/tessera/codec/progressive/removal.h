@@ -1,0 +1,105 @@
+// Internal to the progressive codec: the vertex-removal method (ProgressiveMethod::kRemoval, docs/progressive.md).
+// A batch re-inserts an independent set of vertices removed by the encoder; each re-insertion is "split the
+// coarse triangle t that the stream selects into three around the new vertex v, then swap edges opposite v
+// until v's star covers its hole" (De Floriani, Magillo & Puppo 1998), coded as one selection bit per coarse
+// triangle, the packed swap sequence (one bit per edge of v's growing star, in a canonical first-in first-out
+// order) and v's position predicted from its final ring. insert_vertex below is run by the encoder's replay and
+// by the decoder, so both see the same meshes, ids and contexts. Nothing here is public API.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "tessera/codec/progressive/progressive.h"
+#include "tessera/codec/progressive/progressive_common.h"
+
+namespace tessera::codec::prog {
+
+constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of degree <= b are removed
+
+struct RemovalModels {
+  entropy::BitModel select[16];                 // selection bit of a coarse triangle, by select_context
+  entropy::BitModel swap[kRemovalMaxDegree + 1][3];  // swap bit by v's current degree and position class
+  entropy::SIntModel<26, 3> res[2][16];         // [tangent, normal] x residual_context, as the collapse method
+};
+
+// Context of a coarse triangle's selection bit: its perimeter against the mean perimeter of its edge neighbours
+// (a retriangulated hole has longer edges than the surface around it; 4 classes) and how many of those
+// neighbours an earlier re-insertion of this batch already consumed (0, 1, 2+).
+std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<std::uint32_t>& consumed,
+                             std::uint32_t stamp);
+
+// The face g != f holding the directed edge q -> p (the neighbour of a face holding p -> q), when exactly one
+// face does; kNoVertex otherwise.
+std::uint32_t face_across(const Topo& m, std::uint32_t p, std::uint32_t q);
+
+// Re-inserts vertex v (already allocated in q/vf, no faces) into face t: t becomes (v,a,b), faces (v,b,c) and
+// (v,c,a) are appended, then the star edges are visited first in, first out; an edge (p, q) opposite v whose
+// across face g = (q, p, w) exists, is not consumed, w is not yet a neighbour of v and v has fewer than
+// kRemovalMaxDegree neighbours is "swappable": bit(context, g) decides whether it is swapped (faces (v,p,q),
+// (q,p,w) -> (v,p,w), (v,w,q)). Every face touched is marked consumed[f] = stamp. Returns false if t is
+// degenerate (a repeated vertex); never leaves the mesh invalid (every swap keeps each edge's face count).
+template <class BitFn>
+bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::uint32_t>& consumed,
+                   std::uint32_t stamp, BitFn&& bit) {
+  const auto tv = m.tri[t];
+  const std::uint32_t a = tv[0], b = tv[1], c = tv[2];
+  if (a == b || b == c || a == c || a == v || b == v || c == v) return false;
+  m.tri[t] = {v, a, b};
+  remove_face_from(m.vf[c], t);
+  m.vf[v].push_back(t);
+  const auto f1 = static_cast<std::uint32_t>(m.tri.size());
+  m.add_face(v, b, c);
+  m.add_face(v, c, a);
+  consumed.resize(m.tri.size(), 0);
+  consumed[t] = consumed[f1] = consumed[f1 + 1] = stamp;
+  std::uint32_t nb[kRemovalMaxDegree] = {a, b, c};
+  std::uint32_t deg = 3;
+  // FIFO of star faces whose opposite edge is still open; each swap adds two and closes one, so at most
+  // 3 + 2 (b - 3) entries.
+  std::uint32_t queue[3 + 2 * kRemovalMaxDegree];
+  std::uint32_t head = 0, tail = 0;
+  queue[tail++] = t;
+  queue[tail++] = f1;
+  queue[tail++] = f1 + 1;
+  while (head < tail) {
+    const std::uint32_t x = queue[head++];
+    const std::uint32_t p = m.tri[x][1], q = m.tri[x][2];  // star faces are stored as (v, p, q)
+    if (deg >= kRemovalMaxDegree) continue;
+    const std::uint32_t g = face_across(m, p, q);
+    if (g == kNoVertex || consumed[g] == stamp) continue;
+    const auto& gt = m.tri[g];
+    std::uint32_t w = kNoVertex;
+    for (int j = 0; j < 3; ++j)
+      if (gt[j] == q && gt[(j + 1) % 3] == p) w = gt[(j + 2) % 3];
+    if (w == kNoVertex || w == p || w == q || w == v) continue;
+    bool known = false;
+    for (std::uint32_t i = 0; i < deg; ++i) known |= nb[i] == w;
+    if (known) continue;
+    const std::uint32_t pos_class = head <= 3 ? 0 : (head <= 7 ? 1 : 2);
+    if (!bit(deg, pos_class, g)) continue;
+    m.tri[x] = {v, p, w};
+    m.tri[g] = {v, w, q};
+    remove_face_from(m.vf[p], g);
+    remove_face_from(m.vf[q], x);
+    m.vf[w].push_back(x);
+    m.vf[v].push_back(g);
+    consumed[g] = stamp;
+    nb[deg++] = w;
+    queue[tail++] = x;
+    queue[tail++] = g;
+  }
+  return true;
+}
+
+// removal_encoder.cpp: progressive_encode with options.method == kRemoval.
+Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& options, EncodeStats* stats,
+                                   ProgressiveStats* pstats);
+
+// removal_decoder.cpp: one batch of `new_vertices` re-insertions applied to m.
+Status removal_decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quant,
+                            std::uint32_t new_vertices, RemovalModels& models, Topo& m);
+
+}  // namespace tessera::codec::prog

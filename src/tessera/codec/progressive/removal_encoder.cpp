@@ -1,0 +1,516 @@
+// Progressive encoder, vertex-removal method: decimation by removal of vertices of bounded degree with
+// retriangulation of the hole, in passes that each remove an independent set (Snoeyink & van Kreveld 1997's
+// independent sets for TINs, on a surface), coded coarse to fine as re-insertions "split the triangle t that
+// contains v, then apply the packed sequence of edge swaps that recovers the old triangulation" (De Floriani,
+// Magillo & Puppo 1998, seed 000 slides 58-61).
+//
+// Steps: (1) quantize; (2) simplify: each pass prices every clean vertex of degree <= kRemovalMaxDegree by its
+// error quadric (Garland & Heckbert 1997, planes of the input faces, a removed vertex hands its quadric to its
+// ring in equal shares) evaluated at its projection on its ring's mean plane, sorts them and removes, cheapest
+// first and below the pass's cost quantile, every vertex not adjacent to one removed earlier in the pass whose
+// hole has a valid retriangulation: the one maximising the minimum triangle quality (a dynamic programme over
+// the ring polygon) among those whose new edges do not exist yet in the mesh (so the mesh keeps its topology)
+// and whose triangles face the ring's normal (no fold-over); (3) the remaining mesh is the base, coded with the
+// Edgebreaker encoder (codec/edgebreaker); (4) the encoder decodes the base as the decoder will and replays the
+// passes in reverse with insert_vertex (removal.h), coding each batch against that replica: per coarse
+// triangle in id order a selection bit (1 for the lowest-id triangle of each hole), per re-insertion a swap bit
+// per visited star edge (1 iff the face across it belongs to the hole) and the position predicted from the ring
+// (the collapse method's tangent-plane predictor); (5) each LOD is measured against the full mesh, and the
+// stream is written by assemble_stream (progressive_encoder.cpp) with method byte 1.
+// Departures from the paper: the hole's triangle is named by a context-coded bit per triangle instead of a
+// vertex id and a triangle index (log n + log b bits); the swap sequence is coded in a canonical first-in
+// first-out order as one adaptive bit per star edge instead of a swap index per step (log((b-1)!) bits), which is
+// possible because the result of the swaps does not depend on their order: v ends up joined to every vertex of
+// the hole.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "tessera/codec/edgebreaker/edgebreaker.h"
+#include "tessera/codec/progressive/progressive.h"
+#include "tessera/codec/progressive/progressive_common.h"
+#include "tessera/codec/progressive/quadric.h"
+#include "tessera/codec/progressive/removal.h"
+#include "tessera/entropy/bytes.h"
+#include "tessera/metric/hausdorff.h"
+
+namespace tessera::codec::prog {
+
+namespace {
+
+constexpr std::uint32_t kB = kRemovalMaxDegree;
+
+struct Removal {
+  std::uint32_t v = 0, k = 0;
+  std::array<std::uint32_t, 3> faces[kB - 2];  // the hole's new triangles (input ids), k - 2 of them
+};
+
+Vec3d pos(const Topo& m, std::uint32_t v) {
+  return {static_cast<double>(m.q[v][0]), static_cast<double>(m.q[v][1]), static_cast<double>(m.q[v][2])};
+}
+
+void add_scaled(Quadric& to, const Quadric& q, double s) {
+  to.a00 += s * q.a00; to.a01 += s * q.a01; to.a02 += s * q.a02;
+  to.a11 += s * q.a11; to.a12 += s * q.a12; to.a22 += s * q.a22;
+  to.b0 += s * q.b0; to.b1 += s * q.b1; to.b2 += s * q.b2;
+  to.c += s * q.c;
+}
+
+class Remover {
+ public:
+  Remover(Topo& m, const ProgressiveOptions& opt) : m_(m), opt_(opt) {
+    const std::size_t nv = m.q.size();
+    quad_.resize(nv);
+    dead_.assign(nv, 0);
+    lock_.assign(nv, 0);
+    alive_face_.assign(m.tri.size(), 1);
+    for (const auto& t : m.tri) {
+      if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+      const Vec3d p0 = pos(m, t[0]);
+      const Vec3d n = cross(pos(m, t[1]) - p0, pos(m, t[2]) - p0);
+      const double len = norm(n);
+      if (!(len > 0)) continue;
+      const Vec3d nn = n * (1.0 / len);
+      for (int j = 0; j < 3; ++j) quad_[t[j]].add_plane(nn, -dot(nn, p0), 0.5 * len);
+    }
+    alive_ = nv;
+  }
+
+  std::vector<std::vector<Removal>> run() {
+    std::vector<std::vector<Removal>> batches;
+    struct Cand {
+      double cost;
+      std::uint32_t v;
+    };
+    std::vector<Cand> cand;
+    const auto nv = static_cast<std::uint32_t>(m_.q.size());
+    for (std::uint32_t pass = 1; pass <= opt_.max_batches; ++pass) {
+      cand.clear();
+      Ring r;
+      for (std::uint32_t v = 0; v < nv; ++v) {
+        if (dead_[v] || !ring_of(m_, v, r) || r.k > kB) continue;
+        cand.push_back({cost(v, r), v});
+      }
+      if (cand.empty()) break;
+      std::sort(cand.begin(), cand.end(),
+                [](const Cand& a, const Cand& b) { return a.cost != b.cost ? a.cost < b.cost : a.v < b.v; });
+      const double q = std::clamp(opt_.cost_quantile, 0.0, 1.0);
+      const double cut =
+          cand[std::min(cand.size() - 1, static_cast<std::size_t>(q * static_cast<double>(cand.size())))].cost;
+      std::vector<Removal> done;
+      for (const Cand& c : cand) {
+        if (c.cost > cut) break;
+        if (lock_[c.v] == pass) continue;  // a neighbour of a vertex removed in this pass: independence
+        if (2 * (done.size() + 1) > alive_) break;  // the decoder allows a batch at most doubling the mesh
+        Removal rec;
+        if (!try_remove(c.v, pass, rec)) continue;
+        done.push_back(rec);
+      }
+      if (done.empty()) break;
+      alive_ -= done.size();
+      const bool small = static_cast<double>(done.size()) < opt_.min_batch_fraction * static_cast<double>(alive_);
+      batches.push_back(std::move(done));
+      if (small) break;
+    }
+    return batches;
+  }
+
+  const std::vector<std::uint8_t>& dead() const { return dead_; }
+  const std::vector<std::uint8_t>& alive_faces() const { return alive_face_; }
+
+ private:
+  double cost(std::uint32_t v, const Ring& r) const {
+    const RingFrame fr = ring_frame(m_, r);
+    const Vec3d c{fr.c[0], fr.c[1], fr.c[2]};
+    Vec3d n{fr.n[0], fr.n[1], fr.n[2]};
+    const double len = norm(n);
+    Vec3d p = pos(m_, v);
+    if (len > 0) {
+      n = n * (1.0 / len);
+      p = p - n * dot(p - c, n);
+    }
+    return quad_[v].eval(p);
+  }
+
+  bool edge_exists(std::uint32_t a, std::uint32_t b) const {
+    for (const std::uint32_t f : m_.vf[a])
+      for (const std::uint32_t x : m_.tri[f])
+        if (x == b) return true;
+    return false;
+  }
+
+  // Best retriangulation of the ring polygon: maximal minimum quality 4 sqrt(3) area / (sum of squared edges)
+  // over triangulations whose diagonals are new edges and whose triangles face the ring normal.
+  bool triangulate(const Ring& r, Removal& out) const {
+    const std::uint32_t k = r.k;
+    Vec3d p[kB];
+    for (std::uint32_t i = 0; i < k; ++i) p[i] = pos(m_, r.v[i]);
+    Vec3d nring{0, 0, 0};
+    for (std::uint32_t i = 0; i < k; ++i) nring = nring + cross(p[i], p[(i + 1) % k]);
+    const double lring = norm(nring);
+    if (!(lring > 0)) return false;
+    bool diag_ok[kB][kB];
+    for (std::uint32_t i = 0; i < k; ++i)
+      for (std::uint32_t j = i + 2; j < k; ++j) {
+        const bool ring_edge = i == 0 && j == k - 1;
+        diag_ok[i][j] = ring_edge || !edge_exists(r.v[i], r.v[j]);
+      }
+    double best[kB][kB];
+    std::uint32_t arg[kB][kB];
+    auto quality = [&](std::uint32_t i, std::uint32_t m, std::uint32_t j) {
+      const Vec3d n = cross(p[m] - p[i], p[j] - p[i]);
+      const double ln = norm(n);
+      if (!(ln > 0) || dot(n, nring) <= 0.2 * ln * lring) return -1.0;
+      const double s = norm2(p[m] - p[i]) + norm2(p[j] - p[m]) + norm2(p[i] - p[j]);
+      return 2.0 * std::sqrt(3.0) * ln / s;
+    };
+    for (std::uint32_t len = 2; len < k; ++len)
+      for (std::uint32_t i = 0; i + len < k; ++i) {
+        const std::uint32_t j = i + len;
+        best[i][j] = -1;
+        arg[i][j] = kNoVertex;
+        if (!diag_ok[i][j]) continue;
+        for (std::uint32_t m = i + 1; m < j; ++m) {
+          double s = quality(i, m, j);
+          if (m - i >= 2) s = std::min(s, best[i][m]);
+          if (j - m >= 2) s = std::min(s, best[m][j]);
+          if (s > best[i][j]) best[i][j] = s, arg[i][j] = m;
+        }
+      }
+    if (!(best[0][k - 1] > 0.05)) return false;
+    std::uint32_t stack[2 * kB][2];
+    std::uint32_t sp = 0, nf = 0;
+    stack[sp][0] = 0, stack[sp][1] = k - 1, ++sp;
+    while (sp > 0) {
+      --sp;
+      const std::uint32_t i = stack[sp][0], j = stack[sp][1];
+      const std::uint32_t m = arg[i][j];
+      out.faces[nf++] = {r.v[i], r.v[m], r.v[j]};
+      if (m - i >= 2) stack[sp][0] = i, stack[sp][1] = m, ++sp;
+      if (j - m >= 2) stack[sp][0] = m, stack[sp][1] = j, ++sp;
+    }
+    return nf == k - 2;
+  }
+
+  bool try_remove(std::uint32_t v, std::uint32_t pass, Removal& out) {
+    Ring r;
+    if (dead_[v] || !ring_of(m_, v, r) || r.k > kB) return false;
+    if (!triangulate(r, out)) return false;
+    out.v = v;
+    out.k = r.k;
+    for (const std::uint32_t f : m_.vf[v]) {
+      alive_face_[f] = 0;
+      for (const std::uint32_t x : m_.tri[f])
+        if (x != v) remove_face_from(m_.vf[x], f);
+    }
+    m_.vf[v].clear();
+    dead_[v] = 1;
+    for (std::uint32_t i = 0; i + 2 < r.k; ++i) {
+      m_.add_face(out.faces[i][0], out.faces[i][1], out.faces[i][2]);
+      alive_face_.push_back(1);
+    }
+    lock_[v] = pass;
+    for (std::uint32_t i = 0; i < r.k; ++i) {
+      lock_[r.v[i]] = pass;
+      add_scaled(quad_[r.v[i]], quad_[v], 1.0 / r.k);
+    }
+    return true;
+  }
+
+  Topo& m_;
+  const ProgressiveOptions& opt_;
+  std::vector<Quadric> quad_;
+  std::vector<std::uint8_t> dead_, alive_face_;
+  std::vector<std::uint32_t> lock_;
+  std::size_t alive_ = 0;
+};
+
+std::string varint(std::uint64_t v) {
+  std::string s;
+  entropy::ByteWriter w(s);
+  w.varint(v);
+  return s;
+}
+
+// The face of m with the vertices (a, b, c) in this cyclic order, or kNoVertex.
+std::uint32_t find_face(const Topo& m, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+  for (const std::uint32_t f : m.vf[a]) {
+    const auto& t = m.tri[f];
+    for (int j = 0; j < 3; ++j)
+      if (t[j] == a && t[(j + 1) % 3] == b && t[(j + 2) % 3] == c) return f;
+  }
+  return kNoVertex;
+}
+
+// log2(x!)
+double log2_factorial(std::uint32_t x) {
+  double s = 0;
+  for (std::uint32_t i = 2; i <= x; ++i) s += std::log2(static_cast<double>(i));
+  return s;
+}
+
+}  // namespace
+
+Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& options, EncodeStats* stats,
+                                   ProgressiveStats* pstats) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  TESSERA_TRY(mesh.validate());
+  if (!mesh.all_triangles())
+    return make_error(ErrorCode::kUnsupported, "the codec encodes triangle meshes only (triangulate first)");
+  if (mesh.num_vertices() >= 0x7FFFFFF0u || mesh.num_faces() >= 0x3FFFFFFFu)
+    return make_error(ErrorCode::kLimit, "mesh too large for the .tess format");
+  auto resolved = resolve_bits(mesh.positions(), options.bits, options.max_error);
+  if (!resolved.ok()) return resolved.take_error();
+  const int bits = *resolved;
+  if (options.max_batches + 1 > kMaxLods)
+    return make_error(ErrorCode::kInvalidInput, fmt::format("at most {} batches", kMaxLods - 1));
+  const Quantizer quant = Quantizer::fit(mesh.positions(), bits);
+  const auto nv = static_cast<std::uint32_t>(mesh.num_vertices());
+  const auto nf = static_cast<std::uint32_t>(mesh.num_faces());
+
+  // (1) quantized working mesh
+  Topo work;
+  work.q.resize(nv);
+  work.vf.resize(nv);
+  for (std::uint32_t v = 0; v < nv; ++v)
+    for (int c = 0; c < 3; ++c)
+      work.q[v][c] = static_cast<std::int32_t>(quant.quantize(mesh.position(VertexId(v))[c], c));
+  const std::vector<IVec3> q_in = work.q;
+  work.tri.reserve(nf);
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    const auto t = mesh.triangle(FaceId(f));
+    work.add_face(t[0].value, t[1].value, t[2].value);
+  }
+  Mesh reference = to_mesh(work, quant);
+
+  // (2) simplify
+  Remover rem(work, options);
+  const std::vector<std::vector<Removal>> batches = rem.run();
+  const auto t1 = clock::now();
+
+  // (3) base mesh
+  std::vector<std::uint32_t> base_to_in;
+  std::vector<std::uint32_t> base_id(nv, kNoVertex);
+  for (std::uint32_t v = 0; v < nv; ++v)
+    if (!rem.dead()[v]) {
+      base_id[v] = static_cast<std::uint32_t>(base_to_in.size());
+      base_to_in.push_back(v);
+    }
+  Mesh base;
+  base.reserve_vertices(base_to_in.size());
+  for (const std::uint32_t v : base_to_in)
+    base.add_vertex({quant.dequantize(static_cast<std::uint32_t>(q_in[v][0]), 0),
+                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][1]), 1),
+                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][2]), 2)});
+  for (std::size_t f = 0; f < work.tri.size(); ++f)
+    if (rem.alive_faces()[f]) {
+      const auto& t = work.tri[f];
+      base.add_triangle(base_id[t[0]], base_id[t[1]], base_id[t[2]]);
+    }
+  auto eb_streams = eb::encode(base, quant);
+  if (!eb_streams.ok()) return eb_streams.take_error();
+  std::vector<std::string> payloads;
+  payloads.push_back(varint(eb_streams->meta.size()) + varint(eb_streams->connectivity.size()) + eb_streams->meta +
+                     eb_streams->connectivity + eb_streams->geometry);
+  std::uint64_t conn_bytes = eb_streams->meta.size() + eb_streams->connectivity.size();
+  std::uint64_t geom_bytes = eb_streams->geometry.size();
+
+  // (4) replay against the decoder's own base mesh
+  Topo mirror;
+  {
+    const std::string& p = payloads[0];
+    TESSERA_TRY(decode_base({reinterpret_cast<const std::uint8_t*>(p.data()), p.size()}, quant,
+                            static_cast<std::uint32_t>(base.num_vertices()),
+                            static_cast<std::uint32_t>(base.num_faces()), mirror));
+  }
+  std::vector<std::uint32_t> dec2in(mirror.q.size()), in2dec(nv, kNoVertex);
+  for (std::size_t i = 0; i < dec2in.size(); ++i) {
+    dec2in[i] = base_to_in[eb_streams->final_to_input[i]];
+    in2dec[dec2in[i]] = static_cast<std::uint32_t>(i);
+    if (mirror.q[i] != q_in[dec2in[i]])
+      return make_error(ErrorCode::kInternal, "progressive: base mesh positions do not survive requantization");
+  }
+  std::vector<LodInfo> lods;
+  const bool measure = options.hausdorff_samples > 0 && reference.num_faces() > 0;
+  double measure_seconds = 0;
+  auto measure_lod = [&](const Topo& t) -> Result<float> {
+    if (!measure) return 0.0f;
+    const auto m0 = clock::now();
+    const Mesh lod = to_mesh(t, quant);
+    if (lod.num_faces() == 0) return 0.0f;
+    metric::MeasureOptions mo;
+    mo.samples = options.hausdorff_samples;
+    mo.tolerance = 0;
+    mo.threads = 1;
+    auto rep = metric::measure_distance(reference, lod, mo);
+    measure_seconds += std::chrono::duration<double>(clock::now() - m0).count();
+    if (!rep.ok()) return rep.take_error();
+    return static_cast<float>(rep->hausdorff);
+  };
+  {
+    LodInfo l;
+    l.vertices = static_cast<std::uint32_t>(mirror.q.size());
+    l.faces = static_cast<std::uint32_t>(mirror.tri.size());
+    if (!batches.empty()) {
+      auto h = measure_lod(mirror);
+      if (!h.ok()) return h.take_error();
+      l.hausdorff = *h;
+    }
+    lods.push_back(l);
+  }
+  RemovalModels models;
+  // The same decisions coded again into side streams (never written), to report how the bits divide.
+  RemovalModels side_models;
+  std::string side_sel, side_swap, side_geom;
+  entropy::RangeEncoder side_se(side_sel), side_we(side_swap), side_ge(side_geom);
+  std::uint64_t batch_bytes = 0, removed = 0;
+  std::uint32_t max_degree = 0;
+  const auto max_code = static_cast<std::int32_t>(quant.max_code());
+  std::vector<std::uint32_t> canon_rec, hole_rec, consumed;
+  for (std::size_t bi = batches.size(); bi-- > 0;) {
+    const std::vector<Removal>& recs = batches[bi];
+    const auto nf0 = static_cast<std::uint32_t>(mirror.tri.size());
+    canon_rec.assign(nf0, kNoVertex);
+    hole_rec.assign(nf0, kNoVertex);
+    consumed.assign(nf0, 0);
+    for (std::uint32_t j = 0; j < recs.size(); ++j) {
+      std::uint32_t canon = kNoVertex;
+      for (std::uint32_t i = 0; i + 2 < recs[j].k; ++i) {
+        const auto& t = recs[j].faces[i];
+        const std::uint32_t a = in2dec[t[0]], b = in2dec[t[1]], c = in2dec[t[2]];
+        const std::uint32_t f = a == kNoVertex || b == kNoVertex || c == kNoVertex ? kNoVertex : find_face(mirror, a, b, c);
+        if (f == kNoVertex || hole_rec[f] != kNoVertex)
+          return make_error(ErrorCode::kInternal, "progressive removal: a hole triangle is missing from the replica");
+        hole_rec[f] = j;
+        canon = std::min(canon, f);
+      }
+      canon_rec[canon] = j;
+    }
+    std::string payload;
+    entropy::RangeEncoder ce(payload);
+    Ring ru;
+    std::uint32_t inserted = 0;
+    for (std::uint32_t f = 0; f < nf0; ++f) {
+      if (consumed[f] == 1) continue;
+      const auto& t = mirror.tri[f];
+      if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+      const std::uint32_t sctx = select_context(mirror, f, consumed, 1);
+      const std::uint32_t j = canon_rec[f];
+      ce.encode(models.select[sctx], j != kNoVertex);
+      side_se.encode(side_models.select[sctx], j != kNoVertex);
+      if (j == kNoVertex) continue;
+      const Removal& rec = recs[j];
+      const auto v = static_cast<std::uint32_t>(mirror.q.size());
+      mirror.q.push_back(q_in[rec.v]);
+      mirror.vf.emplace_back();
+      const bool ok = insert_vertex(mirror, f, v, consumed, 1, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t g) {
+        const bool b = g < nf0 && hole_rec[g] == j;
+        ce.encode(models.swap[deg][pc], b);
+        side_we.encode(side_models.swap[deg][pc], b);
+        return b;
+      });
+      if (!ok || !ring_of(mirror, v, ru) || ru.k != rec.k)
+        return make_error(ErrorCode::kInternal, "progressive removal: the swaps do not recover the hole");
+      max_degree = std::max(max_degree, ru.k);
+      dec2in.push_back(rec.v);
+      in2dec[rec.v] = v;
+      const RingFrame fr = ring_frame(mirror, ru);
+      const int ctx = residual_context(mirror, ru, fr);
+      const IVec3& qv = q_in[rec.v];
+      for (int k = 1; k <= 2; ++k) {
+        const int ax = (fr.axis + k) % 3;
+        const std::int32_t res = qv[ax] - predict_tangent(fr, ax, max_code);
+        models.res[0][ctx].encode(ce, res);
+        side_models.res[0][ctx].encode(side_ge, res);
+      }
+      const std::int32_t res = qv[fr.axis] - predict_normal(fr, qv, max_code);
+      models.res[1][ctx].encode(ce, res);
+      side_models.res[1][ctx].encode(side_ge, res);
+      ++inserted;
+    }
+    if (inserted != recs.size())
+      return make_error(ErrorCode::kInternal, "progressive removal: a hole was not selected");
+    ce.finish();
+    batch_bytes += payload.size();
+    removed += recs.size();
+    if (static_cast<std::uint64_t>(recs.size()) > (payload.size() + 8) * 9400 / 11)
+      return make_error(ErrorCode::kInternal, "progressive removal: batch denser than the decoder's bound");
+    payloads.push_back(std::move(payload));
+    LodInfo l;
+    l.vertices = static_cast<std::uint32_t>(mirror.q.size());
+    l.faces = static_cast<std::uint32_t>(mirror.tri.size());
+    if (bi > 0) {
+      auto h = measure_lod(mirror);
+      if (!h.ok()) return h.take_error();
+      l.hausdorff = *h;
+    }
+    lods.push_back(l);
+  }
+  side_se.finish();
+  side_we.finish();
+  side_ge.finish();
+  {
+    const double side_conn = static_cast<double>(side_sel.size() + side_swap.size());
+    const double side_all = side_conn + static_cast<double>(side_geom.size());
+    const auto c = static_cast<std::uint64_t>(
+        std::llround(side_all > 0 ? static_cast<double>(batch_bytes) * side_conn / side_all : 0.0));
+    conn_bytes += c;
+    geom_bytes += batch_bytes - std::min(c, batch_bytes);
+  }
+  if (mirror.q.size() != nv || mirror.tri.size() != nf)
+    return make_error(ErrorCode::kInternal, "progressive removal: the replay does not end at the input's counts");
+
+  // (5) stream
+  std::size_t header_end = 0;
+  auto out = assemble_stream(nv, nf, quant, static_cast<float>(reference.bounding_box().diagonal()),
+                             ProgressiveMethod::kRemoval, lods, payloads, header_end);
+  if (!out.ok()) return out.take_error();
+
+  // The seed's cost of the same refinements (slide 61): n (log n + log b + log((b-1)!) - 1) bits for n removed
+  // vertices, b = the degree bound; and Hoppe's vertex splits (slide 57): n (log n + log(b (b - 1))).
+  const double n = static_cast<double>(removed);
+  const double logn = nv > 1 ? std::log2(static_cast<double>(nv)) : 0.0;
+  const double seed_bits = n * (logn + std::log2(static_cast<double>(kB)) + log2_factorial(kB - 1) - 1.0);
+  const auto t2 = clock::now();
+  if (stats) {
+    stats->vertices = nv;
+    stats->faces = nf;
+    stats->bits = bits;
+    stats->bytes = out->size();
+    stats->header_bytes = header_end;
+    stats->connectivity_bits = 8 * conn_bytes;
+    stats->geometry_bits = 8 * geom_bytes;
+    stats->max_error = quant.max_error(mesh.positions());
+    stats->decoded_to_input = dec2in;
+    stats->extra.emplace_back("lods", static_cast<double>(lods.size()));
+    stats->extra.emplace_back("base_vertices", static_cast<double>(lods[0].vertices));
+    stats->extra.emplace_back("base_faces", static_cast<double>(lods[0].faces));
+    stats->extra.emplace_back("base_bytes", static_cast<double>(payloads[0].size()));
+    stats->extra.emplace_back("removed_vertices", n);
+    stats->extra.emplace_back("max_removed_degree", static_cast<double>(max_degree));
+    stats->extra.emplace_back("select_bits", static_cast<double>(8 * side_sel.size()));
+    stats->extra.emplace_back("swap_bits", static_cast<double>(8 * side_swap.size()));
+    stats->extra.emplace_back("seed_formula_bits", seed_bits);
+    stats->extra.emplace_back("simplify_seconds", std::chrono::duration<double>(t1 - t0).count());
+    stats->extra.emplace_back("measure_seconds", measure_seconds);
+  }
+  if (pstats) {
+    pstats->base_bytes = payloads[0].size();
+    pstats->connectivity_bits = 8 * conn_bytes;
+    pstats->geometry_bits = 8 * geom_bytes;
+    pstats->base_vertices = lods[0].vertices;
+    pstats->base_faces = lods[0].faces;
+    pstats->batches = static_cast<std::uint32_t>(batches.size());
+    pstats->split_bits = 8 * side_sel.size();
+    pstats->cut_bits = 8 * side_swap.size();
+    pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count();
+    pstats->measure_seconds = measure_seconds;
+    pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - measure_seconds;
+  }
+  return std::move(*out);
+}
+
+}  // namespace tessera::codec::prog
