@@ -7,6 +7,7 @@
 // by the decoder, so both see the same meshes, ids and contexts. Nothing here is public API.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -21,7 +22,7 @@ constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of
 
 struct RemovalModels {
   entropy::BitModel select[16];                 // selection bit of a coarse triangle, by select_context
-  entropy::BitModel swap[kRemovalMaxDegree + 1][3];  // swap bit by v's current degree and position class
+  entropy::BitModel swap[kRemovalMaxDegree + 1][3][4];  // swap bit by v's degree, queue position, swap_shape
   entropy::SIntModel<26, 3> res[2][16];         // [tangent, normal] x residual_context, as the collapse method
 };
 
@@ -34,6 +35,27 @@ std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<s
 // The face g != f holding the directed edge q -> p (the neighbour of a face holding p -> q), when exactly one
 // face does; kNoVertex otherwise.
 std::uint32_t face_across(const Topo& m, std::uint32_t p, std::uint32_t q);
+
+// Shape class of a candidate swap of edge (p, q) to (v, w), v not yet placed (its position is coded after its
+// ring): stand-in for v the centroid c of v's current neighbours; the angles at c and at w facing (p, q) sum to
+// more than pi when the swap makes the pair Delaunay (Lawson's criterion). 4 classes of that sum.
+inline std::uint32_t swap_shape(const Topo& m, const std::uint32_t* nb, std::uint32_t deg, std::uint32_t p,
+                                std::uint32_t q, std::uint32_t w) {
+  double c[3] = {0, 0, 0};
+  for (std::uint32_t i = 0; i < deg; ++i)
+    for (int j = 0; j < 3; ++j) c[j] += m.q[nb[i]][j];
+  for (double& x : c) x /= deg;
+  auto angle = [&](const double* o, std::uint32_t a, std::uint32_t b) {
+    double u[3], t[3];
+    for (int j = 0; j < 3; ++j) u[j] = m.q[a][j] - o[j], t[j] = m.q[b][j] - o[j];
+    const double d = u[0] * t[0] + u[1] * t[1] + u[2] * t[2];
+    const double x = u[1] * t[2] - u[2] * t[1], y = u[2] * t[0] - u[0] * t[2], z = u[0] * t[1] - u[1] * t[0];
+    return std::atan2(std::sqrt(x * x + y * y + z * z), d);
+  };
+  const double wo[3] = {static_cast<double>(m.q[w][0]), static_cast<double>(m.q[w][1]), static_cast<double>(m.q[w][2])};
+  const double s = angle(c, p, q) + angle(wo, p, q);
+  return s < 2.6 ? 0 : s < 3.1416 ? 1 : s < 3.7 ? 2 : 3;
+}
 
 // Re-inserts vertex v (already allocated in q/vf, no faces) into face t: t becomes (v,a,b), faces (v,b,c) and
 // (v,c,a) are appended, then the star edges are visited first in, first out; an edge (p, q) opposite v whose
@@ -79,7 +101,7 @@ bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::u
     for (std::uint32_t i = 0; i < deg; ++i) known |= nb[i] == w;
     if (known) continue;
     const std::uint32_t pos_class = head <= 3 ? 0 : (head <= 7 ? 1 : 2);
-    if (!bit(deg, pos_class, g)) continue;
+    if (!bit(deg, pos_class, swap_shape(m, nb, deg, p, q, w), g)) continue;
     m.tri[x] = {v, p, w};
     m.tri[g] = {v, w, q};
     remove_face_from(m.vf[p], g);

@@ -88,8 +88,8 @@ Status removal_decode_batch(std::span<const std::uint8_t> payload, const Quantiz
     const auto v = static_cast<std::uint32_t>(m.q.size());
     m.q.push_back({0, 0, 0});
     m.vf.emplace_back();
-    const bool ok = insert_vertex(m, f, v, consumed, 1, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t) {
-      return cd.decode(models.swap[deg][pc]) != 0;
+    const bool ok = insert_vertex(m, f, v, consumed, 1, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t shape, std::uint32_t) {
+      return cd.decode(models.swap[deg][pc][shape]) != 0;
     });
     if (!ok || !ring_of(m, v, ru))
       return make_error(ErrorCode::kInternal, fmt::format("batch: inserting vertex {} into face {} failed", v, f));

@@ -406,10 +406,10 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
       const auto v = static_cast<std::uint32_t>(mirror.q.size());
       mirror.q.push_back(q_in[rec.v]);
       mirror.vf.emplace_back();
-      const bool ok = insert_vertex(mirror, f, v, consumed, 1, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t g) {
+      const bool ok = insert_vertex(mirror, f, v, consumed, 1, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t shape, std::uint32_t g) {
         const bool b = g < nf0 && hole_rec[g] == j;
-        ce.encode(models.swap[deg][pc], b);
-        side_we.encode(side_models.swap[deg][pc], b);
+        ce.encode(models.swap[deg][pc][shape], b);
+        side_we.encode(side_models.swap[deg][pc][shape], b);
         return b;
       });
       if (!ok || !ring_of(mirror, v, ru) || ru.k != rec.k)
