@@ -22,7 +22,7 @@ constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of
 
 struct RemovalModels {
   entropy::BitModel select[16];                 // selection bit of a coarse triangle, by select_context
-  entropy::BitModel swap[kRemovalMaxDegree + 1][3][4];  // swap bit by v's degree, queue position, swap_shape
+  entropy::BitModel swap[kRemovalMaxDegree + 1][3][6];  // swap bit by v's degree, queue position, swap_shape
   entropy::SIntModel<26, 3> res[2][16];         // [tangent, normal] x residual_context, as the collapse method
 };
 
@@ -38,7 +38,7 @@ std::uint32_t face_across(const Topo& m, std::uint32_t p, std::uint32_t q);
 
 // Shape class of a candidate swap of edge (p, q) to (v, w), v not yet placed (its position is coded after its
 // ring): stand-in for v the centroid c of v's current neighbours; the angles at c and at w facing (p, q) sum to
-// more than pi when the swap makes the pair Delaunay (Lawson's criterion). 4 classes of that sum.
+// more than pi when the swap makes the pair Delaunay (Lawson's criterion). 6 classes of that sum.
 inline std::uint32_t swap_shape(const Topo& m, const std::uint32_t* nb, std::uint32_t deg, std::uint32_t p,
                                 std::uint32_t q, std::uint32_t w) {
   double c[3] = {0, 0, 0};
@@ -54,7 +54,7 @@ inline std::uint32_t swap_shape(const Topo& m, const std::uint32_t* nb, std::uin
   };
   const double wo[3] = {static_cast<double>(m.q[w][0]), static_cast<double>(m.q[w][1]), static_cast<double>(m.q[w][2])};
   const double s = angle(c, p, q) + angle(wo, p, q);
-  return s < 2.6 ? 0 : s < 3.1416 ? 1 : s < 3.7 ? 2 : 3;
+  return s < 2.3 ? 0 : s < 2.8 ? 1 : s < 3.1416 ? 2 : s < 3.5 ? 3 : s < 4.0 ? 4 : 5;
 }
 
 // Re-inserts vertex v (already allocated in q/vf, no faces) into face t: t becomes (v,a,b), faces (v,b,c) and
@@ -100,7 +100,8 @@ bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::u
     bool known = false;
     for (std::uint32_t i = 0; i < deg; ++i) known |= nb[i] == w;
     if (known) continue;
-    const std::uint32_t pos_class = head <= 3 ? 0 : (head <= 7 ? 1 : 2);
+    const std::uint32_t pending = tail - head;  // open edges still queued after this one
+    const std::uint32_t pos_class = pending == 0 ? 0 : pending <= 2 ? 1 : 2;
     if (!bit(deg, pos_class, swap_shape(m, nb, deg, p, q, w), g)) continue;
     m.tri[x] = {v, p, w};
     m.tri[g] = {v, w, q};
