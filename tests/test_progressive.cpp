@@ -539,6 +539,7 @@ TEST(ProgressiveRemovalCli, EncodeListDecode) {
   r = tessera::testing::run_tessera("lods '" + tmp + ".tess' --json", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("\"hausdorff\""), std::string::npos);
+  EXPECT_EQ(tessera::testing::json_field(r.out, "method"), "\"removal\"");
   r = tessera::testing::run_tessera("decode '" + tmp + ".tess' -o '" + tmp + "_1.off' --lod 1", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto lod1 = read_mesh(tmp + "_1.off");

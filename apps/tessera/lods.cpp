@@ -41,6 +41,7 @@ void add_lods_command(CLI::App& app, int& exit_code) {
       j.value("vertices", static_cast<unsigned long long>(h->num_vertices));
       j.value("faces", static_cast<unsigned long long>(h->num_faces));
       j.value("bits", h->bits);
+      j.value("method", h->method == ProgressiveMethod::kRemoval ? "removal" : "collapse");
       j.value("bytes", static_cast<unsigned long long>(total));
       j.value("file_bytes", static_cast<unsigned long long>(span.size()));
       j.value("header_bytes", static_cast<unsigned long long>(h->header_bytes));
@@ -64,7 +65,8 @@ void add_lods_command(CLI::App& app, int& exit_code) {
       std::fputs(j.str().c_str(), stdout);
       return;
     }
-    std::string out = fmt::format("{}: progressive stream, {} vertices, {} faces, {} bits, {} bytes, {} LODs\n", a->in,
+    std::string out = fmt::format("{}: progressive stream{}, {} vertices, {} faces, {} bits, {} bytes, {} LODs\n", a->in,
+                                  h->method == ProgressiveMethod::kRemoval ? " (vertex removal)" : "",
                                   h->num_vertices, h->num_faces, h->bits, total, h->lods.size());
     out += fmt::format("{:>4} {:>10} {:>10} {:>7} {:>9} {:>9} {:>11} {:>10}\n", "lod", "begin", "end", "bytes%",
                        "vertices", "faces", "hausdorff", "/diagonal");
