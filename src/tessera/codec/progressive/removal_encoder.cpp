@@ -91,7 +91,9 @@ class Remover {
       Ring r;
       for (std::uint32_t v = 0; v < nv; ++v) {
         if (dead_[v] || !ring_of(m_, v, r) || r.k > kB) continue;
-        cand.push_back({cost(v, r), v});
+        Removal tmp;
+        double c = 0;
+        if (triangulate(v, r, tmp, c)) cand.push_back({c, v});
       }
       if (cand.empty()) break;
       std::sort(cand.begin(), cand.end(),
@@ -121,19 +123,6 @@ class Remover {
   const std::vector<std::uint8_t>& alive_faces() const { return alive_face_; }
 
  private:
-  double cost(std::uint32_t v, const Ring& r) const {
-    const RingFrame fr = ring_frame(m_, r);
-    const Vec3d c{fr.c[0], fr.c[1], fr.c[2]};
-    Vec3d n{fr.n[0], fr.n[1], fr.n[2]};
-    const double len = norm(n);
-    Vec3d p = pos(m_, v);
-    if (len > 0) {
-      n = n * (1.0 / len);
-      p = p - n * dot(p - c, n);
-    }
-    return quad_[v].eval(p);
-  }
-
   bool edge_exists(std::uint32_t a, std::uint32_t b) const {
     for (const std::uint32_t f : m_.vf[a])
       for (const std::uint32_t x : m_.tri[f])
@@ -141,63 +130,93 @@ class Remover {
     return false;
   }
 
-  // Best retriangulation of the ring polygon: maximal minimum quality 4 sqrt(3) area / (sum of squared edges)
-  // over triangulations whose diagonals are new edges and whose triangles face the ring normal.
-  bool triangulate(const Ring& r, Removal& out) const {
+  // Best retriangulation of v's hole and the cost of removing v. Admissible triangles face the ring's normal
+  // (cosine > 0.2) and have quality 4 sqrt(3) area / (sum of squared edges) > 0.05; admissible diagonals are
+  // new edges (the mesh keeps its topology). A triangle's error is the largest distance to its plane of the
+  // points of v's old fan that project into it along the ring normal (v and the midpoints of its edges), over
+  // the mean ring edge length, plus 0.05 (1 - quality); a dynamic programme over the ring polygon minimises the
+  // largest triangle error. The cost is v's quadric at its projection on the new patch.
+  bool triangulate(std::uint32_t v, const Ring& r, Removal& out, double& cost) const {
     const std::uint32_t k = r.k;
     Vec3d p[kB];
     for (std::uint32_t i = 0; i < k; ++i) p[i] = pos(m_, r.v[i]);
+    const Vec3d pv = pos(m_, v);
     Vec3d nring{0, 0, 0};
-    for (std::uint32_t i = 0; i < k; ++i) nring = nring + cross(p[i], p[(i + 1) % k]);
+    double mean_edge = 0;
+    for (std::uint32_t i = 0; i < k; ++i) {
+      nring = nring + cross(p[i] - pv, p[(i + 1) % k] - pv);
+      mean_edge += norm(p[(i + 1) % k] - p[i]);
+    }
+    mean_edge /= k;
     const double lring = norm(nring);
-    if (!(lring > 0)) return false;
+    if (!(lring > 0) || !(mean_edge > 0)) return false;
+    const Vec3d nh = nring * (1.0 / lring);
+    // Samples of the old fan: v, then the midpoints of its edges.
+    Vec3d smp[kB + 1];
+    smp[0] = pv;
+    for (std::uint32_t i = 0; i < k; ++i) smp[i + 1] = (pv + p[i]) * 0.5;
     bool diag_ok[kB][kB];
     for (std::uint32_t i = 0; i < k; ++i)
-      for (std::uint32_t j = i + 2; j < k; ++j) {
-        const bool ring_edge = i == 0 && j == k - 1;
-        diag_ok[i][j] = ring_edge || !edge_exists(r.v[i], r.v[j]);
-      }
-    double best[kB][kB];
-    std::uint32_t arg[kB][kB];
-    auto quality = [&](std::uint32_t i, std::uint32_t m, std::uint32_t j) {
+      for (std::uint32_t j = i + 2; j < k; ++j) diag_ok[i][j] = (i == 0 && j == k - 1) || !edge_exists(r.v[i], r.v[j]);
+    // Point-in-triangle along nh: the signed areas of the sub-triangles, measured about nh.
+    auto inside = [&](const Vec3d& s, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+      const double u = dot(cross(b - a, s - a), nh), w = dot(cross(c - b, s - b), nh), x = dot(cross(a - c, s - c), nh);
+      return u >= 0 && w >= 0 && x >= 0;
+    };
+    auto tri_error = [&](std::uint32_t i, std::uint32_t m, std::uint32_t j) {
       const Vec3d n = cross(p[m] - p[i], p[j] - p[i]);
       const double ln = norm(n);
-      if (!(ln > 0) || dot(n, nring) <= 0.2 * ln * lring) return -1.0;
-      const double s = norm2(p[m] - p[i]) + norm2(p[j] - p[m]) + norm2(p[i] - p[j]);
-      return 2.0 * std::sqrt(3.0) * ln / s;
+      if (!(ln > 0) || dot(n, nh) <= 0.2 * ln) return 1e300;
+      const double sq = norm2(p[m] - p[i]) + norm2(p[j] - p[m]) + norm2(p[i] - p[j]);
+      const double quality = 2.0 * std::sqrt(3.0) * ln / sq;
+      if (!(quality > 0.05)) return 1e300;
+      const Vec3d nt = n * (1.0 / ln);
+      double e = 0;
+      for (std::uint32_t t = 0; t <= k; ++t)
+        if (inside(smp[t], p[i], p[m], p[j])) e = std::max(e, std::fabs(dot(smp[t] - p[i], nt)));
+      return e / mean_edge + 0.05 * (1.0 - quality);
     };
+    double best[kB][kB];
+    std::uint32_t arg[kB][kB];
     for (std::uint32_t len = 2; len < k; ++len)
       for (std::uint32_t i = 0; i + len < k; ++i) {
         const std::uint32_t j = i + len;
-        best[i][j] = -1;
+        best[i][j] = 1e300;
         arg[i][j] = kNoVertex;
         if (!diag_ok[i][j]) continue;
         for (std::uint32_t m = i + 1; m < j; ++m) {
-          double s = quality(i, m, j);
-          if (m - i >= 2) s = std::min(s, best[i][m]);
-          if (j - m >= 2) s = std::min(s, best[m][j]);
-          if (s > best[i][j]) best[i][j] = s, arg[i][j] = m;
+          double s = tri_error(i, m, j);
+          if (m - i >= 2) s = std::max(s, best[i][m]);
+          if (j - m >= 2) s = std::max(s, best[m][j]);
+          if (s < best[i][j]) best[i][j] = s, arg[i][j] = m;
         }
       }
-    if (!(best[0][k - 1] > 0.05)) return false;
+    if (!(best[0][k - 1] < 1e299)) return false;
     std::uint32_t stack[2 * kB][2];
     std::uint32_t sp = 0, nf = 0;
     stack[sp][0] = 0, stack[sp][1] = k - 1, ++sp;
+    Vec3d proj = pv - nh * dot(pv - p[0], nh);  // if v projects into no new triangle: the ring plane
     while (sp > 0) {
       --sp;
       const std::uint32_t i = stack[sp][0], j = stack[sp][1];
       const std::uint32_t m = arg[i][j];
       out.faces[nf++] = {r.v[i], r.v[m], r.v[j]};
+      if (inside(pv, p[i], p[m], p[j])) {
+        const Vec3d nt = cross(p[m] - p[i], p[j] - p[i]);
+        proj = pv - nt * (dot(pv - p[i], nt) / norm2(nt));
+      }
       if (m - i >= 2) stack[sp][0] = i, stack[sp][1] = m, ++sp;
       if (j - m >= 2) stack[sp][0] = m, stack[sp][1] = j, ++sp;
     }
+    cost = quad_[v].eval(proj);
     return nf == k - 2;
   }
 
   bool try_remove(std::uint32_t v, std::uint32_t pass, Removal& out) {
     Ring r;
     if (dead_[v] || !ring_of(m_, v, r) || r.k > kB) return false;
-    if (!triangulate(r, out)) return false;
+    double c = 0;
+    if (!triangulate(v, r, out, c)) return false;
     out.v = v;
     out.k = r.k;
     for (const std::uint32_t f : m_.vf[v]) {
