@@ -11,6 +11,8 @@
 //   faces, no repeated index, every edge shared by exactly two consistently oriented faces) that satisfy the link
 //   condition are performed, so every split is exactly invertible; everything else stays in the base mesh.
 //   Positions of the coarse levels are exact input positions (a half-edge collapse moves nothing).
+//   options.method == kRemoval (removal.h): vertex removals instead, only of clean vertices of degree <= 8 whose
+//   hole has a retriangulation with new edges only (same guarantees: topology kept, positions exact).
 //   The LOD table (end byte offset, vertices, faces, Hausdorff distance to the full decoded mesh measured with
 //   metric::measure_distance at encode time) is stored at the front of the stream.
 //   Cost: O(F log F) for the simplification plus one sampled Hausdorff measure per LOD.
