@@ -51,6 +51,7 @@ struct ProgressiveOptions {
   std::uint32_t max_batches = 40;         // at most this many refinement batches (LODs = batches + 1)
   double min_batch_fraction = 0.01;       // stop simplifying when a batch would remove fewer vertices than this
   double cost_quantile = 0.5;             // a batch only performs collapses priced below this quantile
+  double removal_cost_quantile = 0.75;    // kRemoval: a batch only removes vertices priced below this quantile
   std::uint64_t hausdorff_samples = 8000;  // per direction and LOD; 0 skips the measure (stores 0)
 };
 

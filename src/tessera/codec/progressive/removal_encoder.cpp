@@ -7,7 +7,7 @@
 // Steps: (1) quantize; (2) simplify: each pass prices every clean vertex of degree <= kRemovalMaxDegree by its
 // error quadric (Garland & Heckbert 1997, planes of the input faces, a removed vertex hands its quadric to its
 // ring in equal shares) evaluated at its projection on its ring's mean plane, sorts them and removes, cheapest
-// first and below the pass's cost quantile, every vertex not adjacent to one removed earlier in the pass whose
+// first and below the pass's removal_cost_quantile (0.75), every vertex not adjacent to one removed earlier in the pass whose
 // hole has a valid retriangulation: the one maximising the minimum triangle quality (a dynamic programme over
 // the ring polygon) among those whose new edges do not exist yet in the mesh (so the mesh keeps its topology)
 // and whose triangles face the ring's normal (no fold-over); (3) the remaining mesh is the base, coded with the
@@ -98,7 +98,7 @@ class Remover {
       if (cand.empty()) break;
       std::sort(cand.begin(), cand.end(),
                 [](const Cand& a, const Cand& b) { return a.cost != b.cost ? a.cost < b.cost : a.v < b.v; });
-      const double q = std::clamp(opt_.cost_quantile, 0.0, 1.0);
+      const double q = std::clamp(opt_.removal_cost_quantile, 0.0, 1.0);
       const double cut =
           cand[std::min(cand.size() - 1, static_cast<std::size_t>(q * static_cast<double>(cand.size())))].cost;
       std::vector<Removal> done;
