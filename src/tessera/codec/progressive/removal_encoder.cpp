@@ -4,19 +4,19 @@
 // contains v, then apply the packed sequence of edge swaps that recovers the old triangulation" (De Floriani,
 // Magillo & Puppo 1998, seed 000 slides 58-61).
 //
-// Steps: (1) quantize; (2) simplify: each pass prices every clean vertex of degree <= kRemovalMaxDegree by its
-// error quadric (Garland & Heckbert 1997, planes of the input faces, a removed vertex hands its quadric to its
-// ring in equal shares) evaluated at its projection on its ring's mean plane, sorts them and removes, cheapest
-// first and below the pass's removal_cost_quantile (0.75), every vertex not adjacent to one removed earlier in the pass whose
-// hole has a valid retriangulation: the one maximising the minimum triangle quality (a dynamic programme over
-// the ring polygon) among those whose new edges do not exist yet in the mesh (so the mesh keeps its topology)
-// and whose triangles face the ring's normal (no fold-over); (3) the remaining mesh is the base, coded with the
-// Edgebreaker encoder (codec/edgebreaker); (4) the encoder decodes the base as the decoder will and replays the
-// passes in reverse with insert_vertex (removal.h), coding each batch against that replica: per coarse
-// triangle in id order a selection bit (1 for the lowest-id triangle of each hole), per re-insertion a swap bit
-// per visited star edge (1 iff the face across it belongs to the hole) and the position predicted from the ring
-// (the collapse method's tangent-plane predictor); (5) each LOD is measured against the full mesh, and the
-// stream is written by assemble_stream (progressive_encoder.cpp) with method byte 1.
+// Steps: (1) quantize; (2) simplify: each pass gives every clean vertex of degree <= kRemovalMaxDegree its best
+// retriangulation (a dynamic programme over the ring polygon minimising the largest distance of v's old fan to
+// the new patch, among triangulations whose new edges do not exist yet in the mesh, so the topology is kept, and
+// whose triangles face the ring's normal with some quality) and prices it by v's error quadric (Garland &
+// Heckbert 1997, planes of the input faces; a removed vertex hands its quadric to its ring in equal shares) at
+// v's projection on the new patch; the pass removes, cheapest first and below its removal_cost_quantile (0.75),
+// every vertex not adjacent to one removed earlier in the pass (an independent set); (3) the remaining mesh is
+// the base, coded with the Edgebreaker encoder (codec/edgebreaker); (4) the encoder decodes the base as the
+// decoder will and replays the passes in reverse with insert_vertex (removal.h), coding each batch against that
+// replica: per coarse triangle in id order a selection bit (1 for the lowest-id triangle of each hole), per
+// re-insertion a swap bit per visited star edge (1 iff the face across it belongs to the hole) and the position
+// predicted from the ring (the collapse method's tangent-plane predictor); (5) each LOD is measured against the
+// full mesh, and the stream is written by assemble_stream (progressive_encoder.cpp) with method byte 1.
 // Departures from the paper: the hole's triangle is named by a context-coded bit per triangle instead of a
 // vertex id and a triangle index (log n + log b bits); the swap sequence is coded in a canonical first-in
 // first-out order as one adaptive bit per star edge instead of a swap index per step (log((b-1)!) bits), which is
