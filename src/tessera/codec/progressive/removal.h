@@ -38,23 +38,43 @@ std::uint32_t face_across(const Topo& m, std::uint32_t p, std::uint32_t q);
 
 // Shape class of a candidate swap of edge (p, q) to (v, w), v not yet placed (its position is coded after its
 // ring): stand-in for v the centroid c of v's current neighbours; the angles at c and at w facing (p, q) sum to
-// more than pi when the swap makes the pair Delaunay (Lawson's criterion). 6 classes of that sum.
+// more than pi when the swap makes the pair Delaunay (Lawson's criterion). 6 classes of that sum S, cut at 2.3,
+// 2.8, pi, 3.5 and 4.0 rad, decided from cos S and sin S (products, sums and square roots only, which IEEE
+// arithmetic rounds the same everywhere; no libm call on the decoder's path).
 inline std::uint32_t swap_shape(const Topo& m, const std::uint32_t* nb, std::uint32_t deg, std::uint32_t p,
                                 std::uint32_t q, std::uint32_t w) {
   double c[3] = {0, 0, 0};
   for (std::uint32_t i = 0; i < deg; ++i)
     for (int j = 0; j < 3; ++j) c[j] += m.q[nb[i]][j];
   for (double& x : c) x /= deg;
-  auto angle = [&](const double* o, std::uint32_t a, std::uint32_t b) {
+  // cos and sin of the angle at o between o->a and o->b (0 when a or b coincides with o).
+  auto angle = [&](const double* o, std::uint32_t a, std::uint32_t b, double& co, double& si) {
     double u[3], t[3];
     for (int j = 0; j < 3; ++j) u[j] = m.q[a][j] - o[j], t[j] = m.q[b][j] - o[j];
     const double d = u[0] * t[0] + u[1] * t[1] + u[2] * t[2];
     const double x = u[1] * t[2] - u[2] * t[1], y = u[2] * t[0] - u[0] * t[2], z = u[0] * t[1] - u[1] * t[0];
-    return std::atan2(std::sqrt(x * x + y * y + z * z), d);
+    const double cr = std::sqrt(x * x + y * y + z * z);
+    const double len = std::sqrt((u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]));
+    if (!(len > 0)) {
+      co = 1, si = 0;
+      return;
+    }
+    co = d / len, si = cr / len;
   };
   const double wo[3] = {static_cast<double>(m.q[w][0]), static_cast<double>(m.q[w][1]), static_cast<double>(m.q[w][2])};
-  const double s = angle(c, p, q) + angle(wo, p, q);
-  return s < 2.3 ? 0 : s < 2.8 ? 1 : s < 3.1416 ? 2 : s < 3.5 ? 3 : s < 4.0 ? 4 : 5;
+  double ca, sa, cb, sb;
+  angle(c, p, q, ca, sa);
+  angle(wo, p, q, cb, sb);
+  const double cs = ca * cb - sa * sb, ss = sa * cb + ca * sb;  // cos S, sin S; S in [0, 2 pi]
+  if (ss >= 0 && cs > -0.99999) {  // S < pi (S = pi exactly falls to the classes above)
+    if (cs > -0.6662760212798241) return 0;  // S < 2.3
+    if (cs > -0.9422223406686581) return 1;  // S < 2.8
+    return 2;
+  }
+  if (ss >= 0) return 3;                    // S ~ pi
+  if (cs < -0.9364566872907963) return 3;   // S < 3.5
+  if (cs < -0.6536436208636119) return 4;   // S < 4.0
+  return 5;
 }
 
 // Re-inserts vertex v (already allocated in q/vf, no faces) into face t: t becomes (v,a,b), faces (v,b,c) and

@@ -19,8 +19,9 @@
 namespace tessera::codec::prog {
 
 std::uint32_t face_across(const Topo& m, std::uint32_t p, std::uint32_t q) {
+  // The face holds p and q: scan the shorter of their face lists (a hub vertex must not make this O(degree)).
   std::uint32_t found = kNoVertex, n = 0;
-  for (const std::uint32_t g : m.vf[p]) {
+  for (const std::uint32_t g : m.vf[m.vf[p].size() <= m.vf[q].size() ? p : q]) {
     const auto& t = m.tri[g];
     for (int j = 0; j < 3; ++j)
       if (t[j] == q && t[(j + 1) % 3] == p) {

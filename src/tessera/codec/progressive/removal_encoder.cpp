@@ -124,6 +124,7 @@ class Remover {
 
  private:
   bool edge_exists(std::uint32_t a, std::uint32_t b) const {
+    if (m_.vf[b].size() < m_.vf[a].size()) std::swap(a, b);  // scan the shorter face list
     for (const std::uint32_t f : m_.vf[a])
       for (const std::uint32_t x : m_.tri[f])
         if (x == b) return true;
@@ -255,6 +256,14 @@ std::string varint(std::uint64_t v) {
 
 // The face of m with the vertices (a, b, c) in this cyclic order, or kNoVertex.
 std::uint32_t find_face(const Topo& m, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+  // Rotate so that a has the shortest face list (a hub vertex must not make the replay quadratic).
+  if (m.vf[b].size() < m.vf[a].size() && m.vf[b].size() <= m.vf[c].size()) {
+    const std::uint32_t t = a;
+    a = b, b = c, c = t;
+  } else if (m.vf[c].size() < m.vf[a].size()) {
+    const std::uint32_t t = c;
+    c = b, b = a, a = t;
+  }
   for (const std::uint32_t f : m.vf[a]) {
     const auto& t = m.tri[f];
     for (int j = 0; j < 3; ++j)
