@@ -62,6 +62,19 @@ TEST(Codec, Icosphere) {
   EXPECT_LT(static_cast<double>(st.connectivity_bits) / static_cast<double>(st.vertices), 2.0);
 }
 
+// The valence-aware symbol coder: on a closed mesh where every vertex has valence 6 the valences cost almost
+// nothing and every L/R/E is forced by them, so only the C-vs-S/M decisions are left (a torus needs an M); the
+// 12 valence-5 vertices of an icosphere cost a few bits each.
+TEST(Codec, RegularMeshesCostAlmostNothing) {
+  const auto torus = round_trip(gen::torus(64, 32));
+  EXPECT_EQ(torus.vertices, 64u * 32u);
+  const double torus_bpv = static_cast<double>(torus.connectivity_bits) / static_cast<double>(torus.vertices);
+  const auto ico = round_trip(gen::icosphere(5));
+  const double ico_bpv = static_cast<double>(ico.connectivity_bits) / static_cast<double>(ico.vertices);
+  EXPECT_LT(torus_bpv, 0.2);  // measured 0.125: 32 bytes, mostly the sections' fixed costs
+  EXPECT_LT(ico_bpv, 0.06);   // measured 0.037
+}
+
 TEST(Codec, TorusAndGenusSurfaces) {
   round_trip(gen::torus(24, 12));
   for (int g : {0, 1, 2, 5}) round_trip(gen::genus_surface(g, 3));

@@ -1,9 +1,10 @@
 // Edgebreaker decoder: the single forward pass mirroring encoder.cpp (see there for the method and papers).
 //
-// The boundary of the decoded region is a pool of loop nodes (vertex occurrence, next, prev, the corner opposite
-// the node's outgoing edge, a count of conquered triangles for the symbol context); C/L/R/E are O(1) pointer
-// updates, S/M walk the coded offset, bounded by the loop's tracked size. Gluing a new triangle to the loop also
-// fills the opposite-corner table that the geometry pass (prediction.cpp) walks. Vertex ids are final ids from the start (dummy vertices of holes
+// The boundary of the decoded region is a pool of loop nodes (vertex occurrence: final and traversal id, next,
+// prev, the corner opposite the node's outgoing edge); per traversal vertex the decoded valence, conquered
+// triangles and loop occurrences drive the symbol contexts and the ear rule (edgebreaker.h); C/L/R/E are O(1)
+// pointer updates, S/M walk the coded offset, bounded by the loop's tracked size. Gluing a new triangle to the
+// loop also fills the opposite-corner table that the geometry pass (prediction.cpp) walks. Vertex ids are final ids from the start (dummy vertices of holes
 // and glued copies of non-manifold vertices are resolved on the fly from the meta section), so faces go straight
 // into the output mesh. Safety: every count is checked against what the section sizes can justify (a binary
 // decision costs at least ~1/640 bit with this coder's probability bounds), every offset against the loop size,
@@ -30,20 +31,20 @@ Error truncated(const char* section) {
 }
 
 struct Pool {
-  std::vector<std::uint32_t> vtx, next, prev, oc, cnt;
+  std::vector<std::uint32_t> vtx, tv, next, prev, oc;  // final id, traversal id, links, opposite corner
   std::vector<std::uint32_t> free_list;
-  std::uint32_t make(std::uint32_t v, std::uint32_t o) {
+  std::uint32_t make(std::uint32_t v, std::uint32_t t, std::uint32_t o) {
     if (!free_list.empty()) {
       const std::uint32_t n = free_list.back();
       free_list.pop_back();
       vtx[n] = v;
+      tv[n] = t;
       oc[n] = o;
-      cnt[n] = 1;
       return n;
     }
     vtx.push_back(v);
+    tv.push_back(t);
     oc.push_back(o);
-    cnt.push_back(1);
     next.push_back(0);
     prev.push_back(0);
     return static_cast<std::uint32_t>(vtx.size() - 1);
@@ -113,6 +114,9 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   entropy::RangeDecoder conn(conn_bytes.data(), conn_bytes.size());
   SymbolCoder sym;
   OffsetCoder off;
+  ValenceCoder val;
+  // Per traversal vertex (trav_vertices is bounded by the connectivity section's size above).
+  std::vector<VertexState> st(static_cast<std::size_t>(trav_vertices));
   std::uint64_t trav = 0, faces = 0, nfinal = 0;
   std::size_t di = 0, gi = 0;
 
@@ -150,12 +154,18 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
   for (std::uint64_t comp = 0; comp < components; ++comp) {
     if (trav + 3 > trav_vertices || faces >= trav_faces) return corrupt("connectivity", "too many components");
+    const std::uint32_t t0 = static_cast<std::uint32_t>(trav);
     const std::uint32_t v0 = visit(), v1 = visit(), v2 = visit();
     if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex;
+    for (std::uint32_t i = 0; i < 3; ++i) {
+      VertexState& x = st[t0 + i];
+      x.valence = val.decode(conn, (i == 0 ? v0 : i == 1 ? v1 : v2) == kDummy, ValenceCoder::kSeedCtx);
+      x.done = 1, x.occ = 1;
+    }
     const std::uint32_t f0 = emit(v0, v1, v2);
     // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
-    const std::uint32_t n0 = pool.make(v0, corner(f0, 2)), n1 = pool.make(v1, corner(f0, 0)),
-                        n2 = pool.make(v2, corner(f0, 1));
+    const std::uint32_t n0 = pool.make(v0, t0, corner(f0, 2)), n1 = pool.make(v1, t0 + 1, corner(f0, 0)),
+                        n2 = pool.make(v2, t0 + 2, corner(f0, 1));
     pool.next[n0] = n1, pool.next[n1] = n2, pool.next[n2] = n0;
     pool.prev[n0] = n2, pool.prev[n1] = n0, pool.prev[n2] = n1;
     std::uint32_t gate = n0;
@@ -163,21 +173,30 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     stack.clear();
     for (;;) {
       if (faces >= trav_faces) return corrupt("connectivity", "more faces than announced");
+      gate = ear_gate(gate, pool.next.data(), pool.prev.data(),
+                      [&](std::uint32_t x) { return is_ear(st[pool.tv[x]]); });
       const std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n];
-      const std::uint32_t s = sym.decode(conn, pool.cnt[n], pool.cnt[m]);
+      VertexState& sa = st[pool.tv[n]];
+      VertexState& sb = st[pool.tv[m]];
+      const std::uint32_t s = sym.decode(conn, symbol_context(st[pool.tv[p]], sa, sb, st[pool.tv[pool.next[m]]]));
       if (conn.overrun()) return truncated("connectivity");
       const std::uint32_t a = pool.vtx[n], b = pool.vtx[m];
+      ++sa.done, ++sb.done;  // T = (b, a, x): the third vertex's count is added per case
       // T = (b, a, v): corner 0 = b (opposite edge a->v), 1 = a (opposite v->b), 2 = v (opposite the gate).
       switch (s) {
         case kC: {
           if (trav >= trav_vertices) return corrupt("connectivity", "more vertices than announced");
+          const std::uint32_t tv = static_cast<std::uint32_t>(trav);
           const std::uint32_t v = visit();
           if (v == kNone) return bad_vertex;
+          VertexState& sv = st[tv];
+          sv.valence =
+              val.decode(conn, v == kDummy, ValenceCoder::context(sa.valence, sb.valence, a == kDummy || b == kDummy));
+          sv.done = 1, sv.occ = 1;
           const std::uint32_t t = emit(b, a, v);
           link(pool.oc[n], corner(t, 2));
-          const std::uint32_t w = pool.make(v, corner(t, 1));
+          const std::uint32_t w = pool.make(v, tv, corner(t, 1));
           pool.oc[n] = corner(t, 0);
-          ++pool.cnt[n], ++pool.cnt[m];
           pool.next[n] = w, pool.prev[w] = n, pool.next[w] = m, pool.prev[m] = w;
           ++size;
           gate = w;
@@ -189,7 +208,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           link(pool.oc[n], corner(t, 2));
           link(pool.oc[p], corner(t, 0));
           pool.oc[p] = corner(t, 1);
-          ++pool.cnt[p], ++pool.cnt[m];
+          ++st[pool.tv[p]].done;
+          --sa.occ;
           pool.next[p] = m, pool.prev[m] = p;
           pool.free_list.push_back(n);
           --size;
@@ -203,7 +223,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           link(pool.oc[n], corner(t, 2));
           link(pool.oc[m], corner(t, 1));
           pool.oc[n] = corner(t, 0);
-          ++pool.cnt[n], ++pool.cnt[mm];
+          ++st[pool.tv[mm]].done;
+          --sb.occ;
           pool.next[n] = mm, pool.prev[mm] = n;
           pool.free_list.push_back(m);
           --size;
@@ -216,6 +237,9 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           link(pool.oc[n], corner(t, 2));
           link(pool.oc[p], corner(t, 0));
           link(pool.oc[m], corner(t, 1));
+          VertexState& sp = st[pool.tv[p]];
+          ++sp.done;
+          --sa.occ, --sb.occ, --sp.occ;
           pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
           size = 0;
           break;
@@ -251,11 +275,12 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
             new_size = size + s2 + 1;
           }
           const std::uint32_t v = pool.vtx[w];
+          VertexState& sv = st[pool.tv[w]];
+          ++sv.done, ++sv.occ;
           const std::uint32_t t = emit(b, a, v);
           link(pool.oc[n], corner(t, 2));
-          const std::uint32_t w2 = pool.make(v, corner(t, 1));
+          const std::uint32_t w2 = pool.make(v, pool.tv[w], corner(t, 1));
           pool.oc[n] = corner(t, 0);
-          ++pool.cnt[w], pool.cnt[w2] = pool.cnt[w], ++pool.cnt[n], ++pool.cnt[m];
           const std::uint32_t pw = pool.prev[w];
           pool.next[n] = w, pool.prev[w] = n, pool.next[pw] = w2, pool.prev[w2] = pw;
           pool.next[w2] = m, pool.prev[m] = w2;

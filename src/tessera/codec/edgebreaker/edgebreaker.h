@@ -1,8 +1,8 @@
 // Edgebreaker connectivity + parallelogram-predicted geometry: the shared models of encoder and decoder.
 //
 // The encoder (encoder.cpp) and the decoder (decoder.cpp) run the same state machine over the boundary loops
-// of the conquered region; everything that must match bit for bit between them (symbol contexts, predictors,
-// residual contexts) lives here.
+// of the conquered region; everything that must match bit for bit between them (valence and symbol models, the
+// gate rule) lives here.
 #pragma once
 
 #include <algorithm>
@@ -24,46 +24,136 @@ enum Symbol : std::uint32_t { kC = 0, kL = 1, kR = 2, kE = 3, kS = 4, kM = 5 };
 constexpr std::uint32_t kNumSymbols = 6;
 constexpr std::uint32_t kDummy = 0xFFFFFFFEu;  // final-id placeholder for a hole's dummy vertex
 
-// CLERS(+M) symbols. Context = the previous symbol and how many conquered triangles the two gate vertex
-// occurrences already have (capped at 11): R closes the fan of the gate's end vertex, L that of its start, so
-// these counts carry the valence information a valence coder would exploit. Binarised as C? / R? / L? / E? / S-M.
-constexpr std::uint32_t kCountCap = 11;
-constexpr std::uint32_t kCountCtx = (kCountCap + 1) * (kCountCap + 1);
+// Valence-aware symbol contexts (after Touma & Gotsman 1998 / Alliez & Desbrun 2001). Every vertex's valence in
+// its closed piece is coded when the vertex is created; both sides then track per vertex the conquered triangles
+// (`done`) and the occurrences on the boundary loops (`occ`). The remaining degree valence - done of the gate's
+// two vertices predicts the symbol: a vertex with one triangle left and a single occurrence has its fan closed by
+// this triangle (L for the gate's start a, R for its end b, E for both), otherwise the triangle is C (or S/M).
+// Safety: the valences only choose contexts, forced symbols and the gate (edgebreaker's structural checks apply
+// to every symbol as before), so whatever values a corrupt stream yields, the decoder stays within its invariants.
+struct VertexState {
+  std::uint32_t valence = 0, done = 0, occ = 0;
+};
+
+constexpr std::uint32_t kRemCap = 4;  // remaining degrees 0..kRemCap (capped)
+constexpr std::uint32_t kHitCtx = 2 * 2 * 2 * (kRemCap + 1) * (kRemCap + 1);
+struct SymbolContext {
+  std::uint32_t ctx = 0;    // (multi, closing p, closing mm, rem_a, rem_b)
+  std::uint32_t pred = kC;  // the symbol the remaining degrees predict: C, L, R or E
+  std::uint32_t multi = 0;  // a gate vertex occurs more than once on the loops
+};
+inline std::uint32_t remaining(const VertexState& x) {
+  return std::min(x.valence > x.done ? x.valence - x.done : 0u, kRemCap);
+}
+// A loop vertex whose fan the next triangle at it closes: one triangle left, one occurrence on the loops.
+inline bool is_ear(const VertexState& x) { return x.occ == 1 && x.valence <= x.done + 1; }
+// The gate the traversal takes before each triangle (after Alliez & Desbrun's rule of conquering the most
+// constrained vertex first): the current gate a -> b, unless b's successor mm is an ear (then b -> mm, whose
+// triangle closes mm: R) or a's predecessor p is (then p -> a, whose triangle closes p: L). Closing ears
+// first avoids most of the splits the plain Edgebreaker order makes next to the gate.
+template <class Ear>
+inline std::uint32_t ear_gate(std::uint32_t gate, const std::uint32_t* next, const std::uint32_t* prev, Ear ear) {
+  if (ear(next[next[gate]])) return next[gate];
+  if (ear(prev[gate])) return prev[gate];
+  return gate;
+}
+// Gate a -> b on the loop p -> a -> b -> mm. A loop neighbour with one triangle left (p or mm) hints at a split
+// right next to the gate (T = (b, a, next(mm)) when b has two triangles left, and symmetrically).
+inline SymbolContext symbol_context(const VertexState& p, const VertexState& a, const VertexState& b,
+                                    const VertexState& mm) {
+  const std::uint32_t ra = remaining(a), rb = remaining(b);
+  SymbolContext c;
+  c.multi = (a.occ > 1 || b.occ > 1) ? 1u : 0u;
+  c.pred = ra <= 1 ? (rb <= 1 ? kE : kL) : (rb <= 1 ? kR : kC);
+  const std::uint32_t cp = is_ear(p), cm = is_ear(mm);
+  c.ctx = (((c.multi * 2 + cp) * 2 + cm) * (kRemCap + 1) + ra) * (kRemCap + 1) + rb;
+  return c;
+}
+
+// CLERS(+M) symbols: nothing for a forced symbol, else one decision "is it the predicted symbol?" in the
+// context above, then, if not, the other five symbols in a fixed order per predicted symbol (contexts: predicted
+// symbol, multi).
 struct SymbolCoder {
-  entropy::WarmBitModel bit[kNumSymbols * kCountCtx][5];
-  std::uint32_t prev = kC;
-  static std::uint32_t cap(std::uint32_t c) { return c < kCountCap ? c : kCountCap; }
-  void encode(entropy::RangeEncoder& enc, std::uint32_t s, std::uint32_t ca, std::uint32_t cb) {
-    auto* m = bit[prev * kCountCtx + cap(ca) * (kCountCap + 1) + cap(cb)];
-    enc.encode(m[0], s != kC);
-    if (s != kC) {
-      enc.encode(m[1], s != kR);
-      if (s != kR) {
-        enc.encode(m[2], s != kL);
-        if (s != kL) {
-          enc.encode(m[3], s != kE);
-          if (s != kE) enc.encode(m[4], s == kM);
-        }
-      }
+  static constexpr std::uint32_t kOrder[4][5] = {
+      {kS, kR, kL, kE, kM},  // predicted C
+      {kC, kS, kR, kE, kM},  // predicted L
+      {kC, kS, kL, kE, kM},  // predicted R
+      {kC, kS, kL, kR, kM},  // predicted E
+  };
+  entropy::WarmBitModel hit[kHitCtx];
+  entropy::WarmBitModel rest[4][2][4];
+  // With single occurrences, exact valences force a predicted L, R or E: nothing is coded for it.
+  static bool forced(const SymbolContext& c) { return !c.multi && c.pred != kC; }
+  // Returns false if `s` contradicts a forced symbol (valences that do not match the mesh).
+  bool encode(entropy::RangeEncoder& enc, std::uint32_t s, const SymbolContext& c) {
+    if (forced(c)) return s == c.pred;
+    enc.encode(hit[c.ctx], s != c.pred);
+    if (s == c.pred) return true;
+    const std::uint32_t* order = kOrder[c.pred];
+    auto* m = rest[c.pred][c.multi];
+    for (int i = 0; i < 4; ++i) {
+      enc.encode(m[i], s != order[i]);
+      if (s == order[i]) break;
     }
-    prev = s;
+    return true;
   }
-  std::uint32_t decode(entropy::RangeDecoder& dec, std::uint32_t ca, std::uint32_t cb) {
-    auto* m = bit[prev * kCountCtx + cap(ca) * (kCountCap + 1) + cap(cb)];
-    std::uint32_t s = kC;
-    if (dec.decode(m[0])) {
-      if (!dec.decode(m[1])) {
-        s = kR;
-      } else if (!dec.decode(m[2])) {
-        s = kL;
-      } else if (!dec.decode(m[3])) {
-        s = kE;
-      } else {
-        s = dec.decode(m[4]) ? kM : kS;
-      }
+  std::uint32_t decode(entropy::RangeDecoder& dec, const SymbolContext& c) {
+    if (forced(c) || !dec.decode(hit[c.ctx])) return c.pred;
+    const std::uint32_t* order = kOrder[c.pred];
+    auto* m = rest[c.pred][c.multi];
+    for (int i = 0; i < 4; ++i)
+      if (!dec.decode(m[i])) return order[i];
+    return order[4];
+  }
+};
+
+// Valence of a new vertex. Real vertices: "6?", then "> 6?", then unary up (7..14, escape to an integer model)
+// or down (5, 4, 3, else 2), contexts from the gate vertices' valences; dummy vertices (hole size; the decoder
+// knows them from the meta section) with their own integer model.
+struct ValenceCoder {
+  static constexpr std::uint32_t kSeedCtx = 18;
+  static constexpr std::uint32_t kNumCtx = 19;
+  static constexpr std::uint32_t kUp = 8;
+  entropy::WarmBitModel is6[kNumCtx], above[kNumCtx], up[kNumCtx][kUp], down[kNumCtx][3];
+  entropy::UIntModel<32, 2, entropy::WarmBitModel> big, dummy;
+  // Context of a vertex created on gate (a, b); `touches_dummy`: a or b is a hole's dummy vertex.
+  static std::uint32_t context(std::uint32_t va, std::uint32_t vb, bool touches_dummy) {
+    auto cat = [](std::uint32_t x) { return x < 6 ? 0u : x == 6 ? 1u : 2u; };
+    const std::uint32_t s = cat(va) * 3 + cat(vb);
+    return touches_dummy ? 9 + s : s;
+  }
+  void encode(entropy::RangeEncoder& enc, std::uint32_t v, bool is_dummy, std::uint32_t ctx) {
+    if (is_dummy) {
+      dummy.encode(enc, v - 2);
+      return;
     }
-    prev = s;
-    return s;
+    enc.encode(is6[ctx], v != 6);
+    if (v == 6) return;
+    enc.encode(above[ctx], v > 6);
+    if (v > 6) {
+      for (std::uint32_t i = 0; i < kUp; ++i) {
+        enc.encode(up[ctx][i], v != 7 + i);
+        if (v == 7 + i) return;
+      }
+      big.encode(enc, v - 7 - kUp);
+      return;
+    }
+    for (std::uint32_t i = 0; i < 3; ++i) {
+      enc.encode(down[ctx][i], v != 5 - i);
+      if (v == 5 - i) return;
+    }
+  }
+  std::uint32_t decode(entropy::RangeDecoder& dec, bool is_dummy, std::uint32_t ctx) {
+    if (is_dummy) return 2 + std::min(dummy.decode(dec), 1u << 30);
+    if (!dec.decode(is6[ctx])) return 6;
+    if (dec.decode(above[ctx])) {
+      for (std::uint32_t i = 0; i < kUp; ++i)
+        if (!dec.decode(up[ctx][i])) return 7 + i;
+      return 7 + kUp + std::min(big.decode(dec), 1u << 30);
+    }
+    for (std::uint32_t i = 0; i < 3; ++i)
+      if (!dec.decode(down[ctx][i])) return 5 - i;
+    return 2;
   }
 };
 

@@ -7,9 +7,16 @@
 // Departures from the paper: S symbols carry an explicit signed offset (the shorter way round the loop to the
 // third vertex) instead of being resolved by the decoder's look-ahead or Wrap&Zip; handles produce an M symbol
 // (merge with a loop on the stack: stack index + offset), like the cut-border machine of Gumhold & Strasser
-// (1998). That keeps the decoder a single forward pass with O(1) work per C/L/R/E symbol. Symbols are coded with
-// an order-2 context model; each new vertex's position residual (quantized position minus the parallelogram
-// prediction over the gate) is coded right at its C symbol, with the neighbours' residual magnitudes as context.
+// (1998). That keeps the decoder a single forward pass with O(1) work per C/L/R/E symbol. The symbols are coded
+// valence-aware, after Touma & Gotsman's valence coder (1998) and Alliez & Desbrun's "Valence-driven
+// connectivity encoding for 3D meshes" (2001): each vertex's valence in its closed piece is coded when the vertex
+// is created (seed vertices, C), and the remaining degrees of the gate's vertices then force L/R/E (not coded)
+// or give the context of the C-vs-S/M decision; before each triangle the gate moves onto an adjacent "ear"
+// (a loop vertex with one triangle left), Alliez & Desbrun's most-constrained-first rule restricted to the two
+// loop neighbours of the gate, which removes most splits. Departure from both: the traversal stays Edgebreaker's
+// (explicit S/M offsets), the valences only pick contexts, forced symbols and the gate, so the decoder's checks
+// are the same whatever valences it reads. The geometry is coded afterwards over the decoded corner table
+// (prediction.cpp).
 #include <cassert>
 #include <utility>
 
@@ -20,7 +27,7 @@ namespace tessera::codec::eb {
 namespace {
 
 struct Loops {
-  std::vector<std::uint32_t> vtx, next, prev, he, loop, cnt;
+  std::vector<std::uint32_t> vtx, next, prev, he, loop;
   std::vector<std::uint32_t> free_list;
   std::vector<std::uint64_t> size;  // per loop id
   std::uint32_t make(std::uint32_t v, std::uint32_t h, std::uint32_t l) {
@@ -31,7 +38,6 @@ struct Loops {
       vtx[n] = v;
       he[n] = h;
       loop[n] = l;
-      cnt[n] = 1;
     } else {
       n = static_cast<std::uint32_t>(vtx.size());
       vtx.push_back(v);
@@ -39,7 +45,6 @@ struct Loops {
       prev.push_back(kNone);
       he.push_back(h);
       loop.push_back(l);
-      cnt.push_back(1);
     }
     return n;
   }
@@ -85,6 +90,10 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
   entropy::RangeEncoder conn(out.connectivity);
   SymbolCoder sym;
   OffsetCoder off;
+  ValenceCoder val;
+  std::vector<VertexState> st(cm.num_vertices);
+  for (const std::uint32_t v : V) ++st[v].valence;
+  auto is_dummy = [&](std::uint32_t v) { return v >= cm.num_split; };
 
   auto visit = [&](std::uint32_t v) {
     visited[v] = 1;
@@ -109,6 +118,13 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
   Loops lp;
   std::vector<std::uint32_t> node_of_he(V.size(), kNone);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // (gate node, loop id)
+  bool valences_ok = true;
+  auto code_symbol = [&](std::uint32_t s, std::uint32_t n, std::uint32_t m) {
+    valences_ok &= sym.encode(
+        conn, s, symbol_context(st[lp.vtx[lp.prev[n]]], st[lp.vtx[n]], st[lp.vtx[m]], st[lp.vtx[lp.next[m]]]));
+  };
+  // Every conquered triangle (a, b, x) adds to the three vertices' conquered counts.
+  auto conquer = [&](std::uint32_t a, std::uint32_t b, std::uint32_t x) { ++st[a].done, ++st[b].done, ++st[x].done; };
 
   for (std::uint32_t f0 = 0; f0 < cm.num_real_faces; ++f0) {
     if (face_done[f0]) continue;
@@ -119,6 +135,10 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
     visit(v0);
     visit(v1);
     visit(v2);
+    for (const std::uint32_t x : {v0, v1, v2}) {
+      val.encode(conn, st[x].valence, is_dummy(x), ValenceCoder::kSeedCtx);
+      st[x].done = 1, st[x].occ = 1;
+    }
     face_done[f0] = 1;
     ++trav_faces;
     std::uint32_t L = lp.new_loop(3);
@@ -128,6 +148,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
     node_of_he[c0] = n0, node_of_he[c0 + 1] = n1, node_of_he[c0 + 2] = n2;
     std::uint32_t gate = n0;
     for (;;) {
+      gate = ear_gate(gate, lp.next.data(), lp.prev.data(), [&](std::uint32_t x) { return is_ear(st[lp.vtx[x]]); });
       const std::uint32_t n = gate, m = lp.next[n], p = lp.prev[n];
       const std::uint32_t h = lp.he[n];
       const std::uint32_t t = T[h];
@@ -137,10 +158,14 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
       assert(!face_done[tf]);
       ++trav_faces;
       if (!visited[v]) {
-        sym.encode(conn, kC, lp.cnt[n], lp.cnt[m]);
+        code_symbol(kC, n, m);
         visit(v);
+        const std::uint32_t a = lp.vtx[n], b = lp.vtx[m];
+        val.encode(conn, st[v].valence, is_dummy(v),
+                   ValenceCoder::context(st[a].valence, st[b].valence, is_dummy(a) || is_dummy(b)));
+        conquer(a, b, v);
+        st[v].occ = 1;
         const std::uint32_t w = lp.make(v, cv, L);
-        ++lp.cnt[n], ++lp.cnt[m];
         lp.he[n] = nt;
         node_of_he[nt] = n;
         node_of_he[cv] = w;
@@ -152,8 +177,10 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
       }
       const bool lc = face_done[T[nt] / 3] != 0, rc = face_done[T[cv] / 3] != 0;
       if (lc && rc) {
-        sym.encode(conn, kE, lp.cnt[n], lp.cnt[m]);
+        code_symbol(kE, n, m);
         assert(lp.next[m] == p);
+        conquer(lp.vtx[n], lp.vtx[m], lp.vtx[p]);
+        --st[lp.vtx[n]].occ, --st[lp.vtx[m]].occ, --st[lp.vtx[p]].occ;
         face_done[tf] = 1;
         lp.release(n), lp.release(m), lp.release(p);
         if (stack.empty()) break;
@@ -163,8 +190,9 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
         continue;
       }
       if (lc) {
-        sym.encode(conn, kL, lp.cnt[n], lp.cnt[m]);
-        ++lp.cnt[p], ++lp.cnt[m];
+        code_symbol(kL, n, m);
+        conquer(lp.vtx[n], lp.vtx[m], lp.vtx[p]);
+        --st[lp.vtx[n]].occ;
         assert(node_of_he[T[nt]] == p);
         lp.he[p] = cv;
         node_of_he[cv] = p;
@@ -176,12 +204,13 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
         continue;
       }
       if (rc) {
-        sym.encode(conn, kR, lp.cnt[n], lp.cnt[m]);
+        code_symbol(kR, n, m);
         assert(node_of_he[T[cv]] == m);
         lp.he[n] = nt;
         node_of_he[nt] = n;
         const std::uint32_t mm = lp.next[m];
-        ++lp.cnt[n], ++lp.cnt[mm];
+        conquer(lp.vtx[n], lp.vtx[m], lp.vtx[mm]);
+        --st[lp.vtx[m]].occ;
         lp.next[n] = mm, lp.prev[mm] = n;
         lp.release(m);
         --lp.size[L];
@@ -212,11 +241,12 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
           bw = lp.prev[bw];
           if (bw == w) break;
         }
-        sym.encode(conn, kS, lp.cnt[n], lp.cnt[m]);
+        code_symbol(kS, n, m);
         conn.encode(off.dir, forward ? 0 : 1);
         off.offset.encode(conn, k - 1);
         const std::uint32_t w2 = lp.make(v, cv, L);
-        ++lp.cnt[w], lp.cnt[w2] = lp.cnt[w], ++lp.cnt[n], ++lp.cnt[m];
+        conquer(lp.vtx[n], lp.vtx[m], v);
+        ++st[v].occ;
         const std::uint32_t pw = lp.prev[w];
         lp.he[n] = nt;
         node_of_he[nt] = n;
@@ -253,7 +283,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
             if (bw == w) { forward = false; break; }
           }
         }
-        sym.encode(conn, kM, lp.cnt[n], lp.cnt[m]);
+        code_symbol(kM, n, m);
         off.stack_index.encode(conn, static_cast<std::uint32_t>(stack.size() - 1 - j));
         conn.encode(off.dir, forward ? 0 : 1);
         off.offset.encode(conn, forward ? k : k - 1);
@@ -267,7 +297,8 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
         lp.size[newL] = s + s2 + 1;
         stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(j));
         const std::uint32_t w2 = lp.make(v, cv, newL);
-        ++lp.cnt[w], lp.cnt[w2] = lp.cnt[w], ++lp.cnt[n], ++lp.cnt[m];
+        conquer(lp.vtx[n], lp.vtx[m], v);
+        ++st[v].occ;
         const std::uint32_t pw = lp.prev[w];
         lp.he[n] = nt;
         node_of_he[nt] = n;
@@ -280,6 +311,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
     }
   }
   const std::uint32_t trav_vertices = trav;
+  if (!valences_ok) return make_error(ErrorCode::kInternal, "encoder: a forced symbol contradicts the mesh");
 
   for (const std::uint32_t orig : cm.isolated) {
     final_of_original[orig] = nfinal++;
