@@ -173,12 +173,20 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     stack.clear();
     for (;;) {
       if (faces >= trav_faces) return corrupt("connectivity", "more faces than announced");
-      gate = ear_gate(gate, pool.next.data(), pool.prev.data(),
-                      [&](std::uint32_t x) { return is_ear(st[pool.tv[x]]); });
-      const std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n];
-      VertexState& sa = st[pool.tv[n]];
-      VertexState& sb = st[pool.tv[m]];
-      const std::uint32_t s = sym.decode(conn, symbol_context(st[pool.tv[p]], sa, sb, st[pool.tv[pool.next[m]]]));
+      // ear_gate (edgebreaker.h) unrolled so that the four loop nodes around the gate are looked up once.
+      std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n], m2 = pool.next[m];
+      VertexState *xp = &st[pool.tv[p]], *xa = &st[pool.tv[n]], *xb = &st[pool.tv[m]], *xm2 = &st[pool.tv[m2]];
+      if (is_ear(*xm2)) {
+        p = n, n = m, m = m2, m2 = pool.next[m2];
+        xp = xa, xa = xb, xb = xm2, xm2 = &st[pool.tv[m2]];
+      } else if (is_ear(*xp)) {
+        m2 = m, m = n, n = p, p = pool.prev[p];
+        xm2 = xb, xb = xa, xa = xp, xp = &st[pool.tv[p]];
+      }
+      gate = n;
+      VertexState& sa = *xa;
+      VertexState& sb = *xb;
+      const std::uint32_t s = sym.decode(conn, symbol_context(*xp, sa, sb, *xm2));
       if (conn.overrun()) return truncated("connectivity");
       const std::uint32_t a = pool.vtx[n], b = pool.vtx[m];
       ++sa.done, ++sb.done;  // T = (b, a, x): the third vertex's count is added per case

@@ -35,7 +35,7 @@ struct VertexState {
   std::uint32_t valence = 0, done = 0, occ = 0;
 };
 
-constexpr std::uint32_t kRemCap = 4;  // remaining degrees 0..kRemCap (capped)
+constexpr std::uint32_t kRemCap = 3;  // remaining degrees 0..kRemCap (capped)
 constexpr std::uint32_t kHitCtx = 2 * 2 * 2 * (kRemCap + 1) * (kRemCap + 1);
 struct SymbolContext {
   std::uint32_t ctx = 0;    // (multi, closing p, closing mm, rem_a, rem_b)
