@@ -4,11 +4,13 @@
 // prev, the corner opposite the node's outgoing edge); per traversal vertex the decoded valence, conquered
 // triangles and loop occurrences drive the symbol contexts and the ear rule (edgebreaker.h); C/L/R/E are O(1)
 // pointer updates, S/M walk the coded offset, bounded by the loop's tracked size. Gluing a new triangle to the
-// loop also fills the opposite-corner table that the geometry pass (prediction.cpp) walks. Vertex ids are final ids from the start (dummy vertices of holes
-// and glued copies of non-manifold vertices are resolved on the fly from the meta section), so faces go straight
-// into the output mesh. Safety: every count is checked against what the section sizes can justify (a binary
-// decision costs at least ~1/640 bit with this coder's probability bounds), every offset against the loop size,
-// every id against the ids decoded so far; reading past a section's end is kTruncated.
+// loop also fills the opposite-corner table that the geometry pass (prediction.cpp) walks. Vertex ids are final
+// ids from the start (dummy vertices of holes and glued copies of non-manifold vertices are resolved on the fly
+// from the meta section), so faces go straight into the output mesh. Safety: every count is checked against what
+// the section sizes can justify (a binary decision costs at least ~1/640 bit with this coder's probability
+// bounds), every offset against the loop size, every id against the ids decoded so far; reading past a section's
+// end is kTruncated. Any decoded valences only change contexts, forced symbols and the gate, all of which the
+// checks above cover.
 #include <algorithm>
 #include <bit>
 
@@ -115,8 +117,10 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   SymbolCoder sym;
   OffsetCoder off;
   ValenceCoder val;
-  // Per traversal vertex (trav_vertices is bounded by the connectivity section's size above).
-  std::vector<VertexState> st(static_cast<std::size_t>(trav_vertices));
+  // Per traversal vertex, appended as vertices are decoded (st.size() == trav); the reservation trusts no more
+  // than the header's vertex count.
+  std::vector<VertexState> st;
+  st.reserve(static_cast<std::size_t>(std::min(trav_vertices, limits.num_vertices)));
   std::uint64_t trav = 0, faces = 0, nfinal = 0;
   std::size_t di = 0, gi = 0;
 
@@ -157,11 +161,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     const std::uint32_t t0 = static_cast<std::uint32_t>(trav);
     const std::uint32_t v0 = visit(), v1 = visit(), v2 = visit();
     if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex;
-    for (std::uint32_t i = 0; i < 3; ++i) {
-      VertexState& x = st[t0 + i];
-      x.valence = val.decode(conn, (i == 0 ? v0 : i == 1 ? v1 : v2) == kDummy, ValenceCoder::kSeedCtx);
-      x.done = 1, x.occ = 1;
-    }
+    for (const std::uint32_t v : {v0, v1, v2})
+      st.push_back({val.decode(conn, v == kDummy, ValenceCoder::kSeedCtx), 1, 1});
     const std::uint32_t f0 = emit(v0, v1, v2);
     // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
     const std::uint32_t n0 = pool.make(v0, t0, corner(f0, 2)), n1 = pool.make(v1, t0 + 1, corner(f0, 0)),
@@ -197,10 +198,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           const std::uint32_t tv = static_cast<std::uint32_t>(trav);
           const std::uint32_t v = visit();
           if (v == kNone) return bad_vertex;
-          VertexState& sv = st[tv];
-          sv.valence =
-              val.decode(conn, v == kDummy, ValenceCoder::context(sa.valence, sb.valence, a == kDummy || b == kDummy));
-          sv.done = 1, sv.occ = 1;
+          const std::uint32_t ctx = ValenceCoder::context(sa.valence, sb.valence, a == kDummy || b == kDummy);
+          st.push_back({val.decode(conn, v == kDummy, ctx), 1, 1});  // sa, sb may dangle from here on
           const std::uint32_t t = emit(b, a, v);
           link(pool.oc[n], corner(t, 2));
           const std::uint32_t w = pool.make(v, tv, corner(t, 1));
