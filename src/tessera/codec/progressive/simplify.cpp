@@ -183,9 +183,12 @@ class Simplifier {
   std::vector<std::uint32_t> tri_;
   std::vector<std::uint8_t> face_alive_;
   std::vector<std::uint8_t> degenerate_;  // faces with a repeated index: kept verbatim, not in adjacency
-  std::vector<std::uint32_t> adj_begin_, adj_count_, arena_;
+  std::vector<std::uint32_t> adj_begin_, adj_count_, arena_, spare_;
   std::size_t arena_limit_ = 0;
   std::vector<std::uint32_t> version_, mark_;
+  // Batched mode: collapse count at which a vertex last moved (survivor) / its star last changed (any incident
+  // face rewritten or removed, or a neighbour moved). Cached prices and refusals are keyed on these.
+  std::vector<std::uint32_t> moved_at_, ring_at_;
   std::vector<std::uint8_t> flags_;
   std::uint32_t stamp_ = 0;
   EdgeHeap heap_;
@@ -274,6 +277,10 @@ void Simplifier::load(const Mesh& mesh) {
   faces_alive_ = nf;
   flags_.assign(nv, 0);
   version_.assign(nv, 0);
+  if (!opt_.greedy) {
+    moved_at_.assign(nv, 0);
+    ring_at_.assign(nv, 0);
+  }
   mark_.assign(nv, 0);
   quad_.assign(nv, Quadric{});
   // Vertex -> faces (CSR in the arena); degenerate faces are left out and freeze their vertices.
@@ -304,6 +311,7 @@ void Simplifier::load(const Mesh& mesh) {
   }
   adj_begin_.resize(nv);
   arena_limit_ = 2 * arena_.size() + 1024;
+  arena_.reserve(arena_limit_);  // appends never reallocate; compaction swaps with spare_
 }
 
 // Marks boundary / frozen vertices, accumulates face and boundary quadrics, and fills the heap.
@@ -496,6 +504,9 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
   flags_[u] |= kDead;
   ++version_[u];
   ++version_[v];
+  const bool stamp = !moved_at_.empty();
+  const std::uint32_t now = static_cast<std::uint32_t>(collapses_ + 1);
+  if (stamp) moved_at_[v] = now;
   const std::uint32_t cu = adj_count_[u], cv = adj_count_[v];
   if (arena_.size() + cu + cv > arena_limit_) compact_arena();
   const std::size_t base = arena_.size();
@@ -505,6 +516,7 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
     const std::uint32_t f = arena_[adj_begin_[u] + i];
     if (!alive(f)) continue;
     std::uint32_t* t = &tri_[3 * f];
+    if (stamp) ring_at_[t[0]] = ring_at_[t[1]] = ring_at_[t[2]] = now;
     if (t[0] == v || t[1] == v || t[2] == v) {
       face_alive_[f] = 0;
       --faces_alive_;
@@ -516,7 +528,12 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
   }
   for (std::uint32_t i = 0; i < adj_count_[v]; ++i) {
     const std::uint32_t f = arena_[adj_begin_[v] + i];
-    if (alive(f)) arena_[n++] = f;
+    if (!alive(f)) continue;
+    arena_[n++] = f;
+    if (stamp) {
+      const std::uint32_t* t = &tri_[3 * f];
+      ring_at_[t[0]] = ring_at_[t[1]] = ring_at_[t[2]] = now;
+    }
   }
   arena_.resize(n);
   adj_begin_[v] = static_cast<std::uint32_t>(base);
@@ -526,8 +543,9 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
 }
 
 void Simplifier::compact_arena() {
-  std::vector<std::uint32_t> fresh;
-  fresh.reserve(arena_.size() / 2 + 1024);
+  std::vector<std::uint32_t>& fresh = spare_;
+  fresh.clear();
+  fresh.reserve(arena_limit_);
   for (std::size_t v = 0; v < pos_.size(); ++v) {
     const std::uint32_t b = adj_begin_[v], c = adj_count_[v];
     adj_begin_[v] = static_cast<std::uint32_t>(fresh.size());
@@ -536,7 +554,10 @@ void Simplifier::compact_arena() {
     adj_count_[v] = static_cast<std::uint32_t>(fresh.size() - adj_begin_[v]);
   }
   arena_.swap(fresh);
-  arena_limit_ = std::max<std::size_t>(2 * arena_.size() + 1024, arena_limit_);
+  if (2 * arena_.size() + 1024 > arena_limit_) {
+    arena_limit_ = 2 * arena_.size() + 1024;
+    arena_.reserve(arena_limit_);
+  }
 }
 
 void Simplifier::push_edges_of(std::uint32_t v) {
@@ -598,36 +619,58 @@ void Simplifier::run_greedy(std::uint64_t target, double limit) {
 // Passes over all edges: price every edge, radix-sort by cost, then collapse in that order among the cheapest
 // (faces still to remove) / 2 edges, skipping edges whose endpoint already changed in this pass (so every price
 // used is exact). A pass that collapses nothing under that cost cut is repeated without the cut; a pass that
-// collapses nothing at all ends the run.
+// collapses nothing at all ends the run. An edge is named by the face corner it starts from; a corner keeps its
+// last price while neither endpoint moved (the price depends on their quadrics and positions only) and its last
+// refusal while neither endpoint's star changed (the link and flip tests read nothing else), so later passes
+// re-price and re-test only the edges near the previous pass's collapses.
 void Simplifier::run_batched(std::uint64_t target, double limit) {
   const std::size_t nv = pos_.size();
+  const std::size_t nf = tri_.size() / 3;
   std::vector<std::uint32_t> touched(nv, 0);
+  std::vector<float> price(3 * nf);
+  std::vector<std::uint32_t> priced_at(3 * nf, kNone), refused_at(3 * nf, kNone);
   struct Candidate {
-    std::uint32_t cost_bits, u, v;
+    std::uint32_t cost_bits, corner;
   };
   std::vector<Candidate> cand, tmp;
-  const std::size_t nf = tri_.size() / 3;
+  cand.reserve(3 * nf / 2 + 16);
+  auto next_corner = [](std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; };
+  // Refused since its last test and nothing around it changed: the same tests would refuse it again.
+  auto still_refused = [&](std::uint32_t c, std::uint32_t u, std::uint32_t v) {
+    const std::uint32_t r = refused_at[c];
+    return r != kNone && ring_at_[u] <= r && ring_at_[v] <= r;
+  };
   for (std::uint32_t pass = 1; faces_alive_ > target; ++pass) {
     // Every edge from the face where it runs from the lower to the higher id (unique on a consistently oriented
     // manifold edge); a boundary edge running downwards is taken too (both ends are boundary vertices; interior
     // edges taken twice this way are refused by the link test). Faces are scanned in memory order.
     cand.clear();
-    for (std::size_t f = 0; f < nf; ++f) {
+    const std::uint32_t clock = static_cast<std::uint32_t>(collapses_);
+    for (std::uint32_t f = 0; f < nf; ++f) {
       if (!face_alive_[f] || degenerate_[f]) continue;
       const std::uint32_t* t = &tri_[3 * f];
-      for (int j = 0; j < 3; ++j) {
+      for (std::uint32_t j = 0; j < 3; ++j) {
         std::uint32_t u = t[j], v = t[j == 2 ? 0 : j + 1];
         if (u > v) {
           if (!(flags_[u] & flags_[v] & kBoundary)) continue;
           std::swap(u, v);
         }
         if ((flags_[u] | flags_[v]) & kLocked) continue;
-        const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
-        if (pl.cost > limit) continue;
-        const float fc = static_cast<float>(pl.cost);
+        const std::uint32_t c = 3 * f + j;
+        float fc;
+        const std::uint32_t at = priced_at[c];
+        if (at != kNone && moved_at_[u] <= at && moved_at_[v] <= at) {
+          fc = price[c];
+        } else {
+          const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
+          fc = pl.cost > limit ? std::numeric_limits<float>::infinity() : static_cast<float>(pl.cost);
+          price[c] = fc;
+          priced_at[c] = clock;
+        }
+        if (!(fc < std::numeric_limits<float>::infinity())) continue;  // above the error limit
         std::uint32_t bits;
         std::memcpy(&bits, &fc, 4);
-        cand.push_back({bits, u, v});
+        cand.push_back({bits, c});
       }
     }
     if (cand.empty()) break;
@@ -646,18 +689,30 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
     const std::uint32_t cut = cand[cut_index].cost_bits;
     const std::uint64_t collapses_before = collapses_;
     for (int full = 0; full < 2 && collapses_ == collapses_before; ++full) {
-      for (const Candidate& c : cand) {
+      const std::size_t n = cand.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        const Candidate& c = cand[i];
         if (faces_alive_ <= target) break;
         if (!full && c.cost_bits > cut) break;
-        const std::uint32_t u = c.u, v = c.v;
-        if (touched[u] == pass || touched[v] == pass || ((flags_[u] | flags_[v]) & kDead)) continue;
+        if (i + 8 < n) __builtin_prefetch(&tri_[cand[i + 8].corner]);
+        const std::uint32_t f = c.corner / 3;
+        if (!face_alive_[f]) continue;
+        const std::uint32_t a = tri_[c.corner], b = tri_[next_corner(c.corner)];
+        // An endpoint changed in this pass (a rewritten corner holds a survivor, which is touched).
+        if (touched[a] == pass || touched[b] == pass || ((flags_[a] | flags_[b]) & kDead)) continue;
+        const std::uint32_t u = std::min(a, b), v = std::max(a, b);
+        // Refused edges stay in the order (they count for the cost cut) but are not tested again while their
+        // neighbourhood is unchanged, also within a pass.
+        if (still_refused(c.corner, u, v)) continue;
         if (!link_ok(u, v)) {
           ++rej_link_;
+          refused_at[c.corner] = static_cast<std::uint32_t>(collapses_);
           continue;
         }
         const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
         if (flips(u, v, pl.p)) {
           ++rej_flip_;
+          refused_at[c.corner] = static_cast<std::uint32_t>(collapses_);
           continue;
         }
         max_cost_ = std::max(max_cost_, pl.cost);
