@@ -154,6 +154,27 @@ class Simplifier {
   bool flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const;
   void collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p);
   void push_edges_of(std::uint32_t v);
+  void prefetch_edge(std::uint32_t corner, bool faces) const {
+    const std::uint32_t a = tri_[corner], b = tri_[corner % 3 == 2 ? corner - 2 : corner + 1];
+    if (!faces) {
+      __builtin_prefetch(&adj_begin_[a]);
+      __builtin_prefetch(&adj_begin_[b]);
+      __builtin_prefetch(&adj_count_[a]);
+      __builtin_prefetch(&adj_count_[b]);
+      __builtin_prefetch(&quad_[a]);
+      __builtin_prefetch(reinterpret_cast<const char*>(&quad_[a]) + 64);
+      __builtin_prefetch(&quad_[b]);
+      __builtin_prefetch(reinterpret_cast<const char*>(&quad_[b]) + 64);
+      __builtin_prefetch(&pos_[a]);
+      __builtin_prefetch(&pos_[b]);
+      return;
+    }
+    for (const std::uint32_t x : {a, b}) {
+      const std::uint32_t* l = arena_.data() + adj_begin_[x];
+      const std::uint32_t k = std::min<std::uint32_t>(adj_count_[x], 12);
+      for (std::uint32_t i = 0; i < k; ++i) __builtin_prefetch(&tri_[3 * l[i]]);
+    }
+  }
   void compact_arena();
   std::uint32_t next_stamp() {
     if (stamp_ >= std::numeric_limits<std::uint32_t>::max() - 4) {
@@ -276,8 +297,9 @@ void Simplifier::load(const Mesh& mesh) {
   degenerate_.assign(nf, 0);
   faces_alive_ = nf;
   flags_.assign(nv, 0);
-  version_.assign(nv, 0);
-  if (!opt_.greedy) {
+  if (opt_.greedy) {
+    version_.assign(nv, 0);
+  } else {
     moved_at_.assign(nv, 0);
     ring_at_.assign(nv, 0);
   }
@@ -502,9 +524,11 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
   quad_[v] += quad_[u];
   flags_[v] |= flags_[u] & kBoundary;
   flags_[u] |= kDead;
-  ++version_[u];
-  ++version_[v];
   const bool stamp = !moved_at_.empty();
+  if (!stamp) {
+    ++version_[u];
+    ++version_[v];
+  }
   const std::uint32_t now = static_cast<std::uint32_t>(collapses_ + 1);
   if (stamp) moved_at_[v] = now;
   const std::uint32_t cu = adj_count_[u], cv = adj_count_[v];
@@ -627,8 +651,12 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
   const std::size_t nv = pos_.size();
   const std::size_t nf = tri_.size() / 3;
   std::vector<std::uint32_t> touched(nv, 0);
-  std::vector<float> price(3 * nf);
-  std::vector<std::uint32_t> priced_at(3 * nf, kNone), refused_at(3 * nf, kNone);
+  struct Price {
+    float cost;
+    std::uint32_t at;  // collapse count when priced (kNone: never)
+  };
+  std::vector<Price> price(3 * nf, Price{0.0f, kNone});
+  std::vector<std::uint32_t> refused_at(3 * nf, kNone);
   struct Candidate {
     std::uint32_t cost_bits, corner;
   };
@@ -658,14 +686,13 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
         if ((flags_[u] | flags_[v]) & kLocked) continue;
         const std::uint32_t c = 3 * f + j;
         float fc;
-        const std::uint32_t at = priced_at[c];
-        if (at != kNone && moved_at_[u] <= at && moved_at_[v] <= at) {
-          fc = price[c];
+        Price& pr = price[c];
+        if (pr.at != kNone && moved_at_[u] <= pr.at && moved_at_[v] <= pr.at) {
+          fc = pr.cost;
         } else {
           const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
           fc = pl.cost > limit ? std::numeric_limits<float>::infinity() : static_cast<float>(pl.cost);
-          price[c] = fc;
-          priced_at[c] = clock;
+          pr = {fc, clock};
         }
         if (!(fc < std::numeric_limits<float>::infinity())) continue;  // above the error limit
         std::uint32_t bits;
@@ -694,7 +721,11 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
         const Candidate& c = cand[i];
         if (faces_alive_ <= target) break;
         if (!full && c.cost_bits > cut) break;
-        if (i + 8 < n) __builtin_prefetch(&tri_[cand[i + 8].corner]);
+        // Staged prefetch of what the tests below read: the corner, then its endpoints' data and face lists,
+        // then those faces' vertex triples (the loop is bound by cache misses otherwise).
+        if (i + 12 < n) __builtin_prefetch(&tri_[cand[i + 12].corner]);
+        if (i + 6 < n) prefetch_edge(cand[i + 6].corner, false);
+        if (i + 3 < n) prefetch_edge(cand[i + 3].corner, true);
         const std::uint32_t f = c.corner / 3;
         if (!face_alive_[f]) continue;
         const std::uint32_t a = tri_[c.corner], b = tri_[next_corner(c.corner)];
