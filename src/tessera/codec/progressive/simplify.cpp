@@ -153,6 +153,29 @@ class Simplifier {
   bool link_ok(std::uint32_t u, std::uint32_t v);
   bool flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const;
   void collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p);
+  // The alive faces around a vertex with their vertex triples, copied once to the stack and read by the link
+  // test, the flip test and the collapse in turn (batched mode). false when the vertex has more than kMax faces.
+  struct Star {
+    static constexpr std::uint32_t kMax = 40;
+    std::uint32_t n = 0;
+    std::uint32_t face[kMax];
+    std::uint32_t tri[kMax][3];
+  };
+  bool gather(std::uint32_t x, Star& s) const {
+    s.n = 0;
+    const std::uint32_t* l = arena_.data() + adj_begin_[x];
+    for (std::uint32_t i = 0, k = adj_count_[x]; i < k; ++i) {
+      const std::uint32_t f = l[i];
+      if (!alive(f)) continue;
+      if (s.n == Star::kMax) return false;
+      s.face[s.n] = f;
+      std::memcpy(s.tri[s.n], &tri_[3 * f], sizeof s.tri[0]);
+      ++s.n;
+    }
+    return true;
+  }
+  enum class Outcome { kCollapsed, kLink, kFlip };
+  Outcome try_collapse(std::uint32_t u, std::uint32_t v);
   void push_edges_of(std::uint32_t v);
   void prefetch_edge(std::uint32_t corner, bool faces) const {
     const std::uint32_t a = tri_[corner], b = tri_[corner % 3 == 2 ? corner - 2 : corner + 1];
@@ -566,6 +589,99 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
   ++collapses_;
 }
 
+// link_ok + place + flips + collapse on one copy of the two stars (the same tests, see those functions).
+Simplifier::Outcome Simplifier::try_collapse(std::uint32_t u, std::uint32_t v) {
+  Star su, sv;
+  if (!gather(u, su) || !gather(v, sv)) {  // rare high-valence vertices: the general path
+    if (!link_ok(u, v)) return Outcome::kLink;
+    const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
+    if (flips(u, v, pl.p)) return Outcome::kFlip;
+    max_cost_ = std::max(max_cost_, pl.cost);
+    collapse(u, v, pl.p);
+    return Outcome::kCollapsed;
+  }
+  auto has = [](const std::uint32_t* t, std::uint32_t x) { return t[0] == x || t[1] == x || t[2] == x; };
+  // Link condition.
+  const std::uint32_t s = next_stamp();
+  std::uint32_t shared = 0, common = 0;
+  for (std::uint32_t i = 0; i < su.n; ++i) {
+    const std::uint32_t* t = su.tri[i];
+    shared += has(t, v);
+    mark_[t[0]] = s;
+    mark_[t[1]] = s;
+    mark_[t[2]] = s;
+  }
+  for (std::uint32_t i = 0; i < sv.n; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const std::uint32_t w = sv.tri[i][j];
+      if (w != u && w != v && mark_[w] == s) {
+        ++common;
+        mark_[w] = s + 1;
+      }
+    }
+  if (shared == 0 || shared > 2 || common != shared) return Outcome::kLink;
+  const bool bu = flags_[u] & kBoundary, bv = flags_[v] & kBoundary;
+  if (bu && bv && shared != 1) return Outcome::kLink;
+  if (shared == 2 && !bu && !bv && su.n == 3 && sv.n == 3) return Outcome::kLink;
+  if (shared == 1 && su.n == 1 && sv.n == 1) return Outcome::kLink;
+  // Placement and flip test.
+  const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
+  for (int side = 0; side < 2; ++side) {
+    const Star& st = side == 0 ? su : sv;
+    const std::uint32_t moving = side == 0 ? u : v, other = side == 0 ? v : u;
+    for (std::uint32_t i = 0; i < st.n; ++i) {
+      const std::uint32_t* t = st.tri[i];
+      if (has(t, other)) continue;
+      const Vec3d a = pos_[t[0]], b = pos_[t[1]], c = pos_[t[2]];
+      const Vec3d n_old = cross(b - a, c - a);
+      const double l_old = norm2(n_old);
+      if (!(l_old > 0)) continue;
+      const Vec3d a2 = t[0] == moving ? pl.p : a, b2 = t[1] == moving ? pl.p : b, c2 = t[2] == moving ? pl.p : c;
+      const Vec3d n_new = cross(b2 - a2, c2 - a2);
+      const double l_new = norm2(n_new);
+      if (!(l_new > 1e-12 * l_old)) return Outcome::kFlip;
+      if (dot(n_old, n_new) <= opt_.max_normal_turn_cos * std::sqrt(l_old * l_new)) return Outcome::kFlip;
+    }
+  }
+  // Collapse u into v.
+  max_cost_ = std::max(max_cost_, pl.cost);
+  pos_[v] = pl.p;
+  quad_[v] += quad_[u];
+  flags_[v] |= flags_[u] & kBoundary;
+  flags_[u] |= kDead;
+  const std::uint32_t now = static_cast<std::uint32_t>(collapses_ + 1);
+  moved_at_[v] = now;
+  if (arena_.size() + su.n + sv.n > arena_limit_) compact_arena();
+  const std::size_t base = arena_.size();
+  arena_.resize(base + su.n + sv.n);
+  std::size_t n = base;
+  for (std::uint32_t i = 0; i < su.n; ++i) {
+    const std::uint32_t* t = su.tri[i];
+    ring_at_[t[0]] = ring_at_[t[1]] = ring_at_[t[2]] = now;
+    const std::uint32_t f = su.face[i];
+    if (has(t, v)) {
+      face_alive_[f] = 0;
+      --faces_alive_;
+      continue;
+    }
+    for (int j = 0; j < 3; ++j)
+      if (t[j] == u) tri_[3 * f + j] = v;
+    arena_[n++] = f;
+  }
+  for (std::uint32_t i = 0; i < sv.n; ++i) {
+    const std::uint32_t* t = sv.tri[i];
+    if (has(t, u)) continue;  // removed above
+    ring_at_[t[0]] = ring_at_[t[1]] = ring_at_[t[2]] = now;
+    arena_[n++] = sv.face[i];
+  }
+  arena_.resize(n);
+  adj_begin_[v] = static_cast<std::uint32_t>(base);
+  adj_count_[v] = static_cast<std::uint32_t>(n - base);
+  adj_count_[u] = 0;
+  ++collapses_;
+  return Outcome::kCollapsed;
+}
+
 void Simplifier::compact_arena() {
   std::vector<std::uint32_t>& fresh = spare_;
   fresh.clear();
@@ -735,19 +851,12 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
         // Refused edges stay in the order (they count for the cost cut) but are not tested again while their
         // neighbourhood is unchanged, also within a pass.
         if (still_refused(c.corner, u, v)) continue;
-        if (!link_ok(u, v)) {
-          ++rej_link_;
+        const Outcome o = try_collapse(u, v);
+        if (o != Outcome::kCollapsed) {
+          ++(o == Outcome::kLink ? rej_link_ : rej_flip_);
           refused_at[c.corner] = static_cast<std::uint32_t>(collapses_);
           continue;
         }
-        const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
-        if (flips(u, v, pl.p)) {
-          ++rej_flip_;
-          refused_at[c.corner] = static_cast<std::uint32_t>(collapses_);
-          continue;
-        }
-        max_cost_ = std::max(max_cost_, pl.cost);
-        collapse(u, v, pl.p);
         touched[v] = pass;
       }
     }
