@@ -27,6 +27,7 @@
 #include "tessera/codec/progressive/quadric.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -363,7 +364,7 @@ void Simplifier::load(const Mesh& mesh) {
 void Simplifier::classify_and_price() {
   const std::size_t nv = pos_.size();
   std::vector<std::uint32_t> cnt(nv, 0);  // faces shared with the current vertex, per neighbour
-  std::vector<std::uint32_t> fan_seen;
+  std::vector<std::array<std::uint32_t, 3>> fan;  // per face around the vertex: after v, before v, visited
   // Face planes, weighted by area plus 0.3 x the mean face area (pure area weighting lets many small faces on a
   // thin feature be outvoted; the floor lowered the max Hausdorff error on 9 of the 11 dev meshes, see bench/).
   double total_area = 0;
@@ -429,33 +430,32 @@ void Simplifier::classify_and_price() {
     if (boundary_edges > 0) flags_[v] |= kBoundary;
     if (!nonmanifold && boundary_edges != 0 && boundary_edges != 2) nonmanifold = true;
     if (!nonmanifold) {
-      // One fan? Walk across shared edges from the first face in both directions.
-      fan_seen.assign(k, 0);
+      // One fan? Walk across shared edges from the first face in both directions, on a local copy of each
+      // face's two other vertices (after v, before v).
+      fan.resize(k);
+      for (std::uint32_t i = 0; i < k; ++i) {
+        const std::uint32_t* t = &tri_[3 * fl[i]];
+        const int iv = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+        fan[i] = {t[(iv + 1) % 3], t[(iv + 2) % 3], 0};
+      }
       std::uint32_t visited = 1;
-      fan_seen[0] = 1;
+      fan[0][2] = 1;
       for (int dir = 0; dir < 2; ++dir) {
         std::uint32_t cur = 0;
-        // The vertex of face fl[cur] we walk across: the one after v (dir 0) or before v (dir 1).
-        auto across = [&](std::uint32_t face, int d) {
-          const std::uint32_t* t = &tri_[3 * face];
-          const int iv = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
-          return t[(iv + (d == 0 ? 1 : 2)) % 3];
-        };
-        std::uint32_t w = across(fl[cur], dir);
+        std::uint32_t w = fan[0][dir];
         for (;;) {
           std::uint32_t nxt = k;
           for (std::uint32_t i = 0; i < k; ++i)
-            if (i != cur && has_vertex(fl[i], w)) { nxt = i; break; }
-          if (nxt == k || fan_seen[nxt]) break;
-          fan_seen[nxt] = 1;
+            if (i != cur && (fan[i][0] == w || fan[i][1] == w)) {
+              nxt = i;
+              break;
+            }
+          if (nxt == k || fan[nxt][2]) break;
+          fan[nxt][2] = 1;
           ++visited;
           // Continue across the other edge of the next face.
-          const std::uint32_t* t = &tri_[3 * fl[nxt]];
-          std::uint32_t other = 0;
-          for (int j = 0; j < 3; ++j)
-            if (t[j] != v && t[j] != w) other = t[j];
+          w = fan[nxt][0] == w ? fan[nxt][1] : fan[nxt][0];
           cur = nxt;
-          w = other;
         }
       }
       if (visited != k) nonmanifold = true;
@@ -778,6 +778,10 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
   };
   std::vector<Candidate> cand, tmp;
   cand.reserve(3 * nf / 2 + 16);
+  std::vector<std::uint32_t> live;  // faces alive and not degenerate, in memory order (dead ones leave each pass)
+  live.reserve(nf);
+  for (std::uint32_t f = 0; f < nf; ++f)
+    if (face_alive_[f] && !degenerate_[f]) live.push_back(f);
   auto next_corner = [](std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; };
   // Refused since its last test and nothing around it changed: the same tests would refuse it again.
   auto still_refused = [&](std::uint32_t c, std::uint32_t u, std::uint32_t v) {
@@ -790,8 +794,10 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
     // edges taken twice this way are refused by the link test). Faces are scanned in memory order.
     cand.clear();
     const std::uint32_t clock = static_cast<std::uint32_t>(collapses_);
-    for (std::uint32_t f = 0; f < nf; ++f) {
-      if (!face_alive_[f] || degenerate_[f]) continue;
+    std::size_t nl = 0;
+    for (const std::uint32_t f : live) {
+      if (!face_alive_[f]) continue;
+      live[nl++] = f;
       const std::uint32_t* t = &tri_[3 * f];
       for (std::uint32_t j = 0; j < 3; ++j) {
         std::uint32_t u = t[j], v = t[j == 2 ? 0 : j + 1];
@@ -816,6 +822,7 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
         cand.push_back({bits, c});
       }
     }
+    live.resize(nl);
     if (cand.empty()) break;
     // LSD radix sort on the cost bits (non-negative floats order like their bit patterns); stable, so ties keep
     // face order and the result is deterministic.
