@@ -46,7 +46,7 @@ struct Placement {
 };
 
 // argmin of q over R^3 when well conditioned and within reach of the edge, else over the segment [a, b].
-Placement place(const Quadric& q, const Vec3d& a, const Vec3d& b) {
+[[gnu::always_inline]] inline Placement place(const Quadric& q, const Vec3d& a, const Vec3d& b) {
   const Vec3d e = b - a;
   const double len2 = norm2(e);
   // Cofactors of the symmetric matrix A.
@@ -777,6 +777,7 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
     std::uint32_t cost_bits, corner;
   };
   std::vector<Candidate> cand, tmp;
+  std::vector<std::uint32_t> hist;
   cand.reserve(3 * nf / 2 + 16);
   std::vector<std::uint32_t> live;  // faces alive and not degenerate, in memory order (dead ones leave each pass)
   live.reserve(nf);
@@ -826,11 +827,24 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
     if (cand.empty()) break;
     // LSD radix sort on the cost bits (non-negative floats order like their bit patterns); stable, so ties keep
     // face order and the result is deterministic.
+    // The three digit histograms in one read; a digit all keys share needs no scatter.
     tmp.resize(cand.size());
-    for (int shift = 0; shift < 32; shift += 11) {
-      std::uint32_t count[2048 + 1] = {};
-      for (const Candidate& c : cand) ++count[((c.cost_bits >> shift) & 2047) + 1];
-      for (int k = 0; k < 2048; ++k) count[k + 1] += count[k];
+    hist.assign(3 * 2048, 0);
+    for (const Candidate& c : cand) {
+      ++hist[c.cost_bits & 2047];
+      ++hist[2048 + ((c.cost_bits >> 11) & 2047)];
+      ++hist[4096 + (c.cost_bits >> 22)];
+    }
+    for (int d = 0; d < 3; ++d) {
+      std::uint32_t* count = hist.data() + 2048 * d;
+      const int shift = 11 * d;
+      if (count[(cand[0].cost_bits >> shift) & 2047] == cand.size()) continue;
+      std::uint32_t run = 0;
+      for (int k = 0; k < 2048; ++k) {
+        const std::uint32_t x = count[k];
+        count[k] = run;
+        run += x;
+      }
       for (const Candidate& c : cand) tmp[count[(c.cost_bits >> shift) & 2047]++] = c;
       cand.swap(tmp);
     }
