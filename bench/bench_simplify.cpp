@@ -11,7 +11,12 @@
 // original (max, and the mean of the two one-sided means) relative to the original's bounding-box diagonal,
 // measured by the metric module (metric::measure_distance, 10 samples per face in each direction).
 //
+// --subdivide K splits every triangle into 4 (edge midpoints) K times before the run, for a large input from a
+// corpus mesh (bunny00 with K = 2: 1.2 M triangles; the new vertices lie on the old faces, so the surface is the
+// same); --no-metric skips the Hausdorff measurement (slow at that size).
+//
 // Usage: bench_simplify [DIR] [--ratio R (default 10)] [--runs N (default 3)] [--meshes a,b] [--csv FILE]
+//                       [--subdivide K] [--no-metric]
 #include <time.h>
 
 #include <algorithm>
@@ -24,6 +29,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 #include <string>
 #include <vector>
 
@@ -70,6 +76,35 @@ bool error_of(const Mesh& original, const Mesh& simplified, double& hmax, double
   return true;
 }
 
+// One 1-to-4 midpoint subdivision of a triangle mesh (shared edges get one midpoint).
+Mesh subdivide(const Mesh& m) {
+  Mesh out;
+  out.reserve_vertices(m.num_vertices() + 3 * m.num_faces() / 2 + 16);
+  for (const Vec3f& p : m.positions()) out.add_vertex(p);
+  std::unordered_map<std::uint64_t, std::uint32_t> mid;
+  mid.reserve(2 * m.num_faces());
+  auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
+    const std::uint64_t key = (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+    auto [it, fresh] = mid.try_emplace(key, static_cast<std::uint32_t>(out.num_vertices()));
+    if (fresh) {
+      const Vec3f pa = m.positions()[a], pb = m.positions()[b];
+      out.add_vertex({0.5f * (pa.x + pb.x), 0.5f * (pa.y + pb.y), 0.5f * (pa.z + pb.z)});
+    }
+    return it->second;
+  };
+  out.reserve_faces(4 * m.num_faces(), 12 * m.num_faces());
+  for (std::uint32_t f = 0; f < m.num_faces(); ++f) {
+    const auto t = m.triangle(FaceId(f));
+    const std::uint32_t a = t[0].value, b = t[1].value, c = t[2].value;
+    const std::uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+    out.add_triangle(a, ab, ca);
+    out.add_triangle(ab, b, bc);
+    out.add_triangle(ca, bc, c);
+    out.add_triangle(ab, bc, ca);
+  }
+  return out;
+}
+
 // "kept" when genus, boundary loops and components equal the original's, else what changed.
 std::string topology_change(const TopologyReport& a, const Mesh& m) {
   auto r = analyze_topology(m);
@@ -93,7 +128,8 @@ std::string topology_change(const TopologyReport& a, const Mesh& m) {
 int main(int argc, char** argv) {
   std::string dir = TESSERA_DATA_DIR, csv;
   double ratio = 10;
-  int runs = 3;
+  int runs = 3, subdivisions = 0;
+  bool metric = true;
   std::set<std::string> only;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -107,12 +143,15 @@ int main(int argc, char** argv) {
     if (a == "--ratio") ratio = std::atof(next().c_str());
     else if (a == "--runs") runs = std::max(1, std::atoi(next().c_str()));
     else if (a == "--csv") csv = next();
+    else if (a == "--subdivide") subdivisions = std::max(0, std::atoi(next().c_str()));
+    else if (a == "--no-metric") metric = false;
     else if (a == "--meshes") {
       std::stringstream ss(next());
       for (std::string m; std::getline(ss, m, ',');) only.insert(m);
     } else if (!a.empty() && a[0] != '-') dir = a;
     else {
-      std::fprintf(stderr, "usage: bench_simplify [DIR] [--ratio R] [--runs N] [--meshes a,b] [--csv FILE]\n");
+      std::fprintf(stderr, "usage: bench_simplify [DIR] [--ratio R] [--runs N] [--meshes a,b] [--csv FILE] "
+                           "[--subdivide K] [--no-metric]\n");
       return 2;
     }
   }
@@ -136,10 +175,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_simplify: %s: not a triangle mesh, skipped\n", p.string().c_str());
       continue;
     }
+    for (int k = 0; k < subdivisions; ++k) *m = subdivide(*m);
     const Mesh& mesh = *m;
     auto in_topo = analyze_topology(mesh);
     if (!in_topo.ok()) continue;
-    const std::string name = p.stem().string();
+    const std::string name = p.stem().string() + (subdivisions ? "-sub" + std::to_string(subdivisions) : "");
     const std::uint64_t F = mesh.num_faces();
     const std::size_t target_idx = 3 * static_cast<std::size_t>(double(F) / ratio);
     std::vector<unsigned> idx(mesh.num_corners());
@@ -162,7 +202,7 @@ int main(int argc, char** argv) {
     for (std::size_t v = 0; v < mesh.num_vertices(); ++v) mo.add_vertex(mesh.positions()[v]);
     for (std::size_t i = 0; i + 2 < n_idx; i += 3) mo.add_triangle(dst[i], dst[i + 1], dst[i + 2]);
     Row rm{name, "meshopt_simplify", F, mo.num_faces(), best, best_cpu, double(F) / best_cpu * 1e-6, 0, 0, {}};
-    error_of(mesh, mo, rm.h_max, rm.h_mean);
+    if (metric) error_of(mesh, mo, rm.h_max, rm.h_mean);
     rm.topology = topology_change(*in_topo, mo);
 
     // tessera, at meshopt's face count
@@ -182,7 +222,7 @@ int main(int argc, char** argv) {
       out = std::move(s).value();
     }
     Row rt{name, "tessera", F, out.num_faces(), best, best_cpu, double(F) / best_cpu * 1e-6, 0, 0, {}};
-    error_of(mesh, out, rt.h_max, rt.h_mean);
+    if (metric) error_of(mesh, out, rt.h_max, rt.h_mean);
     rt.topology = topology_change(*in_topo, out);
     rows.push_back(rt);
     rows.push_back(rm);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 
 #include "cli_util.h"
 #include "tessera/codec/progressive/simplify.h"
@@ -251,6 +252,117 @@ TEST(Simplify, NonManifoldAndOddInput) {
   const Mesh same = run(extra, 1000);
   EXPECT_EQ(same.num_faces(), extra.num_faces());
   EXPECT_EQ(same.num_vertices(), extra.num_vertices() - 1);
+}
+
+// A flat 40 x 30 grid with four rectangular holes: boundary loops stay, every boundary edge of the result runs
+// along the input's boundary (both ends and the midpoint on it), and no face covers a hole (the area is exact).
+TEST(Simplify, BoundariesStayOnTheInputBoundary) {
+  const int nx = 40, ny = 30;
+  struct Hole {
+    int x0, y0, x1, y1;  // cells [x0, x1) x [y0, y1)
+  };
+  const Hole holes[] = {{5, 5, 10, 10}, {20, 8, 25, 12}, {30, 18, 35, 24}, {10, 20, 14, 26}};
+  Mesh m;
+  for (int y = 0; y <= ny; ++y)
+    for (int x = 0; x <= nx; ++x) m.add_vertex({float(x), float(y), 0.0f});
+  double area = 0;
+  for (int y = 0; y < ny; ++y)
+    for (int x = 0; x < nx; ++x) {
+      bool in_hole = false;
+      for (const Hole& h : holes) in_hole |= x >= h.x0 && x < h.x1 && y >= h.y0 && y < h.y1;
+      if (in_hole) continue;
+      const std::uint32_t a = y * (nx + 1) + x, b = a + 1, c = a + nx + 1, d = c + 1;
+      m.add_triangle(a, b, d);
+      m.add_triangle(a, d, c);
+      area += 1;
+    }
+  auto on_boundary = [&](double x, double y) {
+    const double eps = 1e-4;
+    auto on_rect = [&](double x0, double y0, double x1, double y1) {
+      const bool in_x = x >= x0 - eps && x <= x1 + eps, in_y = y >= y0 - eps && y <= y1 + eps;
+      return (in_y && (std::fabs(x - x0) < eps || std::fabs(x - x1) < eps)) ||
+             (in_x && (std::fabs(y - y0) < eps || std::fabs(y - y1) < eps));
+    };
+    if (on_rect(0, 0, nx, ny)) return true;
+    for (const Hole& h : holes)
+      if (on_rect(h.x0, h.y0, h.x1, h.y1)) return true;
+    return false;
+  };
+  for (bool greedy : {false, true})
+    for (std::uint64_t target : {600u, 250u}) {
+      const Mesh out = run(m, target, 0, nullptr, greedy);
+      EXPECT_LE(out.num_faces(), target);
+      expect_same_topology(m, out, "grid with holes");
+      EXPECT_EQ(topo(out).boundary_loops, 5u);
+      double out_area = 0;
+      std::map<std::pair<std::uint32_t, std::uint32_t>, int> edges;
+      for (std::uint32_t f = 0; f < out.num_faces(); ++f) {
+        const Vec3d n = face_normal(out, FaceId(f));
+        EXPECT_GT(n.z, 0.0);
+        out_area += 0.5 * n.z;
+        const auto t = out.triangle(FaceId(f));
+        for (int j = 0; j < 3; ++j) {
+          const std::uint32_t a = t[j].value, b = t[(j + 1) % 3].value;
+          ++edges[{std::min(a, b), std::max(a, b)}];
+        }
+      }
+      EXPECT_NEAR(out_area, area, 1e-3);
+      std::size_t boundary_edges = 0;
+      for (const auto& [e, count] : edges) {
+        if (count != 1) continue;
+        ++boundary_edges;
+        const Vec3f pa = out.positions()[e.first], pb = out.positions()[e.second];
+        EXPECT_TRUE(on_boundary(pa.x, pa.y)) << pa.x << ", " << pa.y;
+        EXPECT_TRUE(on_boundary(pb.x, pb.y)) << pb.x << ", " << pb.y;
+        EXPECT_TRUE(on_boundary(0.5 * (pa.x + pb.x), 0.5 * (pa.y + pb.y))) << "edge " << e.first << "-" << e.second;
+      }
+      EXPECT_GE(boundary_edges, 4u * 5u);  // at least the corners of the five rectangles
+    }
+}
+
+// Vertices of valence 120, more faces than the batched scheme's stack copy of a star holds (the general path takes
+// their edges): a closed double cone and a flat fan keep their topology and orientation at the exact target.
+TEST(Simplify, HighValenceVerticesCollapseCorrectly) {
+  Mesh m;
+  const int n = 120;
+  m.add_vertex({0, 0, 1});
+  m.add_vertex({0, 0, -1});
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * 3.14159265358979323846 * i / n;
+    m.add_vertex({float(std::cos(t)), float(std::sin(t)), 0.0f});
+  }
+  for (int i = 0; i < n; ++i) {
+    const std::uint32_t a = 2 + i, b = 2 + (i + 1) % n;
+    m.add_triangle(0, a, b);
+    m.add_triangle(1, b, a);
+  }
+  for (bool greedy : {false, true})
+    for (std::uint64_t target : {120u, 40u}) {
+      SimplifyStats st;
+      const Mesh out = run(m, target, 0, &st, greedy);
+      EXPECT_LE(out.num_faces(), target);
+      EXPECT_GE(out.num_faces() + 2, target);
+      expect_same_topology(m, out, "double cone");
+      for (std::uint32_t f = 0; f < out.num_faces(); ++f)
+        EXPECT_GT(dot(face_normal(out, FaceId(f)), centroid(out, FaceId(f))), 0.0) << "face " << f;
+    }
+  // A flat fan of 120 triangles around one interior vertex: its edges to the boundary are the cheapest (they
+  // cost nothing), so the first collapses take the general path; one disk, every normal still +z.
+  Mesh fan;
+  fan.add_vertex({0, 0, 0});
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * 3.14159265358979323846 * i / n;
+    fan.add_vertex({float(std::cos(t)), float(std::sin(t)), 0.0f});
+  }
+  for (int i = 0; i < n; ++i) fan.add_triangle(0, 1 + i, 1 + (i + 1) % n);
+  for (bool greedy : {false, true}) {
+    SimplifyStats st;
+    const Mesh out = run(fan, 30, 0, &st, greedy);
+    EXPECT_LE(out.num_faces(), 30u);
+    EXPECT_GE(out.num_faces() + 1, 30u);
+    expect_same_topology(fan, out, "fan");
+    for (std::uint32_t f = 0; f < out.num_faces(); ++f) EXPECT_GT(face_normal(out, FaceId(f)).z, 0.0);
+  }
 }
 
 TEST(Simplify, BadInputIsACleanError) {
