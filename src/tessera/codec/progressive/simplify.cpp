@@ -178,27 +178,6 @@ class Simplifier {
   enum class Outcome { kCollapsed, kLink, kFlip };
   Outcome try_collapse(std::uint32_t u, std::uint32_t v);
   void push_edges_of(std::uint32_t v);
-  void prefetch_edge(std::uint32_t corner, bool faces) const {
-    const std::uint32_t a = tri_[corner], b = tri_[corner % 3 == 2 ? corner - 2 : corner + 1];
-    if (!faces) {
-      __builtin_prefetch(&adj_begin_[a]);
-      __builtin_prefetch(&adj_begin_[b]);
-      __builtin_prefetch(&adj_count_[a]);
-      __builtin_prefetch(&adj_count_[b]);
-      __builtin_prefetch(&quad_[a]);
-      __builtin_prefetch(reinterpret_cast<const char*>(&quad_[a]) + 64);
-      __builtin_prefetch(&quad_[b]);
-      __builtin_prefetch(reinterpret_cast<const char*>(&quad_[b]) + 64);
-      __builtin_prefetch(&pos_[a]);
-      __builtin_prefetch(&pos_[b]);
-      return;
-    }
-    for (const std::uint32_t x : {a, b}) {
-      const std::uint32_t* l = arena_.data() + adj_begin_[x];
-      const std::uint32_t k = std::min<std::uint32_t>(adj_count_[x], 12);
-      for (std::uint32_t i = 0; i < k; ++i) __builtin_prefetch(&tri_[3 * l[i]]);
-    }
-  }
   void compact_arena();
   std::uint32_t next_stamp() {
     if (stamp_ >= std::numeric_limits<std::uint32_t>::max() - 4) {
@@ -223,7 +202,12 @@ class Simplifier {
   bool unweighted_ = false;
   std::vector<std::uint32_t> inner_, orig_;  // input id -> internal id (kNone if unused), internal -> input
   std::vector<std::uint32_t> face_orig_;     // internal face -> input triangle index
-  std::vector<Vec3d> pos_;
+  // Positions in float, as in the mesh and the output (half the cache lines of double); all arithmetic on them
+  // is in double through P().
+  std::vector<Vec3f> pos_;
+  Vec3d P(std::uint32_t v) const { return Vec3d(pos_[v]); }
+  // A placement as it will be stored: tests and the collapse see the vertex the output will have.
+  static Vec3d rounded(const Vec3d& p) { return Vec3d(Vec3f(p)); }
   std::vector<Quadric> quad_;
   std::vector<std::uint32_t> tri_;
   std::vector<std::uint8_t> face_alive_;
@@ -315,7 +299,7 @@ void Simplifier::load(const Mesh& mesh) {
   }
   const std::size_t nv = orig_.size();
   pos_.resize(nv);
-  for (std::size_t i = 0; i < nv; ++i) pos_[i] = Vec3d(mesh.positions()[orig_[i]]);
+  for (std::size_t i = 0; i < nv; ++i) pos_[i] = mesh.positions()[orig_[i]];
   const std::size_t nf = tri_.size() / 3;
   face_alive_.assign(nf, 1);
   degenerate_.assign(nf, 0);
@@ -372,18 +356,18 @@ void Simplifier::classify_and_price() {
   for (std::uint32_t f = 0; f < tri_.size() / 3; ++f) {
     if (degenerate_[f]) continue;
     const std::uint32_t a = tri_[3 * f], b = tri_[3 * f + 1], c = tri_[3 * f + 2];
-    total_area += 0.5 * norm(cross(pos_[b] - pos_[a], pos_[c] - pos_[a]));
+    total_area += 0.5 * norm(cross(P(b) - P(a), P(c) - P(a)));
     ++counted;
   }
   const double area_floor = counted ? 0.3 * total_area / double(counted) : 0.0;
   for (std::uint32_t f = 0; f < tri_.size() / 3; ++f) {
     if (degenerate_[f]) continue;
     const std::uint32_t a = tri_[3 * f], b = tri_[3 * f + 1], c = tri_[3 * f + 2];
-    const Vec3d n = cross(pos_[b] - pos_[a], pos_[c] - pos_[a]);
+    const Vec3d n = cross(P(b) - P(a), P(c) - P(a));
     const double len = norm(n);
     if (!(len > 0)) continue;
     const Vec3d un = n / len;
-    const double d = -dot(un, pos_[a]);
+    const double d = -dot(un, P(a));
     const double w = unweighted_ ? 1.0 : 0.5 * len + area_floor;
     Quadric q;
     q.add_plane(un, d, w);
@@ -411,15 +395,15 @@ void Simplifier::classify_and_price() {
           // Penalty plane once per boundary edge: from the endpoint that starts the half-edge.
           const std::uint32_t from = tri_[3 * f + (j + 2) % 3];
           if (from == v) {
-            const Vec3d e = pos_[w] - pos_[v];
-            const Vec3d fn = cross(pos_[tri_[3 * f + 1]] - pos_[tri_[3 * f]], pos_[tri_[3 * f + 2]] - pos_[tri_[3 * f]]);
+            const Vec3d e = P(w) - P(v);
+            const Vec3d fn = cross(P(tri_[3 * f + 1]) - P(tri_[3 * f]), P(tri_[3 * f + 2]) - P(tri_[3 * f]));
             Vec3d n = cross(e, fn);
             const double len = norm(n);
             if (len > 0) {
               n = n / len;
               const double w8 = opt_.boundary_weight * (unweighted_ ? 1.0 : norm2(e));
               Quadric q;
-              q.add_plane(n, -dot(n, pos_[v]), w8);
+              q.add_plane(n, -dot(n, P(v)), w8);
               quad_[v] += q;
               quad_[w] += q;
             }
@@ -481,7 +465,7 @@ void Simplifier::classify_and_price() {
           ++rej_locked_;
           continue;
         }
-        const Placement pl = place(quad_[v] + quad_[w], pos_[v], pos_[w]);
+        const Placement pl = place(quad_[v] + quad_[w], P(v), P(w));
         heap_.push_unordered({static_cast<float>(pl.cost), v, w, 0, 0});
       }
   }
@@ -528,7 +512,7 @@ bool Simplifier::flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const {
       const std::uint32_t f = l[i];
       if (!alive(f) || has_vertex(f, other)) continue;
       const std::uint32_t* t = &tri_[3 * f];
-      const Vec3d a = pos_[t[0]], b = pos_[t[1]], c = pos_[t[2]];
+      const Vec3d a = P(t[0]), b = P(t[1]), c = P(t[2]);
       const Vec3d n_old = cross(b - a, c - a);
       const double l_old = norm2(n_old);
       if (!(l_old > 0)) continue;  // already degenerate: nothing to flip
@@ -543,7 +527,7 @@ bool Simplifier::flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const {
 }
 
 void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
-  pos_[v] = p;
+  pos_[v] = Vec3f(p);
   quad_[v] += quad_[u];
   flags_[v] |= flags_[u] & kBoundary;
   flags_[u] |= kDead;
@@ -594,8 +578,8 @@ Simplifier::Outcome Simplifier::try_collapse(std::uint32_t u, std::uint32_t v) {
   Star su, sv;
   if (!gather(u, su) || !gather(v, sv)) {  // rare high-valence vertices: the general path
     if (!link_ok(u, v)) return Outcome::kLink;
-    const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
-    if (flips(u, v, pl.p)) return Outcome::kFlip;
+    const Placement pl = place(quad_[u] + quad_[v], P(u), P(v));
+    if (flips(u, v, rounded(pl.p))) return Outcome::kFlip;
     max_cost_ = std::max(max_cost_, pl.cost);
     collapse(u, v, pl.p);
     return Outcome::kCollapsed;
@@ -625,14 +609,15 @@ Simplifier::Outcome Simplifier::try_collapse(std::uint32_t u, std::uint32_t v) {
   if (shared == 2 && !bu && !bv && su.n == 3 && sv.n == 3) return Outcome::kLink;
   if (shared == 1 && su.n == 1 && sv.n == 1) return Outcome::kLink;
   // Placement and flip test.
-  const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
+  Placement pl = place(quad_[u] + quad_[v], P(u), P(v));
+  pl.p = rounded(pl.p);
   for (int side = 0; side < 2; ++side) {
     const Star& st = side == 0 ? su : sv;
     const std::uint32_t moving = side == 0 ? u : v, other = side == 0 ? v : u;
     for (std::uint32_t i = 0; i < st.n; ++i) {
       const std::uint32_t* t = st.tri[i];
       if (has(t, other)) continue;
-      const Vec3d a = pos_[t[0]], b = pos_[t[1]], c = pos_[t[2]];
+      const Vec3d a = P(t[0]), b = P(t[1]), c = P(t[2]);
       const Vec3d n_old = cross(b - a, c - a);
       const double l_old = norm2(n_old);
       if (!(l_old > 0)) continue;
@@ -645,7 +630,7 @@ Simplifier::Outcome Simplifier::try_collapse(std::uint32_t u, std::uint32_t v) {
   }
   // Collapse u into v.
   max_cost_ = std::max(max_cost_, pl.cost);
-  pos_[v] = pl.p;
+  pos_[v] = Vec3f(pl.p);
   quad_[v] += quad_[u];
   flags_[v] |= flags_[u] & kBoundary;
   flags_[u] |= kDead;
@@ -711,7 +696,7 @@ void Simplifier::push_edges_of(std::uint32_t v) {
       if (mark_[w] == s) continue;
       mark_[w] = s;
       if (flags_[w] & (kLocked | kDead)) continue;
-      const Placement pl = place(quad_[v] + quad_[w], pos_[v], pos_[w]);
+      const Placement pl = place(quad_[v] + quad_[w], P(v), P(w));
       heap_.push({static_cast<float>(pl.cost), w, v, static_cast<std::uint16_t>(version_[w]),
                   static_cast<std::uint16_t>(version_[v])});
     }
@@ -725,7 +710,7 @@ void Simplifier::run_greedy(std::uint64_t target, double limit) {
     while (!heap_.empty() && faces_alive_ > target) {
       const HeapEntry e = heap_.pop();
       if (!current(e)) continue;
-      const Placement pl = place(quad_[e.u] + quad_[e.v], pos_[e.u], pos_[e.v]);
+      const Placement pl = place(quad_[e.u] + quad_[e.v], P(e.u), P(e.v));
       if (pl.cost > limit) {
         heap_.clear();
         break;
@@ -735,7 +720,7 @@ void Simplifier::run_greedy(std::uint64_t target, double limit) {
         retry_.push_back(e);
         continue;
       }
-      if (flips(e.u, e.v, pl.p)) {
+      if (flips(e.u, e.v, rounded(pl.p))) {
         ++rej_flip_;
         retry_.push_back(e);
         continue;
@@ -813,7 +798,7 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
         if (pr.at != kNone && moved_at_[u] <= pr.at && moved_at_[v] <= pr.at) {
           fc = pr.cost;
         } else {
-          const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
+          const Placement pl = place(quad_[u] + quad_[v], P(u), P(v));
           fc = pl.cost > limit ? std::numeric_limits<float>::infinity() : static_cast<float>(pl.cost);
           pr = {fc, clock};
         }
@@ -858,11 +843,6 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
         const Candidate& c = cand[i];
         if (faces_alive_ <= target) break;
         if (!full && c.cost_bits > cut) break;
-        // Staged prefetch of what the tests below read: the corner, then its endpoints' data and face lists,
-        // then those faces' vertex triples (the loop is bound by cache misses otherwise).
-        if (i + 12 < n) __builtin_prefetch(&tri_[cand[i + 12].corner]);
-        if (i + 6 < n) prefetch_edge(cand[i + 6].corner, false);
-        if (i + 3 < n) prefetch_edge(cand[i + 3].corner, true);
         const std::uint32_t f = c.corner / 3;
         if (!face_alive_[f]) continue;
         const std::uint32_t a = tri_[c.corner], b = tri_[next_corner(c.corner)];
@@ -907,7 +887,7 @@ Mesh Simplifier::run(const Mesh& input, SimplifyStats& st) {
     const std::uint32_t v = inner_[ov];
     if (v == kNone || remap[v] != 0) continue;
     remap[v] = next++;
-    out.add_vertex(Vec3f(pos_[v]));
+    out.add_vertex(pos_[v]);
     if (has_q) out.vertex_quality().push_back(input.vertex_quality()[ov]);
     if (has_c) out.vertex_colors().push_back(input.vertex_colors()[ov]);
   }
