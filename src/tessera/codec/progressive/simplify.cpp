@@ -14,14 +14,18 @@
 // Order of collapses, two schemes:
 //   - batched (default; the multiple-pass scheme of meshoptimizer's simplifier): each pass prices every edge,
 //     radix-sorts them by cost and collapses them in that order among the cheapest (faces left to remove) / 2,
-//     skipping edges whose endpoint already changed in the pass, so every price used is exact;
+//     skipping edges whose endpoint already changed in the pass, so every price used is exact. A price is kept
+//     per face corner until an endpoint moves and a refusal until an endpoint's star changes (collapse-count
+//     stamps), so later passes re-price and re-test only around earlier collapses; a collapse reads the two
+//     stars once into stack buffers for the link test, the flip test and the update;
 //   - greedy (G&H's order): one 4-ary heap of edges; an entry records the versions of its two vertices and is
 //     dropped on pop when either changed (lazy invalidation), so a collapse re-prices only the edges around the
 //     surviving vertex; refused edges wait in a retry list re-priced when the heap runs dry.
 // Either way face targets are met whenever the topology allows.
-// Departures from the paper: placements off the edge are clamped to the segment; vertices on non-manifold edges or
-// with several fans are frozen instead of being contracted; adjacency is a per-vertex face list in one flat arena
-// (merged lists are appended, the arena is compacted when it doubles), never a per-element allocation.
+// Departures from the paper: placements off the edge are clamped to the segment and rounded to float (the output
+// precision) before they are tested; vertices on non-manifold edges or with several fans are frozen instead of
+// being contracted; adjacency is a per-vertex face list in one flat arena (merged lists are appended, the arena is
+// compacted when it doubles), never a per-element allocation.
 #include "tessera/codec/progressive/simplify.h"
 
 #include "tessera/codec/progressive/quadric.h"
