@@ -14,19 +14,24 @@
 // Order of collapses, two schemes:
 //   - batched (default; the multiple-pass scheme of meshoptimizer's simplifier): each pass prices every edge,
 //     radix-sorts them by cost and collapses them in that order among the cheapest (faces left to remove) / 2,
-//     skipping edges whose endpoint already changed in the pass, so every price used is exact;
+//     skipping edges whose endpoint already changed in the pass, so every price used is exact. A price is kept
+//     per face corner until an endpoint moves and a refusal until an endpoint's star changes (collapse-count
+//     stamps), so later passes re-price and re-test only around earlier collapses; a collapse reads the two
+//     stars once into stack buffers for the link test, the flip test and the update;
 //   - greedy (G&H's order): one 4-ary heap of edges; an entry records the versions of its two vertices and is
 //     dropped on pop when either changed (lazy invalidation), so a collapse re-prices only the edges around the
 //     surviving vertex; refused edges wait in a retry list re-priced when the heap runs dry.
 // Either way face targets are met whenever the topology allows.
-// Departures from the paper: placements off the edge are clamped to the segment; vertices on non-manifold edges or
-// with several fans are frozen instead of being contracted; adjacency is a per-vertex face list in one flat arena
-// (merged lists are appended, the arena is compacted when it doubles), never a per-element allocation.
+// Departures from the paper: placements off the edge are clamped to the segment and rounded to float (the output
+// precision) before they are tested; vertices on non-manifold edges or with several fans are frozen instead of
+// being contracted; adjacency is a per-vertex face list in one flat arena (merged lists are appended, the arena is
+// compacted when it doubles), never a per-element allocation.
 #include "tessera/codec/progressive/simplify.h"
 
 #include "tessera/codec/progressive/quadric.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -45,7 +50,7 @@ struct Placement {
 };
 
 // argmin of q over R^3 when well conditioned and within reach of the edge, else over the segment [a, b].
-Placement place(const Quadric& q, const Vec3d& a, const Vec3d& b) {
+[[gnu::always_inline]] inline Placement place(const Quadric& q, const Vec3d& a, const Vec3d& b) {
   const Vec3d e = b - a;
   const double len2 = norm2(e);
   // Cofactors of the symmetric matrix A.
@@ -153,6 +158,29 @@ class Simplifier {
   bool link_ok(std::uint32_t u, std::uint32_t v);
   bool flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const;
   void collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p);
+  // The alive faces around a vertex with their vertex triples, copied once to the stack and read by the link
+  // test, the flip test and the collapse in turn (batched mode). false when the vertex has more than kMax faces.
+  struct Star {
+    static constexpr std::uint32_t kMax = 40;
+    std::uint32_t n = 0;
+    std::uint32_t face[kMax];
+    std::uint32_t tri[kMax][3];
+  };
+  bool gather(std::uint32_t x, Star& s) const {
+    s.n = 0;
+    const std::uint32_t* l = arena_.data() + adj_begin_[x];
+    for (std::uint32_t i = 0, k = adj_count_[x]; i < k; ++i) {
+      const std::uint32_t f = l[i];
+      if (!alive(f)) continue;
+      if (s.n == Star::kMax) return false;
+      s.face[s.n] = f;
+      std::memcpy(s.tri[s.n], &tri_[3 * f], sizeof s.tri[0]);
+      ++s.n;
+    }
+    return true;
+  }
+  enum class Outcome { kCollapsed, kLink, kFlip };
+  Outcome try_collapse(std::uint32_t u, std::uint32_t v);
   void push_edges_of(std::uint32_t v);
   void compact_arena();
   std::uint32_t next_stamp() {
@@ -178,14 +206,22 @@ class Simplifier {
   bool unweighted_ = false;
   std::vector<std::uint32_t> inner_, orig_;  // input id -> internal id (kNone if unused), internal -> input
   std::vector<std::uint32_t> face_orig_;     // internal face -> input triangle index
-  std::vector<Vec3d> pos_;
+  // Positions in float, as in the mesh and the output (half the cache lines of double); all arithmetic on them
+  // is in double through P().
+  std::vector<Vec3f> pos_;
+  Vec3d P(std::uint32_t v) const { return Vec3d(pos_[v]); }
+  // A placement as it will be stored: tests and the collapse see the vertex the output will have.
+  static Vec3d rounded(const Vec3d& p) { return Vec3d(Vec3f(p)); }
   std::vector<Quadric> quad_;
   std::vector<std::uint32_t> tri_;
   std::vector<std::uint8_t> face_alive_;
   std::vector<std::uint8_t> degenerate_;  // faces with a repeated index: kept verbatim, not in adjacency
-  std::vector<std::uint32_t> adj_begin_, adj_count_, arena_;
+  std::vector<std::uint32_t> adj_begin_, adj_count_, arena_, spare_;
   std::size_t arena_limit_ = 0;
   std::vector<std::uint32_t> version_, mark_;
+  // Batched mode: collapse count at which a vertex last moved (survivor) / its star last changed (any incident
+  // face rewritten or removed, or a neighbour moved). Cached prices and refusals are keyed on these.
+  std::vector<std::uint32_t> moved_at_, ring_at_;
   std::vector<std::uint8_t> flags_;
   std::uint32_t stamp_ = 0;
   EdgeHeap heap_;
@@ -267,13 +303,18 @@ void Simplifier::load(const Mesh& mesh) {
   }
   const std::size_t nv = orig_.size();
   pos_.resize(nv);
-  for (std::size_t i = 0; i < nv; ++i) pos_[i] = Vec3d(mesh.positions()[orig_[i]]);
+  for (std::size_t i = 0; i < nv; ++i) pos_[i] = mesh.positions()[orig_[i]];
   const std::size_t nf = tri_.size() / 3;
   face_alive_.assign(nf, 1);
   degenerate_.assign(nf, 0);
   faces_alive_ = nf;
   flags_.assign(nv, 0);
-  version_.assign(nv, 0);
+  if (opt_.greedy) {
+    version_.assign(nv, 0);
+  } else {
+    moved_at_.assign(nv, 0);
+    ring_at_.assign(nv, 0);
+  }
   mark_.assign(nv, 0);
   quad_.assign(nv, Quadric{});
   // Vertex -> faces (CSR in the arena); degenerate faces are left out and freeze their vertices.
@@ -304,13 +345,14 @@ void Simplifier::load(const Mesh& mesh) {
   }
   adj_begin_.resize(nv);
   arena_limit_ = 2 * arena_.size() + 1024;
+  arena_.reserve(arena_limit_);  // appends never reallocate; compaction swaps with spare_
 }
 
 // Marks boundary / frozen vertices, accumulates face and boundary quadrics, and fills the heap.
 void Simplifier::classify_and_price() {
   const std::size_t nv = pos_.size();
   std::vector<std::uint32_t> cnt(nv, 0);  // faces shared with the current vertex, per neighbour
-  std::vector<std::uint32_t> fan_seen;
+  std::vector<std::array<std::uint32_t, 3>> fan;  // per face around the vertex: after v, before v, visited
   // Face planes, weighted by area plus 0.3 x the mean face area (pure area weighting lets many small faces on a
   // thin feature be outvoted; the floor lowered the max Hausdorff error on 9 of the 11 dev meshes, see bench/).
   double total_area = 0;
@@ -318,18 +360,18 @@ void Simplifier::classify_and_price() {
   for (std::uint32_t f = 0; f < tri_.size() / 3; ++f) {
     if (degenerate_[f]) continue;
     const std::uint32_t a = tri_[3 * f], b = tri_[3 * f + 1], c = tri_[3 * f + 2];
-    total_area += 0.5 * norm(cross(pos_[b] - pos_[a], pos_[c] - pos_[a]));
+    total_area += 0.5 * norm(cross(P(b) - P(a), P(c) - P(a)));
     ++counted;
   }
   const double area_floor = counted ? 0.3 * total_area / double(counted) : 0.0;
   for (std::uint32_t f = 0; f < tri_.size() / 3; ++f) {
     if (degenerate_[f]) continue;
     const std::uint32_t a = tri_[3 * f], b = tri_[3 * f + 1], c = tri_[3 * f + 2];
-    const Vec3d n = cross(pos_[b] - pos_[a], pos_[c] - pos_[a]);
+    const Vec3d n = cross(P(b) - P(a), P(c) - P(a));
     const double len = norm(n);
     if (!(len > 0)) continue;
     const Vec3d un = n / len;
-    const double d = -dot(un, pos_[a]);
+    const double d = -dot(un, P(a));
     const double w = unweighted_ ? 1.0 : 0.5 * len + area_floor;
     Quadric q;
     q.add_plane(un, d, w);
@@ -357,15 +399,15 @@ void Simplifier::classify_and_price() {
           // Penalty plane once per boundary edge: from the endpoint that starts the half-edge.
           const std::uint32_t from = tri_[3 * f + (j + 2) % 3];
           if (from == v) {
-            const Vec3d e = pos_[w] - pos_[v];
-            const Vec3d fn = cross(pos_[tri_[3 * f + 1]] - pos_[tri_[3 * f]], pos_[tri_[3 * f + 2]] - pos_[tri_[3 * f]]);
+            const Vec3d e = P(w) - P(v);
+            const Vec3d fn = cross(P(tri_[3 * f + 1]) - P(tri_[3 * f]), P(tri_[3 * f + 2]) - P(tri_[3 * f]));
             Vec3d n = cross(e, fn);
             const double len = norm(n);
             if (len > 0) {
               n = n / len;
               const double w8 = opt_.boundary_weight * (unweighted_ ? 1.0 : norm2(e));
               Quadric q;
-              q.add_plane(n, -dot(n, pos_[v]), w8);
+              q.add_plane(n, -dot(n, P(v)), w8);
               quad_[v] += q;
               quad_[w] += q;
             }
@@ -376,33 +418,32 @@ void Simplifier::classify_and_price() {
     if (boundary_edges > 0) flags_[v] |= kBoundary;
     if (!nonmanifold && boundary_edges != 0 && boundary_edges != 2) nonmanifold = true;
     if (!nonmanifold) {
-      // One fan? Walk across shared edges from the first face in both directions.
-      fan_seen.assign(k, 0);
+      // One fan? Walk across shared edges from the first face in both directions, on a local copy of each
+      // face's two other vertices (after v, before v).
+      fan.resize(k);
+      for (std::uint32_t i = 0; i < k; ++i) {
+        const std::uint32_t* t = &tri_[3 * fl[i]];
+        const int iv = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+        fan[i] = {t[(iv + 1) % 3], t[(iv + 2) % 3], 0};
+      }
       std::uint32_t visited = 1;
-      fan_seen[0] = 1;
+      fan[0][2] = 1;
       for (int dir = 0; dir < 2; ++dir) {
         std::uint32_t cur = 0;
-        // The vertex of face fl[cur] we walk across: the one after v (dir 0) or before v (dir 1).
-        auto across = [&](std::uint32_t face, int d) {
-          const std::uint32_t* t = &tri_[3 * face];
-          const int iv = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
-          return t[(iv + (d == 0 ? 1 : 2)) % 3];
-        };
-        std::uint32_t w = across(fl[cur], dir);
+        std::uint32_t w = fan[0][dir];
         for (;;) {
           std::uint32_t nxt = k;
           for (std::uint32_t i = 0; i < k; ++i)
-            if (i != cur && has_vertex(fl[i], w)) { nxt = i; break; }
-          if (nxt == k || fan_seen[nxt]) break;
-          fan_seen[nxt] = 1;
+            if (i != cur && (fan[i][0] == w || fan[i][1] == w)) {
+              nxt = i;
+              break;
+            }
+          if (nxt == k || fan[nxt][2]) break;
+          fan[nxt][2] = 1;
           ++visited;
           // Continue across the other edge of the next face.
-          const std::uint32_t* t = &tri_[3 * fl[nxt]];
-          std::uint32_t other = 0;
-          for (int j = 0; j < 3; ++j)
-            if (t[j] != v && t[j] != w) other = t[j];
+          w = fan[nxt][0] == w ? fan[nxt][1] : fan[nxt][0];
           cur = nxt;
-          w = other;
         }
       }
       if (visited != k) nonmanifold = true;
@@ -428,7 +469,7 @@ void Simplifier::classify_and_price() {
           ++rej_locked_;
           continue;
         }
-        const Placement pl = place(quad_[v] + quad_[w], pos_[v], pos_[w]);
+        const Placement pl = place(quad_[v] + quad_[w], P(v), P(w));
         heap_.push_unordered({static_cast<float>(pl.cost), v, w, 0, 0});
       }
   }
@@ -475,7 +516,7 @@ bool Simplifier::flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const {
       const std::uint32_t f = l[i];
       if (!alive(f) || has_vertex(f, other)) continue;
       const std::uint32_t* t = &tri_[3 * f];
-      const Vec3d a = pos_[t[0]], b = pos_[t[1]], c = pos_[t[2]];
+      const Vec3d a = P(t[0]), b = P(t[1]), c = P(t[2]);
       const Vec3d n_old = cross(b - a, c - a);
       const double l_old = norm2(n_old);
       if (!(l_old > 0)) continue;  // already degenerate: nothing to flip
@@ -490,12 +531,17 @@ bool Simplifier::flips(std::uint32_t u, std::uint32_t v, const Vec3d& p) const {
 }
 
 void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
-  pos_[v] = p;
+  pos_[v] = Vec3f(p);
   quad_[v] += quad_[u];
   flags_[v] |= flags_[u] & kBoundary;
   flags_[u] |= kDead;
-  ++version_[u];
-  ++version_[v];
+  const bool stamp = !moved_at_.empty();
+  if (!stamp) {
+    ++version_[u];
+    ++version_[v];
+  }
+  const std::uint32_t now = static_cast<std::uint32_t>(collapses_ + 1);
+  if (stamp) moved_at_[v] = now;
   const std::uint32_t cu = adj_count_[u], cv = adj_count_[v];
   if (arena_.size() + cu + cv > arena_limit_) compact_arena();
   const std::size_t base = arena_.size();
@@ -505,6 +551,7 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
     const std::uint32_t f = arena_[adj_begin_[u] + i];
     if (!alive(f)) continue;
     std::uint32_t* t = &tri_[3 * f];
+    if (stamp) ring_at_[t[0]] = ring_at_[t[1]] = ring_at_[t[2]] = now;
     if (t[0] == v || t[1] == v || t[2] == v) {
       face_alive_[f] = 0;
       --faces_alive_;
@@ -516,7 +563,12 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
   }
   for (std::uint32_t i = 0; i < adj_count_[v]; ++i) {
     const std::uint32_t f = arena_[adj_begin_[v] + i];
-    if (alive(f)) arena_[n++] = f;
+    if (!alive(f)) continue;
+    arena_[n++] = f;
+    if (stamp) {
+      const std::uint32_t* t = &tri_[3 * f];
+      ring_at_[t[0]] = ring_at_[t[1]] = ring_at_[t[2]] = now;
+    }
   }
   arena_.resize(n);
   adj_begin_[v] = static_cast<std::uint32_t>(base);
@@ -525,9 +577,104 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, const Vec3d& p) {
   ++collapses_;
 }
 
+// link_ok + place + flips + collapse on one copy of the two stars (the same tests, see those functions).
+Simplifier::Outcome Simplifier::try_collapse(std::uint32_t u, std::uint32_t v) {
+  Star su, sv;
+  if (!gather(u, su) || !gather(v, sv)) {  // rare high-valence vertices: the general path
+    if (!link_ok(u, v)) return Outcome::kLink;
+    const Placement pl = place(quad_[u] + quad_[v], P(u), P(v));
+    if (flips(u, v, rounded(pl.p))) return Outcome::kFlip;
+    max_cost_ = std::max(max_cost_, pl.cost);
+    collapse(u, v, pl.p);
+    return Outcome::kCollapsed;
+  }
+  auto has = [](const std::uint32_t* t, std::uint32_t x) { return t[0] == x || t[1] == x || t[2] == x; };
+  // Link condition.
+  const std::uint32_t s = next_stamp();
+  std::uint32_t shared = 0, common = 0;
+  for (std::uint32_t i = 0; i < su.n; ++i) {
+    const std::uint32_t* t = su.tri[i];
+    shared += has(t, v);
+    mark_[t[0]] = s;
+    mark_[t[1]] = s;
+    mark_[t[2]] = s;
+  }
+  for (std::uint32_t i = 0; i < sv.n; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const std::uint32_t w = sv.tri[i][j];
+      if (w != u && w != v && mark_[w] == s) {
+        ++common;
+        mark_[w] = s + 1;
+      }
+    }
+  if (shared == 0 || shared > 2 || common != shared) return Outcome::kLink;
+  const bool bu = flags_[u] & kBoundary, bv = flags_[v] & kBoundary;
+  if (bu && bv && shared != 1) return Outcome::kLink;
+  if (shared == 2 && !bu && !bv && su.n == 3 && sv.n == 3) return Outcome::kLink;
+  if (shared == 1 && su.n == 1 && sv.n == 1) return Outcome::kLink;
+  // Placement and flip test.
+  Placement pl = place(quad_[u] + quad_[v], P(u), P(v));
+  pl.p = rounded(pl.p);
+  for (int side = 0; side < 2; ++side) {
+    const Star& st = side == 0 ? su : sv;
+    const std::uint32_t moving = side == 0 ? u : v, other = side == 0 ? v : u;
+    for (std::uint32_t i = 0; i < st.n; ++i) {
+      const std::uint32_t* t = st.tri[i];
+      if (has(t, other)) continue;
+      const Vec3d a = P(t[0]), b = P(t[1]), c = P(t[2]);
+      const Vec3d n_old = cross(b - a, c - a);
+      const double l_old = norm2(n_old);
+      if (!(l_old > 0)) continue;
+      const Vec3d a2 = t[0] == moving ? pl.p : a, b2 = t[1] == moving ? pl.p : b, c2 = t[2] == moving ? pl.p : c;
+      const Vec3d n_new = cross(b2 - a2, c2 - a2);
+      const double l_new = norm2(n_new);
+      if (!(l_new > 1e-12 * l_old)) return Outcome::kFlip;
+      if (dot(n_old, n_new) <= opt_.max_normal_turn_cos * std::sqrt(l_old * l_new)) return Outcome::kFlip;
+    }
+  }
+  // Collapse u into v.
+  max_cost_ = std::max(max_cost_, pl.cost);
+  pos_[v] = Vec3f(pl.p);
+  quad_[v] += quad_[u];
+  flags_[v] |= flags_[u] & kBoundary;
+  flags_[u] |= kDead;
+  const std::uint32_t now = static_cast<std::uint32_t>(collapses_ + 1);
+  moved_at_[v] = now;
+  if (arena_.size() + su.n + sv.n > arena_limit_) compact_arena();
+  const std::size_t base = arena_.size();
+  arena_.resize(base + su.n + sv.n);
+  std::size_t n = base;
+  for (std::uint32_t i = 0; i < su.n; ++i) {
+    const std::uint32_t* t = su.tri[i];
+    ring_at_[t[0]] = ring_at_[t[1]] = ring_at_[t[2]] = now;
+    const std::uint32_t f = su.face[i];
+    if (has(t, v)) {
+      face_alive_[f] = 0;
+      --faces_alive_;
+      continue;
+    }
+    for (int j = 0; j < 3; ++j)
+      if (t[j] == u) tri_[3 * f + j] = v;
+    arena_[n++] = f;
+  }
+  for (std::uint32_t i = 0; i < sv.n; ++i) {
+    const std::uint32_t* t = sv.tri[i];
+    if (has(t, u)) continue;  // removed above
+    ring_at_[t[0]] = ring_at_[t[1]] = ring_at_[t[2]] = now;
+    arena_[n++] = sv.face[i];
+  }
+  arena_.resize(n);
+  adj_begin_[v] = static_cast<std::uint32_t>(base);
+  adj_count_[v] = static_cast<std::uint32_t>(n - base);
+  adj_count_[u] = 0;
+  ++collapses_;
+  return Outcome::kCollapsed;
+}
+
 void Simplifier::compact_arena() {
-  std::vector<std::uint32_t> fresh;
-  fresh.reserve(arena_.size() / 2 + 1024);
+  std::vector<std::uint32_t>& fresh = spare_;
+  fresh.clear();
+  fresh.reserve(arena_limit_);
   for (std::size_t v = 0; v < pos_.size(); ++v) {
     const std::uint32_t b = adj_begin_[v], c = adj_count_[v];
     adj_begin_[v] = static_cast<std::uint32_t>(fresh.size());
@@ -536,7 +683,10 @@ void Simplifier::compact_arena() {
     adj_count_[v] = static_cast<std::uint32_t>(fresh.size() - adj_begin_[v]);
   }
   arena_.swap(fresh);
-  arena_limit_ = std::max<std::size_t>(2 * arena_.size() + 1024, arena_limit_);
+  if (2 * arena_.size() + 1024 > arena_limit_) {
+    arena_limit_ = 2 * arena_.size() + 1024;
+    arena_.reserve(arena_limit_);
+  }
 }
 
 void Simplifier::push_edges_of(std::uint32_t v) {
@@ -550,7 +700,7 @@ void Simplifier::push_edges_of(std::uint32_t v) {
       if (mark_[w] == s) continue;
       mark_[w] = s;
       if (flags_[w] & (kLocked | kDead)) continue;
-      const Placement pl = place(quad_[v] + quad_[w], pos_[v], pos_[w]);
+      const Placement pl = place(quad_[v] + quad_[w], P(v), P(w));
       heap_.push({static_cast<float>(pl.cost), w, v, static_cast<std::uint16_t>(version_[w]),
                   static_cast<std::uint16_t>(version_[v])});
     }
@@ -564,7 +714,7 @@ void Simplifier::run_greedy(std::uint64_t target, double limit) {
     while (!heap_.empty() && faces_alive_ > target) {
       const HeapEntry e = heap_.pop();
       if (!current(e)) continue;
-      const Placement pl = place(quad_[e.u] + quad_[e.v], pos_[e.u], pos_[e.v]);
+      const Placement pl = place(quad_[e.u] + quad_[e.v], P(e.u), P(e.v));
       if (pl.cost > limit) {
         heap_.clear();
         break;
@@ -574,7 +724,7 @@ void Simplifier::run_greedy(std::uint64_t target, double limit) {
         retry_.push_back(e);
         continue;
       }
-      if (flips(e.u, e.v, pl.p)) {
+      if (flips(e.u, e.v, rounded(pl.p))) {
         ++rej_flip_;
         retry_.push_back(e);
         continue;
@@ -598,46 +748,92 @@ void Simplifier::run_greedy(std::uint64_t target, double limit) {
 // Passes over all edges: price every edge, radix-sort by cost, then collapse in that order among the cheapest
 // (faces still to remove) / 2 edges, skipping edges whose endpoint already changed in this pass (so every price
 // used is exact). A pass that collapses nothing under that cost cut is repeated without the cut; a pass that
-// collapses nothing at all ends the run.
+// collapses nothing at all ends the run. An edge is named by the face corner it starts from; a corner keeps its
+// last price while neither endpoint moved (the price depends on their quadrics and positions only) and its last
+// refusal while neither endpoint's star changed (the link and flip tests read nothing else), so later passes
+// re-price and re-test only the edges near the previous pass's collapses.
 void Simplifier::run_batched(std::uint64_t target, double limit) {
   const std::size_t nv = pos_.size();
+  const std::size_t nf = tri_.size() / 3;
   std::vector<std::uint32_t> touched(nv, 0);
+  struct Price {
+    float cost;
+    std::uint32_t at;  // collapse count when priced (kNone: never)
+  };
+  std::vector<Price> price(3 * nf, Price{0.0f, kNone});
+  std::vector<std::uint32_t> refused_at(3 * nf, kNone);
   struct Candidate {
-    std::uint32_t cost_bits, u, v;
+    std::uint32_t cost_bits, corner;
   };
   std::vector<Candidate> cand, tmp;
-  const std::size_t nf = tri_.size() / 3;
+  std::vector<std::uint32_t> hist;
+  cand.reserve(3 * nf / 2 + 16);
+  std::vector<std::uint32_t> live;  // faces alive and not degenerate, in memory order (dead ones leave each pass)
+  live.reserve(nf);
+  for (std::uint32_t f = 0; f < nf; ++f)
+    if (face_alive_[f] && !degenerate_[f]) live.push_back(f);
+  auto next_corner = [](std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; };
+  // Refused since its last test and nothing around it changed: the same tests would refuse it again.
+  auto still_refused = [&](std::uint32_t c, std::uint32_t u, std::uint32_t v) {
+    const std::uint32_t r = refused_at[c];
+    return r != kNone && ring_at_[u] <= r && ring_at_[v] <= r;
+  };
   for (std::uint32_t pass = 1; faces_alive_ > target; ++pass) {
     // Every edge from the face where it runs from the lower to the higher id (unique on a consistently oriented
     // manifold edge); a boundary edge running downwards is taken too (both ends are boundary vertices; interior
     // edges taken twice this way are refused by the link test). Faces are scanned in memory order.
     cand.clear();
-    for (std::size_t f = 0; f < nf; ++f) {
-      if (!face_alive_[f] || degenerate_[f]) continue;
+    const std::uint32_t clock = static_cast<std::uint32_t>(collapses_);
+    std::size_t nl = 0;
+    for (const std::uint32_t f : live) {
+      if (!face_alive_[f]) continue;
+      live[nl++] = f;
       const std::uint32_t* t = &tri_[3 * f];
-      for (int j = 0; j < 3; ++j) {
+      for (std::uint32_t j = 0; j < 3; ++j) {
         std::uint32_t u = t[j], v = t[j == 2 ? 0 : j + 1];
         if (u > v) {
           if (!(flags_[u] & flags_[v] & kBoundary)) continue;
           std::swap(u, v);
         }
         if ((flags_[u] | flags_[v]) & kLocked) continue;
-        const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
-        if (pl.cost > limit) continue;
-        const float fc = static_cast<float>(pl.cost);
+        const std::uint32_t c = 3 * f + j;
+        float fc;
+        Price& pr = price[c];
+        if (pr.at != kNone && moved_at_[u] <= pr.at && moved_at_[v] <= pr.at) {
+          fc = pr.cost;
+        } else {
+          const Placement pl = place(quad_[u] + quad_[v], P(u), P(v));
+          fc = pl.cost > limit ? std::numeric_limits<float>::infinity() : static_cast<float>(pl.cost);
+          pr = {fc, clock};
+        }
+        if (!(fc < std::numeric_limits<float>::infinity())) continue;  // above the error limit
         std::uint32_t bits;
         std::memcpy(&bits, &fc, 4);
-        cand.push_back({bits, u, v});
+        cand.push_back({bits, c});
       }
     }
+    live.resize(nl);
     if (cand.empty()) break;
     // LSD radix sort on the cost bits (non-negative floats order like their bit patterns); stable, so ties keep
     // face order and the result is deterministic.
+    // The three digit histograms in one read; a digit all keys share needs no scatter.
     tmp.resize(cand.size());
-    for (int shift = 0; shift < 32; shift += 11) {
-      std::uint32_t count[2048 + 1] = {};
-      for (const Candidate& c : cand) ++count[((c.cost_bits >> shift) & 2047) + 1];
-      for (int k = 0; k < 2048; ++k) count[k + 1] += count[k];
+    hist.assign(3 * 2048, 0);
+    for (const Candidate& c : cand) {
+      ++hist[c.cost_bits & 2047];
+      ++hist[2048 + ((c.cost_bits >> 11) & 2047)];
+      ++hist[4096 + (c.cost_bits >> 22)];
+    }
+    for (int d = 0; d < 3; ++d) {
+      std::uint32_t* count = hist.data() + 2048 * d;
+      const int shift = 11 * d;
+      if (count[(cand[0].cost_bits >> shift) & 2047] == cand.size()) continue;
+      std::uint32_t run = 0;
+      for (int k = 0; k < 2048; ++k) {
+        const std::uint32_t x = count[k];
+        count[k] = run;
+        run += x;
+      }
       for (const Candidate& c : cand) tmp[count[(c.cost_bits >> shift) & 2047]++] = c;
       cand.swap(tmp);
     }
@@ -646,22 +842,26 @@ void Simplifier::run_batched(std::uint64_t target, double limit) {
     const std::uint32_t cut = cand[cut_index].cost_bits;
     const std::uint64_t collapses_before = collapses_;
     for (int full = 0; full < 2 && collapses_ == collapses_before; ++full) {
-      for (const Candidate& c : cand) {
+      const std::size_t n = cand.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        const Candidate& c = cand[i];
         if (faces_alive_ <= target) break;
         if (!full && c.cost_bits > cut) break;
-        const std::uint32_t u = c.u, v = c.v;
-        if (touched[u] == pass || touched[v] == pass || ((flags_[u] | flags_[v]) & kDead)) continue;
-        if (!link_ok(u, v)) {
-          ++rej_link_;
+        const std::uint32_t f = c.corner / 3;
+        if (!face_alive_[f]) continue;
+        const std::uint32_t a = tri_[c.corner], b = tri_[next_corner(c.corner)];
+        // An endpoint changed in this pass (a rewritten corner holds a survivor, which is touched).
+        if (touched[a] == pass || touched[b] == pass || ((flags_[a] | flags_[b]) & kDead)) continue;
+        const std::uint32_t u = std::min(a, b), v = std::max(a, b);
+        // Refused edges stay in the order (they count for the cost cut) but are not tested again while their
+        // neighbourhood is unchanged, also within a pass.
+        if (still_refused(c.corner, u, v)) continue;
+        const Outcome o = try_collapse(u, v);
+        if (o != Outcome::kCollapsed) {
+          ++(o == Outcome::kLink ? rej_link_ : rej_flip_);
+          refused_at[c.corner] = static_cast<std::uint32_t>(collapses_);
           continue;
         }
-        const Placement pl = place(quad_[u] + quad_[v], pos_[u], pos_[v]);
-        if (flips(u, v, pl.p)) {
-          ++rej_flip_;
-          continue;
-        }
-        max_cost_ = std::max(max_cost_, pl.cost);
-        collapse(u, v, pl.p);
         touched[v] = pass;
       }
     }
@@ -691,7 +891,7 @@ Mesh Simplifier::run(const Mesh& input, SimplifyStats& st) {
     const std::uint32_t v = inner_[ov];
     if (v == kNone || remap[v] != 0) continue;
     remap[v] = next++;
-    out.add_vertex(Vec3f(pos_[v]));
+    out.add_vertex(pos_[v]);
     if (has_q) out.vertex_quality().push_back(input.vertex_quality()[ov]);
     if (has_c) out.vertex_colors().push_back(input.vertex_colors()[ov]);
   }
