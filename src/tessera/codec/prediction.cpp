@@ -19,6 +19,12 @@
 // - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
 //   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
 //   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
+// - Residual frame: per mesh (one bit; the encoder codes the first max(4096, V/8) vertices both ways and keeps
+//   the smaller), the residual is either coded on the world axes as above or rotated first so that the summed
+//   normal maps onto +x: two plane rotations, each three integer lifting shears (the reversible rotation by
+//   lifting of Daubechies & Sweldens 1998), so the decoder inverts it exactly; slot 0 is then the normal part,
+//   slots 1-2 the tangential part, and the activities and contexts are per slot. Smooth organic meshes gain
+//   (bunny -7.4 %); CAD meshes with axis-aligned faces keep the world axes. Corpus -3.6 %.
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
@@ -37,13 +43,20 @@ constexpr double kSelBias = 1.0;  // the encoder keeps "all" unless a subset sav
 
 using Bit = entropy::WarmBitModel;
 
+constexpr int kFrac = 14;  // fixed-point bits of the lifting coefficients
+inline std::int64_t shear(std::int32_t t, std::int64_t y) { return (static_cast<std::int64_t>(t) * y + (1 << (kFrac - 1))) >> kFrac; }
+// round(x * 2^kFrac) for |x| <= 1 (truncation of a positive value: no libm call).
+inline std::int32_t fixed(double x) {
+  return static_cast<std::int32_t>(x * (1 << kFrac) + ((1 << kFrac) + 0.5)) - (1 << kFrac);
+}
+
 
 inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
 inline std::uint32_t mag(std::int64_t x) { return static_cast<std::uint32_t>(std::min<std::int64_t>(x < 0 ? -x : x, 0xFFFFFFFFll)); }
 
 struct Models {
-  entropy::SIntModel<25, 2, Bit> r[2][kActivity];  // [0: normal axis, 1: tangential axes][context]
+  entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
   Bit all[kMaxSel + 1];
   entropy::SymbolModel<kMaxSel, Bit> subset[kMaxSel + 1];
 };
@@ -108,8 +121,50 @@ inline std::int64_t floor_div(std::int64_t num, std::int64_t den) {
 // What the predictor found for one vertex.
 struct Prediction {
   IVec3 pred;                      // mean of all parallelograms (or the fallback)
-  std::array<int, 3> ctx;          // per axis: neighbours' mean residual bit length
-  std::array<int, 3> axis;         // coding order of the axes: normal-most axis first
+  std::array<int, 3> ctx;          // per coded slot: neighbours' mean residual bit length
+  std::array<int, 3> axis;         // identity frame: coding order of the axes, normal-most axis first
+  bool rot = false;                // residual coded in the rotated frame (normal first)
+  bool world_act = true;           // activities stored per world axis (else per coded slot)
+  bool flip = false;               // negate x and y before the rotations
+  std::int32_t t1 = 0, s1 = 0, t2 = 0, s2 = 0;  // lifting coefficients of the two plane rotations
+  // The activity to store for slot residuals r.
+  Act stored_act(const IVec3& r) const {
+    const Act a = activity_of(r);
+    if (!world_act) return a;
+    Act w{};
+    for (int j = 0; j < 3; ++j) w[axis[j]] = a[j];
+    return w;
+  }
+  // World residual d -> coded slots.
+  IVec3 to_slots(const IVec3& d) const {
+    if (!rot) return {d[axis[0]], d[axis[1]], d[axis[2]]};
+    std::int64_t x = d[0], y = d[1], z = d[2];
+    if (flip) x = -x, y = -y;
+    x += shear(t1, y);
+    y -= shear(s1, x);
+    x += shear(t1, y);
+    x += shear(t2, z);
+    z -= shear(s2, x);
+    x += shear(t2, z);
+    return {static_cast<std::int32_t>(x), static_cast<std::int32_t>(y), static_cast<std::int32_t>(z)};
+  }
+  // Coded slots -> world residual (exact inverse of to_slots), 64-bit: a corrupt stream may give anything.
+  std::array<std::int64_t, 3> from_slots(const IVec3& r) const {
+    if (!rot) {
+      std::array<std::int64_t, 3> d{};
+      for (int j = 0; j < 3; ++j) d[axis[j]] = r[j];
+      return d;
+    }
+    std::int64_t x = r[0], y = r[1], z = r[2];
+    x -= shear(t2, z);
+    z += shear(s2, x);
+    x -= shear(t2, z);
+    x -= shear(t1, y);
+    y += shear(s1, x);
+    x -= shear(t1, y);
+    if (flip) x = -x, y = -y;
+    return {x, y, z};
+  }
   std::int64_t par[kMaxSel][3];    // the first kMaxSel parallelograms, in fan order
   int n = 0;                       // number of parallelograms (all of them)
   bool selectable = false;         // 2 <= n <= kMaxSel and the multi-parallelogram mode
@@ -129,10 +184,10 @@ struct Prediction {
 
 // Context of the j-th coded axis: the neighbours' activity blended with the already coded axes' bit lengths.
 inline int axis_ctx(const Prediction& p, const IVec3& r, int j) {
-  const int a = p.ctx[p.axis[j]];
+  const int a = p.ctx[j];
   if (j == 0) return a;
   int b = 0;
-  for (int i = 0; i < j; ++i) b = std::max(b, entropy::bit_length(mag(r[p.axis[i]])));
+  for (int i = 0; i < j; ++i) b = std::max(b, entropy::bit_length(mag(r[i])));
   return (2 * a + std::min(b, kActivity - 1) + 1) / 3;
 }
 
@@ -210,7 +265,7 @@ class Order {
 // residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
 template <class Code, class Store>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
-         std::int32_t max_code, bool single, Store& st, Code&& code) {
+         std::int32_t max_code, bool single, bool rotate, std::size_t limit, Store& st, Code&& code) {
   auto Q = [&st](std::uint32_t v, int k) -> std::int32_t { return st.code(v, k); };
   const VertexId* V = mesh.indices().data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
@@ -241,7 +296,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     }
   };
   Prediction p;
-  for (std::size_t step = 0; step < n; ++step) {
+  for (std::size_t step = 0; step < n && step < limit; ++step) {
     const std::uint32_t v = order.pop();
     if (v == kNone) return false;  // cannot happen: n pops for n vertices
     auto known = [&](std::uint32_t x) { return x != v && order.coded(x); };
@@ -316,11 +371,39 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     } else {
       pred = {max_code / 2, max_code / 2, max_code / 2};
     }
+    std::array<int, 3> ctx;
     for (int k = 0; k < 3; ++k)
-      p.ctx[k] = nact ? std::min(kActivity - 1, static_cast<int>((actsum[k] + nact / 2) / nact)) : kActivity - 1;
+      ctx[k] = nact ? std::min(kActivity - 1, static_cast<int>((actsum[k] + nact / 2) / nact)) : kActivity - 1;
     const std::int64_t a0 = std::abs(nrm[0]), a1 = std::abs(nrm[1]), a2 = std::abs(nrm[2]);
     const int dom = (a0 >= a1 && a0 >= a2) ? 0 : (a1 >= a2 ? 1 : 2);
     p.axis = {dom, (dom + 1) % 3, (dom + 2) % 3};
+    // Activities are stored per world axis without rotation, per coded slot with it.
+    p.world_act = !rotate;
+    for (int j = 0; j < 3; ++j) p.ctx[j] = rotate ? ctx[j] : ctx[p.axis[j]];
+    p.rot = false;
+    if (rotate && (nrm[0] | nrm[1] | nrm[2]) != 0) {
+      // Frame: rotate N onto +x by two plane rotations, (x, y) then (x, z), each |angle| <= 90 degrees (after
+      // an exact half turn in (x, y) when N_x < 0), each done as three integer lifting shears (exactly invertible).
+      p.rot = true;
+      double a = static_cast<double>(nrm[0]), b = static_cast<double>(nrm[1]);
+      const double c = static_cast<double>(nrm[2]);
+      p.flip = a < 0;
+      if (p.flip) a = -a, b = -b;
+      // t1 = b / (rho + a), s1 = b / rho, t2 = c / (len + rho), s2 = c / len with a single division.
+      const double rho = std::sqrt(a * a + b * b), len = std::sqrt(rho * rho + c * c);
+      const double d1 = rho * (rho + a), d2 = len * (len + rho);
+      if (rho > 0) {
+        const double inv = 1.0 / (d1 * d2);
+        const double b2 = b * d2, c1 = c * d1;
+        p.t1 = fixed(b2 * rho * inv);
+        p.s1 = fixed(b2 * (rho + a) * inv);
+        p.t2 = fixed(c1 * len * inv);
+        p.s2 = fixed(c1 * (len + rho) * inv);
+      } else {  // N along z: a quarter turn in (x, z)
+        p.t1 = p.s1 = 0;
+        p.t2 = p.s2 = c > 0 ? (1 << kFrac) : -(1 << kFrac);
+      }
+    }
     p.n = static_cast<int>(std::min<std::uint32_t>(np, 255));
     p.selectable = !single && np >= 2 && np <= static_cast<std::uint32_t>(kMaxSel);
     if (!code(v, p)) return false;
@@ -340,12 +423,13 @@ inline double bit_cost(const Bit& m, int b) {
   return table[std::min<std::uint32_t>(p >> 4, 4095)];
 }
 
-// Cost of coding residual vector r (already in the vertex's axis order) with the current model states.
+
+// Cost of coding residual vector r (coded slots) with the current model states.
 inline double model_cost(const Models& models, const Prediction& p, const IVec3& r) {
   double bits = 0;
   for (int j = 0; j < 3; ++j) {
     const auto& m = models.r[j ? 1 : 0][axis_ctx(p, r, j)];
-    const std::int32_t x = r[p.axis[j]];
+    const std::int32_t x = r[j];
     const std::uint32_t u = mag(x);
     const int k = entropy::bit_length(u);
     for (int i = 0; i < k; ++i) bits += bit_cost(m.mag.prefix[i], 1);
@@ -361,21 +445,23 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
 }
 
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                 std::span<const IVec3> q, std::int32_t max_code, bool single, entropy::RangeEncoder& enc) {
+                 std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, entropy::RangeEncoder& enc,
+                 std::size_t limit = SIZE_MAX) {
   auto models = std::make_unique<Models>();
   // The store never writes codes on the encoder side (set_act only).
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   enc.encode_direct(single ? 1u : 0u, 1);
-  run(mesh, manifold_faces, opposite, q.size(), max_code, single, st,
+  enc.encode_direct(rotate ? 1u : 0u, 1);
+  run(mesh, manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
         if (p.selectable) {
           // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
           auto resid = [&](const IVec3& pr) {
-            IVec3 r;
-            for (int k = 0; k < 3; ++k) r[k] = q[v][k] - pr[k];
-            return model_cost(*models, p, r);
+            IVec3 d;
+            for (int k = 0; k < 3; ++k) d[k] = q[v][k] - pr[k];
+            return model_cost(*models, p, p.to_slots(d));
           };
           double best_cost = resid(pred) + bit_cost(models->all[p.n], 0);
           const double other = bit_cost(models->all[p.n], 1) + std::log2(full - 1.0) + kSelBias;
@@ -390,15 +476,32 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
             pred = p.subset_mean(best, max_code);
           }
         }
-        IVec3 r{0, 0, 0};
-        for (int j = 0; j < 3; ++j) {
-          const int k = p.axis[j];
-          r[k] = q[v][k] - pred[k];
-          models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[k]);
-        }
-        st.set_act(v, activity_of(r));
+        IVec3 d;
+        for (int k = 0; k < 3; ++k) d[k] = q[v][k] - pred[k];
+        const IVec3 r = p.to_slots(d);
+        for (int j = 0; j < 3; ++j) models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[j]);
+        st.set_act(v, p.stored_act(r));
         return true;
       });
+}
+
+// Whether to code the residuals in the rotated frame: the smaller of the two encodings of the first
+// max(4096, n/8) vertices in coding order. When that is all of them and `whole` is given, the smaller finished
+// stream is moved there.
+bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                     std::span<const IVec3> q, std::int32_t max_code, std::string* whole) {
+  const std::size_t limit = std::max<std::size_t>(4096, q.size() / 8);
+  std::string out[2];
+  std::size_t bytes[2];
+  for (int rotate = 0; rotate < 2; ++rotate) {
+    entropy::RangeEncoder enc(out[rotate]);
+    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate != 0, enc, limit);
+    if (limit >= q.size() && whole) enc.finish();
+    bytes[rotate] = enc.bytes_so_far();
+  }
+  const bool rotate = bytes[1] < bytes[0];
+  if (limit >= q.size() && whole) *whole = std::move(out[rotate ? 1 : 0]);
+  return rotate;
 }
 
 }  // namespace
@@ -409,15 +512,18 @@ std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std
   // parallelogram) was larger on every corpus mesh (by 3-30 %), so trying it would double the encode time for
   // nothing. The decoder still reads both.
   std::string out;
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, &out);
+  if (!out.empty()) return out;
   entropy::RangeEncoder enc(out);
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, enc);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, enc);
   enc.finish();
   return out;
 }
 
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, enc);
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, nullptr);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, enc);
 }
 
 namespace {
@@ -429,7 +535,8 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
   auto models = std::make_unique<Models>();
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
-  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, st,
+  const bool rotate = dec.decode_direct(1) != 0;
+  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, rotate, n, st,
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
                         if (p.selectable && dec.decode(models->all[p.n])) {
@@ -439,10 +546,10 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           pred = p.subset_mean(m, max_code);
                         }
                         IVec3 r{0, 0, 0}, x{0, 0, 0};
-                        for (int j = 0; j < 3; ++j) {
-                          const int k = p.axis[j];
-                          r[k] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
-                          const std::int64_t c = static_cast<std::int64_t>(pred[k]) + r[k];
+                        for (int j = 0; j < 3; ++j) r[j] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
+                        const std::array<std::int64_t, 3> d = p.from_slots(r);
+                        for (int k = 0; k < 3; ++k) {
+                          const std::int64_t c = static_cast<std::int64_t>(pred[k]) + d[k];
                           if (c < 0 || c > max_code) {
                             out_of_grid = true;
                             return false;
@@ -450,7 +557,7 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           x[k] = static_cast<std::int32_t>(c);
                         }
                         if (dec.overrun()) return false;
-                        st.set(v, x, activity_of(r));
+                        st.set(v, x, p.stored_act(r));
                         return true;
                       });
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
