@@ -25,6 +25,11 @@
 //   lifting of Daubechies & Sweldens 1998), so the decoder inverts it exactly; slot 0 is then the normal part,
 //   slots 1-2 the tangential part, and the activities and contexts are per slot. Smooth organic meshes gain
 //   (bunny -7.4 %); CAD meshes with axis-aligned faces keep the world axes. Corpus -3.6 %.
+// - Blend: a parallelogram prediction P (all or the chosen subset) becomes P + w/32 (M - P), M = the mean of
+//   the coded edges' midpoints, one weight per parallelogram count 1, 2, 3, 4+ chosen by the encoder (the w
+//   minimising an Exp-Golomb-like cost over the mesh) and sent in 6 bits each: a per-mesh correction of the
+//   parallelogram's overshoot on curved surfaces (Cohen-Or et al.'s and Vasa & Brunnett 2013's observation that
+//   the tangential part is poorly predicted). Corpus -0.6 %; least squares weights were worse (+4 % on cheese).
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
@@ -121,6 +126,8 @@ inline std::int64_t floor_div(std::int64_t num, std::int64_t den) {
 // What the predictor found for one vertex.
 struct Prediction {
   IVec3 pred;                      // mean of all parallelograms (or the fallback)
+  std::int64_t ms[3] = {0, 0, 0};  // sum of x + y over the faces with both coded (the edge midpoints, doubled)
+  std::int64_t nm = 0;             // their number
   std::array<int, 3> ctx;          // per coded slot: neighbours' mean residual bit length
   std::array<int, 3> axis;         // identity frame: coding order of the axes, normal-most axis first
   bool rot = false;                // residual coded in the rotated frame (normal first)
@@ -181,6 +188,21 @@ struct Prediction {
     return r;
   }
 };
+
+// Per-mesh blend of a parallelogram prediction towards the mean edge midpoint M: P + w/32 (M - P), one weight
+// per parallelogram count 1, 2, 3, 4+ (least squares over the mesh, sent in the stream).
+using Blend = std::array<int, 4>;
+constexpr int kBlendBits = 6;  // each weight is sent as w + 32 in 6 direct bits: w in [-32, 31]
+inline IVec3 blend(const Prediction& p, const Blend& w, IVec3 pr, std::int32_t max_code) {
+  if (p.n == 0 || p.nm == 0) return pr;
+  const std::int64_t wc = w[std::min(p.n, 4) - 1];
+  if (wc == 0) return pr;
+  for (int k = 0; k < 3; ++k) {
+    const std::int64_t num = wc * (p.ms[k] - 2 * p.nm * pr[k]);
+    pr[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(pr[k] + floor_div(num + 32 * p.nm, 64 * p.nm), 0, max_code));
+  }
+  return pr;
+}
 
 // Context of the j-th coded axis: the neighbours' activity blended with the already coded axes' bit lengths.
 inline int axis_ctx(const Prediction& p, const IVec3& r, int j) {
@@ -405,6 +427,8 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
       }
     }
     p.n = static_cast<int>(std::min<std::uint32_t>(np, 255));
+    p.nm = nm;
+    for (int k = 0; k < 3; ++k) p.ms[k] = ms[k];
     p.selectable = !single && np >= 2 && np <= static_cast<std::uint32_t>(kMaxSel);
     if (!code(v, p)) return false;
     last = v;
@@ -445,16 +469,17 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
 }
 
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                 std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, entropy::RangeEncoder& enc,
-                 std::size_t limit = SIZE_MAX) {
+                 std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, const Blend& w,
+                 entropy::RangeEncoder& enc, std::size_t limit = SIZE_MAX) {
   auto models = std::make_unique<Models>();
   // The store never writes codes on the encoder side (set_act only).
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   enc.encode_direct(single ? 1u : 0u, 1);
   enc.encode_direct(rotate ? 1u : 0u, 1);
+  for (int c = 0; c < 4; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
   run(mesh, manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
-        IVec3 pred = p.pred;
+        IVec3 pred = blend(p, w, p.pred, max_code);
         if (p.selectable) {
           // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
@@ -467,13 +492,13 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
           const double other = bit_cost(models->all[p.n], 1) + std::log2(full - 1.0) + kSelBias;
           unsigned best = full;
           for (unsigned m = 1; m < full; ++m) {
-            const double c = resid(p.subset_mean(m, max_code)) + other;
+            const double c = resid(blend(p, w, p.subset_mean(m, max_code), max_code)) + other;
             if (c < best_cost) best_cost = c, best = m;
           }
           enc.encode(models->all[p.n], best != full);
           if (best != full) {
             models->subset[p.n].encode(enc, best);
-            pred = p.subset_mean(best, max_code);
+            pred = blend(p, w, p.subset_mean(best, max_code), max_code);
           }
         }
         IVec3 d;
@@ -485,17 +510,65 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
       });
 }
 
+// The blend weights: per class, the w in [-32, 31] minimising sum log2(1 + |q - P - w/32 (M - P)|) over the mesh
+// and the axes (P = mean of all parallelograms; about the Exp-Golomb length of the residual). Least squares was
+// worse: the residuals of CAD meshes are mostly 0 with a few large ones at creases, which pull it off.
+Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                    std::span<const IVec3> q, std::int32_t max_code) {
+  std::vector<std::pair<float, float>> pairs[4];  // (q - P, M - P) per class and axis
+  SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
+  run(mesh, manifold_faces, opposite, q.size(), max_code, false, false, SIZE_MAX, st,
+      [&](std::uint32_t v, const Prediction& p) {
+        if (p.n == 0 || p.nm == 0) return true;
+        const int c = std::min(p.n, 4) - 1;
+        for (int k = 0; k < 3; ++k) {
+          const double m = static_cast<double>(p.ms[k]) / (2.0 * static_cast<double>(p.nm)) - p.pred[k];
+          if (m != 0) pairs[c].emplace_back(static_cast<float>(q[v][k] - p.pred[k]), static_cast<float>(m));
+        }
+        return true;
+      });
+  static const std::array<float, 1024> lg = [] {
+    std::array<float, 1024> t{};
+    for (int i = 0; i < 1024; ++i) t[i] = static_cast<float>(std::log2(1.0 + i));
+    return t;
+  }();
+  Blend w{};
+  for (int c = 0; c < 4; ++c) {
+    const auto& pc = pairs[c];
+    if (pc.empty()) continue;
+    const std::size_t stride = std::max<std::size_t>(1, pc.size() / 16384);  // a sample is enough
+    auto cost = [&](int t) {
+      float sum = 0;
+      for (std::size_t i = 0; i < pc.size(); i += stride) {
+        const float r = std::abs(pc[i].first - static_cast<float>(t) / 32.0f * pc[i].second);
+        sum += r < 1023.0f ? lg[static_cast<std::size_t>(r + 0.5f)] : 10.0f + std::log2(r / 1024.0f);
+      }
+      return sum;
+    };
+    // Coarse (step 4) then fine search.
+    float best = cost(0);
+    int bt = 0;
+    for (int t = -32; t < 32; t += 4)
+      if (const float x = cost(t); x < best) best = x, bt = t;
+    const int centre = bt;
+    for (int t = std::max(-32, centre - 3); t <= std::min(31, centre + 3); ++t)
+      if (const float x = cost(t); x < best) best = x, bt = t;
+    w[c] = bt;
+  }
+  return w;
+}
+
 // Whether to code the residuals in the rotated frame: the smaller of the two encodings of the first
 // max(4096, n/8) vertices in coding order. When that is all of them and `whole` is given, the smaller finished
 // stream is moved there.
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                     std::span<const IVec3> q, std::int32_t max_code, std::string* whole) {
+                     std::span<const IVec3> q, std::int32_t max_code, const Blend& w, std::string* whole) {
   const std::size_t limit = std::max<std::size_t>(4096, q.size() / 8);
   std::string out[2];
   std::size_t bytes[2];
   for (int rotate = 0; rotate < 2; ++rotate) {
     entropy::RangeEncoder enc(out[rotate]);
-    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate != 0, enc, limit);
+    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate != 0, w, enc, limit);
     if (limit >= q.size() && whole) enc.finish();
     bytes[rotate] = enc.bytes_so_far();
   }
@@ -512,18 +585,20 @@ std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std
   // parallelogram) was larger on every corpus mesh (by 3-30 %), so trying it would double the encode time for
   // nothing. The decoder still reads both.
   std::string out;
-  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, &out);
+  const Blend w = blend_weights(mesh, manifold_faces, opposite, q, max_code);
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, &out);
   if (!out.empty()) return out;
   entropy::RangeEncoder enc(out);
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, enc);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
   enc.finish();
   return out;
 }
 
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
-  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, nullptr);
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, enc);
+  const Blend w = blend_weights(mesh, manifold_faces, opposite, q, max_code);
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, nullptr);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
 }
 
 namespace {
@@ -536,14 +611,16 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
   const bool rotate = dec.decode_direct(1) != 0;
+  Blend w;
+  for (int c = 0; c < 4; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
   const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, rotate, n, st,
                       [&](std::uint32_t v, const Prediction& p) {
-                        IVec3 pred = p.pred;
+                        IVec3 pred = blend(p, w, p.pred, max_code);
                         if (p.selectable && dec.decode(models->all[p.n])) {
                           const unsigned m = models->subset[p.n].decode(dec);
                           const unsigned full = (1u << p.n) - 1u;
                           if (m == 0 || m >= full) return false;  // never written: corrupt stream
-                          pred = p.subset_mean(m, max_code);
+                          pred = blend(p, w, p.subset_mean(m, max_code), max_code);
                         }
                         IVec3 r{0, 0, 0}, x{0, 0, 0};
                         for (int j = 0; j < 3; ++j) r[j] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
