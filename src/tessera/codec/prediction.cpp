@@ -25,11 +25,14 @@
 //   lifting of Daubechies & Sweldens 1998), so the decoder inverts it exactly; slot 0 is then the normal part,
 //   slots 1-2 the tangential part, and the activities and contexts are per slot. Smooth organic meshes gain
 //   (bunny -7.4 %); CAD meshes with axis-aligned faces keep the world axes. Corpus -3.6 %.
-// - Blend: a parallelogram prediction P (all or the chosen subset) becomes P + w/32 (M - P), M = the mean of
-//   the coded edges' midpoints, one weight per parallelogram count 1, 2, 3, 4+ chosen by the encoder (the w
-//   minimising an Exp-Golomb-like cost over the mesh) and sent in 6 bits each: a per-mesh correction of the
-//   parallelogram's overshoot on curved surfaces (Cohen-Or et al.'s and Vasa & Brunnett 2013's observation that
-//   the tangential part is poorly predicted). Corpus -0.6 %; least squares weights were worse (+4 % on cheese).
+// - Blend (rotated frame only): slot j's residual is coded minus w_j/32 times slot j of (M - P), M = the mean of
+//   the coded edges' midpoints, P the (selected) parallelogram mean; one weight for the normal slot and one for
+//   the tangential slots per parallelogram count 1, 2, 3, 4+, chosen by the encoder (the w minimising an
+//   Exp-Golomb-like cost over the mesh) and sent in 6 bits each: a per-mesh correction of the parallelogram's
+//   curvature overshoot (normal) and of its tangential spread (Cohen-Or et al. 2002, Vasa & Brunnett 2013 note
+//   the tangential part is the poorly predicted one). Corpus -1.2 % over the rotation; least-squares weights
+//   lost (cheese +30 %: mostly-zero residuals with large ones at creases), and so did any blend in the world frame
+//   of the CAD meshes.
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
@@ -143,6 +146,19 @@ struct Prediction {
     return w;
   }
   // World residual d -> coded slots.
+  template <class V>
+  std::array<std::int64_t, 3> to_slots64(const V& d) const {
+    if (!rot) return {d[axis[0]], d[axis[1]], d[axis[2]]};
+    std::int64_t x = d[0], y = d[1], z = d[2];
+    if (flip) x = -x, y = -y;
+    x += shear(t1, y);
+    y -= shear(s1, x);
+    x += shear(t1, y);
+    x += shear(t2, z);
+    z -= shear(s2, x);
+    x += shear(t2, z);
+    return {x, y, z};
+  }
   IVec3 to_slots(const IVec3& d) const {
     if (!rot) return {d[axis[0]], d[axis[1]], d[axis[2]]};
     std::int64_t x = d[0], y = d[1], z = d[2];
@@ -189,19 +205,36 @@ struct Prediction {
   }
 };
 
-// Per-mesh blend of a parallelogram prediction towards the mean edge midpoint M: P + w/32 (M - P), one weight
-// per parallelogram count 1, 2, 3, 4+ (least squares over the mesh, sent in the stream).
-using Blend = std::array<int, 4>;
-constexpr int kBlendBits = 6;  // each weight is sent as w + 32 in 6 direct bits: w in [-32, 31]
-inline IVec3 blend(const Prediction& p, const Blend& w, IVec3 pr, std::int32_t max_code) {
-  if (p.n == 0 || p.nm == 0) return pr;
-  const std::int64_t wc = w[std::min(p.n, 4) - 1];
-  if (wc == 0) return pr;
-  for (int k = 0; k < 3; ++k) {
-    const std::int64_t num = wc * (p.ms[k] - 2 * p.nm * pr[k]);
-    pr[k] = static_cast<std::int32_t>(std::clamp<std::int64_t>(pr[k] + floor_div(num + 32 * p.nm, 64 * p.nm), 0, max_code));
-  }
-  return pr;
+// Per-mesh blend of a parallelogram prediction P towards the mean edge midpoint M, in the coded slots:
+// slot j's residual is coded minus floor(w/32 * S_j(16 (M - P)) / 16 + 1/2), S = the slot transform, one weight
+// for the normal slot and one for the tangential slots per parallelogram count 1, 2, 3, 4+ (sent in the stream).
+// The offset is clamped to +-2^21 so that coded values stay below 2^25.
+using Blend = std::array<int, 8>;  // [2 * (count class) + (slot > 0)]
+constexpr int kBlendBits = 6;      // each weight is sent as w + 32 in 6 direct bits: w in [-32, 31]
+// 16 (M - P) in slots (M - P <= 2^25 per axis: no overflow in the shears).
+inline std::array<std::int64_t, 3> blend_dir(const Prediction& p, const IVec3& pr) {
+  std::int64_t u[3];
+  for (int k = 0; k < 3; ++k) u[k] = floor_div(16 * (p.ms[k] - 2 * p.nm * pr[k]), 2 * p.nm);
+  return p.to_slots64(u);
+}
+inline IVec3 blend_offset(const Prediction& p, const Blend& w, const IVec3& pr) {
+  if (p.n == 0 || p.nm == 0) return {0, 0, 0};
+  const int c = 2 * (std::min(p.n, 4) - 1);
+  if (w[c] == 0 && w[c + 1] == 0) return {0, 0, 0};
+  const auto u = blend_dir(p, pr);
+  IVec3 off;
+  for (int j = 0; j < 3; ++j)
+    off[j] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(w[c + (j > 0)] * u[j] + 256, 512), -(1 << 21), 1 << 21));
+  return off;
+}
+// The coded values of vertex value x with unblended prediction pr.
+inline IVec3 coded_residual(const Prediction& p, const Blend& w, const IVec3& x, const IVec3& pr) {
+  IVec3 d;
+  for (int k = 0; k < 3; ++k) d[k] = x[k] - pr[k];
+  IVec3 r = p.to_slots(d);
+  const IVec3 off = blend_offset(p, w, pr);
+  for (int j = 0; j < 3; ++j) r[j] -= off[j];
+  return r;
 }
 
 // Context of the j-th coded axis: the neighbours' activity blended with the already coded axes' bit lengths.
@@ -476,55 +509,52 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   enc.encode_direct(single ? 1u : 0u, 1);
   enc.encode_direct(rotate ? 1u : 0u, 1);
-  for (int c = 0; c < 4; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
+  for (int c = 0; c < 8; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
   run(mesh, manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
-        IVec3 pred = blend(p, w, p.pred, max_code);
+        IVec3 pred = p.pred;
         if (p.selectable) {
           // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
-          auto resid = [&](const IVec3& pr) {
-            IVec3 d;
-            for (int k = 0; k < 3; ++k) d[k] = q[v][k] - pr[k];
-            return model_cost(*models, p, p.to_slots(d));
-          };
+          auto resid = [&](const IVec3& pr) { return model_cost(*models, p, coded_residual(p, w, q[v], pr)); };
           double best_cost = resid(pred) + bit_cost(models->all[p.n], 0);
           const double other = bit_cost(models->all[p.n], 1) + std::log2(full - 1.0) + kSelBias;
           unsigned best = full;
           for (unsigned m = 1; m < full; ++m) {
-            const double c = resid(blend(p, w, p.subset_mean(m, max_code), max_code)) + other;
+            const double c = resid(p.subset_mean(m, max_code)) + other;
             if (c < best_cost) best_cost = c, best = m;
           }
           enc.encode(models->all[p.n], best != full);
           if (best != full) {
             models->subset[p.n].encode(enc, best);
-            pred = blend(p, w, p.subset_mean(best, max_code), max_code);
+            pred = p.subset_mean(best, max_code);
           }
         }
-        IVec3 d;
-        for (int k = 0; k < 3; ++k) d[k] = q[v][k] - pred[k];
-        const IVec3 r = p.to_slots(d);
+        const IVec3 r = coded_residual(p, w, q[v], pred);
         for (int j = 0; j < 3; ++j) models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[j]);
         st.set_act(v, p.stored_act(r));
         return true;
       });
 }
 
-// The blend weights: per class, the w in [-32, 31] minimising sum log2(1 + |q - P - w/32 (M - P)|) over the mesh
-// and the axes (P = mean of all parallelograms; about the Exp-Golomb length of the residual). Least squares was
-// worse: the residuals of CAD meshes are mostly 0 with a few large ones at creases, which pull it off.
+// The blend weights (for the given frame): per class and slot kind, the w in [-32, 31] minimising
+// sum log2(1 + |r - w/32 u|) over the mesh (r = the slot residual of P = the mean of all parallelograms, u = the
+// slots of M - P; about the Exp-Golomb length). Least squares was worse: the residuals of CAD meshes are mostly
+// 0 with a few large ones at creases, which pull it off.
 Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                    std::span<const IVec3> q, std::int32_t max_code) {
-  std::vector<std::pair<float, float>> pairs[4];  // (q - P, M - P) per class and axis
+                    std::span<const IVec3> q, std::int32_t max_code, bool rotate) {
+  std::vector<std::pair<float, float>> pairs[8];  // (r, u) per class and slot kind
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
-  run(mesh, manifold_faces, opposite, q.size(), max_code, false, false, SIZE_MAX, st,
+  run(mesh, manifold_faces, opposite, q.size(), max_code, false, rotate, SIZE_MAX, st,
       [&](std::uint32_t v, const Prediction& p) {
         if (p.n == 0 || p.nm == 0) return true;
-        const int c = std::min(p.n, 4) - 1;
-        for (int k = 0; k < 3; ++k) {
-          const double m = static_cast<double>(p.ms[k]) / (2.0 * static_cast<double>(p.nm)) - p.pred[k];
-          if (m != 0) pairs[c].emplace_back(static_cast<float>(q[v][k] - p.pred[k]), static_cast<float>(m));
-        }
+        const int c = 2 * (std::min(p.n, 4) - 1);
+        IVec3 d;
+        for (int k = 0; k < 3; ++k) d[k] = q[v][k] - p.pred[k];
+        const IVec3 r = p.to_slots(d);
+        const auto u = blend_dir(p, p.pred);
+        for (int j = 0; j < 3; ++j)
+          if (u[j] != 0) pairs[c + (j > 0)].emplace_back(static_cast<float>(r[j]), static_cast<float>(u[j]) / 16.0f);
         return true;
       });
   static const std::array<float, 1024> lg = [] {
@@ -533,7 +563,7 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
     return t;
   }();
   Blend w{};
-  for (int c = 0; c < 4; ++c) {
+  for (int c = 0; c < 8; ++c) {
     const auto& pc = pairs[c];
     if (pc.empty()) continue;
     const std::size_t stride = std::max<std::size_t>(1, pc.size() / 16384);  // a sample is enough
@@ -562,17 +592,22 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 // max(4096, n/8) vertices in coding order. When that is all of them and `whole` is given, the smaller finished
 // stream is moved there.
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                     std::span<const IVec3> q, std::int32_t max_code, const Blend& w, std::string* whole) {
+                     std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole) {
   const std::size_t limit = std::max<std::size_t>(4096, q.size() / 8);
   std::string out[2];
   std::size_t bytes[2];
+  Blend ws[2];
   for (int rotate = 0; rotate < 2; ++rotate) {
+    // World frame without blend: that is what the CAD-like meshes choose, and a blend fitted to the mean of all
+    // parallelograms lost there (cheese +3 %: their encoder mostly drops the crease parallelograms).
+    ws[rotate] = rotate ? blend_weights(mesh, manifold_faces, opposite, q, max_code, true) : Blend{};
     entropy::RangeEncoder enc(out[rotate]);
-    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate != 0, w, enc, limit);
+    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate != 0, ws[rotate], enc, limit);
     if (limit >= q.size() && whole) enc.finish();
     bytes[rotate] = enc.bytes_so_far();
   }
   const bool rotate = bytes[1] < bytes[0];
+  w = ws[rotate ? 1 : 0];
   if (limit >= q.size() && whole) *whole = std::move(out[rotate ? 1 : 0]);
   return rotate;
 }
@@ -585,7 +620,7 @@ std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std
   // parallelogram) was larger on every corpus mesh (by 3-30 %), so trying it would double the encode time for
   // nothing. The decoder still reads both.
   std::string out;
-  const Blend w = blend_weights(mesh, manifold_faces, opposite, q, max_code);
+  Blend w;
   const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, &out);
   if (!out.empty()) return out;
   entropy::RangeEncoder enc(out);
@@ -596,7 +631,7 @@ std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std
 
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
-  const Blend w = blend_weights(mesh, manifold_faces, opposite, q, max_code);
+  Blend w;
   const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, nullptr);
   encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
 }
@@ -612,19 +647,22 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
   const bool single = dec.decode_direct(1) != 0;
   const bool rotate = dec.decode_direct(1) != 0;
   Blend w;
-  for (int c = 0; c < 4; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
+  for (int c = 0; c < 8; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
   const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, rotate, n, st,
                       [&](std::uint32_t v, const Prediction& p) {
-                        IVec3 pred = blend(p, w, p.pred, max_code);
+                        IVec3 pred = p.pred;
                         if (p.selectable && dec.decode(models->all[p.n])) {
                           const unsigned m = models->subset[p.n].decode(dec);
                           const unsigned full = (1u << p.n) - 1u;
                           if (m == 0 || m >= full) return false;  // never written: corrupt stream
-                          pred = blend(p, w, p.subset_mean(m, max_code), max_code);
+                          pred = p.subset_mean(m, max_code);
                         }
                         IVec3 r{0, 0, 0}, x{0, 0, 0};
                         for (int j = 0; j < 3; ++j) r[j] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
-                        const std::array<std::int64_t, 3> d = p.from_slots(r);
+                        const IVec3 off = blend_offset(p, w, pred);
+                        IVec3 rs;
+                        for (int j = 0; j < 3; ++j) rs[j] = r[j] + off[j];  // |r| < 2^25, |off| <= 2^21
+                        const std::array<std::int64_t, 3> d = p.from_slots(rs);
                         for (int k = 0; k < 3; ++k) {
                           const std::int64_t c = static_cast<std::int64_t>(pred[k]) + d[k];
                           if (c < 0 || c > max_code) {
