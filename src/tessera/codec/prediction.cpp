@@ -211,10 +211,13 @@ struct Prediction {
 // The offset is clamped to +-2^21 so that coded values stay below 2^25.
 using Blend = std::array<int, 8>;  // [2 * (count class) + (slot > 0)]
 constexpr int kBlendBits = 6;      // each weight is sent as w + 32 in 6 direct bits: w in [-32, 31]
-// 16 (M - P) in slots (M - P <= 2^25 per axis: no overflow in the shears).
+// About 16 (M - P) in slots: trunc(8 ms / nm) - 16 P, the quotient in binary64 (one reciprocal instead of three
+// 64-bit divisions; exact agreement of encoder and decoder is all that matters). |M - P| < 2^25 per axis: no
+// overflow in the shears.
 inline std::array<std::int64_t, 3> blend_dir(const Prediction& p, const IVec3& pr) {
+  const double inv = 8.0 / static_cast<double>(p.nm);
   std::int64_t u[3];
-  for (int k = 0; k < 3; ++k) u[k] = floor_div(16 * (p.ms[k] - 2 * p.nm * pr[k]), 2 * p.nm);
+  for (int k = 0; k < 3; ++k) u[k] = static_cast<std::int64_t>(static_cast<double>(p.ms[k]) * inv) - 16 * static_cast<std::int64_t>(pr[k]);
   return p.to_slots64(u);
 }
 inline IVec3 blend_offset(const Prediction& p, const Blend& w, const IVec3& pr) {
@@ -224,7 +227,7 @@ inline IVec3 blend_offset(const Prediction& p, const Blend& w, const IVec3& pr) 
   const auto u = blend_dir(p, pr);
   IVec3 off;
   for (int j = 0; j < 3; ++j)
-    off[j] = static_cast<std::int32_t>(std::clamp<std::int64_t>(floor_div(w[c + (j > 0)] * u[j] + 256, 512), -(1 << 21), 1 << 21));
+    off[j] = static_cast<std::int32_t>(std::clamp<std::int64_t>((w[c + (j > 0)] * u[j] + 256) >> 9, -(1 << 21), 1 << 21));
   return off;
 }
 // The coded values of vertex value x with unblended prediction pr.
