@@ -19,7 +19,7 @@
 // - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
 //   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
 //   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
-// - Residual frame: per mesh (one bit; the encoder codes the first max(4096, V/8) vertices both ways and keeps
+// - Residual frame: per mesh (one bit; the encoder codes the first max(512, V/32) vertices both ways and keeps
 //   the smaller), the residual is either coded on the world axes as above or rotated first so that the summed
 //   normal maps onto +x: two plane rotations, each three integer lifting shears (the reversible rotation by
 //   lifting of Daubechies & Sweldens 1998), so the decoder inverts it exactly; slot 0 is then the normal part,
@@ -30,9 +30,12 @@
 //   the tangential slots per parallelogram count 1, 2, 3, 4+, chosen by the encoder (the w minimising an
 //   Exp-Golomb-like cost over the mesh) and sent in 6 bits each: a per-mesh correction of the parallelogram's
 //   curvature overshoot (normal) and of its tangential spread (Cohen-Or et al. 2002, Vasa & Brunnett 2013 note
-//   the tangential part is the poorly predicted one). Corpus -1.2 % over the rotation; least-squares weights
-//   lost (cheese +30 %: mostly-zero residuals with large ones at creases), and so did any blend in the world frame
-//   of the CAD meshes.
+//   the tangential part is the poorly predicted one). Corpus -1.2 % over the rotation. Least-squares weights
+//   lost (cheese +34 %: mostly-zero residuals with large ones at creases), and so did the fitted blend in the
+//   world frame of the CAD meshes (cheese +3 %). Also tried and dropped: a third rotation aligning slot 1 with
+//   the first parallelogram's edge, with per-slot models (+0.25 %); world axes for near-axis-aligned normals
+//   (lost on every threshold); v's own coded faces (at P) in the normal estimate (+0.1 %); the tangential slots
+//   sharing one context (+0.13 %); blend classes split by midpoint count (+0.03 %).
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
@@ -205,6 +208,10 @@ struct Prediction {
   }
 };
 
+// Encoder sampling (not part of the format): the blend weights are fitted on the first max(2048, V/4) vertices
+// in coding order, the frame is chosen by coding the first max(512, V/32) both ways (corpus: +0.05 % bytes
+// against fitting and trying on everything, encode 1.6x faster).
+constexpr std::size_t kStatsMin = 2048, kStatsDiv = 4, kTrialMin = 512, kTrialDiv = 32;
 // Per-mesh blend of a parallelogram prediction P towards the mean edge midpoint M, in the coded slots:
 // slot j's residual is coded minus floor(w/32 * S_j(16 (M - P)) / 16 + 1/2), S = the slot transform, one weight
 // for the normal slot and one for the tangential slots per parallelogram count 1, 2, 3, 4+ (sent in the stream).
@@ -548,7 +555,8 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
                     std::span<const IVec3> q, std::int32_t max_code, bool rotate) {
   std::vector<std::pair<float, float>> pairs[8];  // (r, u) per class and slot kind
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
-  run(mesh, manifold_faces, opposite, q.size(), max_code, false, rotate, SIZE_MAX, st,
+  const std::size_t limit = std::max<std::size_t>(kStatsMin, q.size() / kStatsDiv);  // a sample is enough
+  run(mesh, manifold_faces, opposite, q.size(), max_code, false, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         if (p.n == 0 || p.nm == 0) return true;
         const int c = 2 * (std::min(p.n, 4) - 1);
@@ -592,11 +600,11 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 }
 
 // Whether to code the residuals in the rotated frame: the smaller of the two encodings of the first
-// max(4096, n/8) vertices in coding order. When that is all of them and `whole` is given, the smaller finished
+// max(kTrialMin, n/kTrialDiv) vertices in coding order. When that is all of them and `whole` is given, the smaller finished
 // stream is moved there.
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                      std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole) {
-  const std::size_t limit = std::max<std::size_t>(4096, q.size() / 8);
+  const std::size_t limit = std::max<std::size_t>(kTrialMin, q.size() / kTrialDiv);
   std::string out[2];
   std::size_t bytes[2];
   Blend ws[2];
