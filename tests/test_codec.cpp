@@ -67,6 +67,21 @@ TEST(Codec, TorusAndGenusSurfaces) {
   for (int g : {0, 1, 2, 5}) round_trip(gen::genus_surface(g, 3));
 }
 
+// The geometry coder's rotated residual frame and blend at the extremes: a sphere with heavy noise (large
+// residuals, normals in every direction) and a tiny one at 24 bits, and the same at 3 bits (nearly flat codes).
+TEST(Codec, NoisySphereAllBitDepths) {
+  Mesh m = gen::icosphere(3);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> noise(-0.05f, 0.05f);
+  for (auto& p : m.mutable_positions())
+    for (int k = 0; k < 3; ++k) p[k] += noise(rng);
+  for (int b : {3, 12, 24}) round_trip(m, b);
+  Mesh tiny = gen::icosphere(2);
+  for (auto& p : tiny.mutable_positions())
+    for (int k = 0; k < 3; ++k) p[k] = 1000.0f + 1e-3f * p[k];
+  round_trip(tiny, 24);
+}
+
 TEST(Codec, GridWithBoundary) { round_trip(gen::grid(30, 20)); }
 
 TEST(Codec, NonManifoldVertexAndEdge) {
