@@ -19,8 +19,8 @@
 // - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
 //   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
 //   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
-// - Residual frame: per mesh (one bit; the encoder codes the first max(512, V/32) vertices both ways and keeps
-//   the smaller), the residual is either coded on the world axes as above or rotated first so that the summed
+// - Residual frame: per mesh (one bit; the encoder codes the first max(512, V/32) vertices in the world frame,
+//   rotated, and rotated with the blend below, and keeps the smallest), the residual is either coded on the world axes as above or rotated first so that the summed
 //   normal maps onto +x: two plane rotations, each three integer lifting shears (the reversible rotation by
 //   lifting of Daubechies & Sweldens 1998), so the decoder inverts it exactly; slot 0 is then the normal part,
 //   slots 1-2 the tangential part, and the activities and contexts are per slot. Smooth organic meshes gain
@@ -605,22 +605,24 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                      std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole) {
   const std::size_t limit = std::max<std::size_t>(kTrialMin, q.size() / kTrialDiv);
-  std::string out[2];
-  std::size_t bytes[2];
-  Blend ws[2];
-  for (int rotate = 0; rotate < 2; ++rotate) {
-    // World frame without blend: that is what the CAD-like meshes choose, and a blend fitted to the mean of all
-    // parallelograms lost there (cheese +3 %: their encoder mostly drops the crease parallelograms).
-    ws[rotate] = rotate ? blend_weights(mesh, manifold_faces, opposite, q, max_code, true) : Blend{};
-    entropy::RangeEncoder enc(out[rotate]);
-    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate != 0, ws[rotate], enc, limit);
+  // Candidates: world axes without blend, rotated without blend, rotated with the fitted blend. A blend fitted
+  // to the mean of all parallelograms lost on the CAD meshes (cheese +3 % in the world frame, fandisk +1.5 %
+  // rotated): their encoder mostly drops the crease parallelograms.
+  const Blend fitted = blend_weights(mesh, manifold_faces, opposite, q, max_code, true);
+  const Blend ws[3] = {Blend{}, Blend{}, fitted};
+  std::string out[3];
+  std::size_t bytes[3];
+  int best = 0;
+  for (int t = 0; t < 3; ++t) {
+    entropy::RangeEncoder enc(out[t]);
+    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit);
     if (limit >= q.size() && whole) enc.finish();
-    bytes[rotate] = enc.bytes_so_far();
+    bytes[t] = enc.bytes_so_far();
+    if (bytes[t] < bytes[best]) best = t;
   }
-  const bool rotate = bytes[1] < bytes[0];
-  w = ws[rotate ? 1 : 0];
-  if (limit >= q.size() && whole) *whole = std::move(out[rotate ? 1 : 0]);
-  return rotate;
+  w = ws[best];
+  if (limit >= q.size() && whole) *whole = std::move(out[best]);
+  return best != 0;
 }
 
 }  // namespace
