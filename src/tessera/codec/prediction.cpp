@@ -27,10 +27,12 @@
 //   (bunny -7.4 %); CAD meshes with axis-aligned faces keep the world axes. Corpus -3.6 %.
 // - Blend (rotated frame only): slot j's residual is coded minus w_j/32 times slot j of (M - P), M = the mean of
 //   the coded edges' midpoints, P the (selected) parallelogram mean; one weight for the normal slot and one for
-//   the tangential slots per parallelogram count 1, 2, 3, 4+, chosen by the encoder (the w minimising an
+//   the tangential slots per class (parallelogram count 1 and 2, each split by v's fan size <= 5, 6, >= 7, as
+//   the parallelogram's overshoot depends on the valence; count 3; count 4+), chosen by the encoder (the w minimising an
 //   Exp-Golomb-like cost over the mesh) and sent in 6 bits each: a per-mesh correction of the parallelogram's
 //   curvature overshoot (normal) and of its tangential spread (Cohen-Or et al. 2002, Vasa & Brunnett 2013 note
-//   the tangential part is the poorly predicted one). Corpus -1.2 % over the rotation. Least-squares weights
+//   the tangential part is the poorly predicted one). Corpus -1.2 % over the rotation with count classes only,
+//   the fan-size split -0.4 % more. Least-squares weights
 //   lost (cheese +34 %: mostly-zero residuals with large ones at creases), and so did the fitted blend in the
 //   world frame of the CAD meshes (cheese +3 %). Also tried and dropped: a third rotation aligning slot 1 with
 //   the first parallelogram's edge, with per-slot models (+0.25 %); world axes for near-axis-aligned normals
@@ -134,6 +136,7 @@ struct Prediction {
   IVec3 pred;                      // mean of all parallelograms (or the fallback)
   std::int64_t ms[3] = {0, 0, 0};  // sum of x + y over the faces with both coded (the edge midpoints, doubled)
   std::int64_t nm = 0;             // their number
+  int deg = 0;                     // corners in v's fan (its valence when interior), capped at 255
   std::array<int, 3> ctx;          // per coded slot: neighbours' mean residual bit length
   std::array<int, 3> axis;         // identity frame: coding order of the axes, normal-most axis first
   bool rot = false;                // residual coded in the rotated frame (normal first)
@@ -214,9 +217,14 @@ struct Prediction {
 constexpr std::size_t kStatsMin = 2048, kStatsDiv = 4, kTrialMin = 512, kTrialDiv = 32;
 // Per-mesh blend of a parallelogram prediction P towards the mean edge midpoint M, in the coded slots:
 // slot j's residual is coded minus floor(w/32 * S_j(16 (M - P)) / 16 + 1/2), S = the slot transform, one weight
-// for the normal slot and one for the tangential slots per parallelogram count 1, 2, 3, 4+ (sent in the stream).
+// for the normal slot and one for the tangential slots per class (sent in the stream).
 // The offset is clamped to +-2^21 so that coded values stay below 2^25.
-using Blend = std::array<int, 8>;  // [2 * (count class) + (slot > 0)]
+constexpr int kBlendClasses = 8;  // parallelogram count 1 and 2 x fan size <= 5, 6, >= 7; count 3; count 4+
+using Blend = std::array<int, 2 * kBlendClasses>;  // [2 * class + (slot > 0)]
+inline int blend_class(const Prediction& p) {
+  const int d = p.deg <= 5 ? 0 : p.deg == 6 ? 1 : 2;
+  return 2 * (p.n <= 2 ? 3 * (p.n - 1) + d : std::min(p.n, 4) + 3);
+}
 constexpr int kBlendBits = 6;      // each weight is sent as w + 32 in 6 direct bits: w in [-32, 31]
 // About 16 (M - P) in slots: trunc(8 ms / nm) - 16 P, the quotient in binary64 (one reciprocal instead of three
 // 64-bit divisions; exact agreement of encoder and decoder is all that matters). |M - P| < 2^25 per axis: no
@@ -229,7 +237,7 @@ inline std::array<std::int64_t, 3> blend_dir(const Prediction& p, const IVec3& p
 }
 inline IVec3 blend_offset(const Prediction& p, const Blend& w, const IVec3& pr) {
   if (p.n == 0 || p.nm == 0) return {0, 0, 0};
-  const int c = 2 * (std::min(p.n, 4) - 1);
+  const int c = blend_class(p);
   if (w[c] == 0 && w[c + 1] == 0) return {0, 0, 0};
   const auto u = blend_dir(p, pr);
   IVec3 off;
@@ -371,7 +379,9 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     std::uint32_t actsum[3] = {0, 0, 0};
     // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
     // vertices are coded (v now is), so they can be counted before v's residual is coded.
+    std::uint32_t deg = 0;  // corners in v's fan
     auto visit = [&](std::uint32_t c) {
+      ++deg;
       const std::uint32_t cx = next_c(c), cy = prev_c(c);
       const std::uint32_t x = V[cx].value, y = V[cy].value;
       const bool kx = known(x), ky = known(y);
@@ -471,6 +481,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     }
     p.n = static_cast<int>(std::min<std::uint32_t>(np, 255));
     p.nm = nm;
+    p.deg = static_cast<int>(std::min<std::uint32_t>(deg, 255));
     for (int k = 0; k < 3; ++k) p.ms[k] = ms[k];
     p.selectable = !single && np >= 2 && np <= static_cast<std::uint32_t>(kMaxSel);
     if (!code(v, p)) return false;
@@ -519,7 +530,7 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   enc.encode_direct(single ? 1u : 0u, 1);
   enc.encode_direct(rotate ? 1u : 0u, 1);
-  for (int c = 0; c < 8; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
+  for (int c = 0; c < 2 * kBlendClasses; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
   run(mesh, manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
@@ -553,13 +564,13 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
 // 0 with a few large ones at creases, which pull it off.
 Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                     std::span<const IVec3> q, std::int32_t max_code, bool rotate) {
-  std::vector<std::pair<float, float>> pairs[8];  // (r, u) per class and slot kind
+  std::vector<std::pair<float, float>> pairs[2 * kBlendClasses];  // (r, u) per class and slot kind
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   const std::size_t limit = std::max<std::size_t>(kStatsMin, q.size() / kStatsDiv);  // a sample is enough
   run(mesh, manifold_faces, opposite, q.size(), max_code, false, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         if (p.n == 0 || p.nm == 0) return true;
-        const int c = 2 * (std::min(p.n, 4) - 1);
+        const int c = blend_class(p);
         IVec3 d;
         for (int k = 0; k < 3; ++k) d[k] = q[v][k] - p.pred[k];
         const IVec3 r = p.to_slots(d);
@@ -574,7 +585,7 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
     return t;
   }();
   Blend w{};
-  for (int c = 0; c < 8; ++c) {
+  for (int c = 0; c < 2 * kBlendClasses; ++c) {
     const auto& pc = pairs[c];
     if (pc.empty()) continue;
     const std::size_t stride = std::max<std::size_t>(1, pc.size() / 16384);  // a sample is enough
@@ -660,7 +671,7 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
   const bool single = dec.decode_direct(1) != 0;
   const bool rotate = dec.decode_direct(1) != 0;
   Blend w;
-  for (int c = 0; c < 8; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
+  for (int c = 0; c < 2 * kBlendClasses; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
   const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, rotate, n, st,
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
