@@ -530,7 +530,11 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   enc.encode_direct(single ? 1u : 0u, 1);
   enc.encode_direct(rotate ? 1u : 0u, 1);
-  for (int c = 0; c < 2 * kBlendClasses; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
+  // The weights only with the rotated frame, after a flag (the world frame never blends).
+  const bool any = rotate && std::any_of(w.begin(), w.end(), [](int x) { return x != 0; });
+  if (rotate) enc.encode_direct(any ? 1u : 0u, 1);
+  if (any)
+    for (int c = 0; c < 2 * kBlendClasses; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
   run(mesh, manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
@@ -629,6 +633,8 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit);
     if (limit >= q.size() && whole) enc.finish();
     bytes[t] = enc.bytes_so_far();
+    // On a prefix, leave the weights' fixed cost out: the blend pays over the whole mesh.
+    if (t == 2 && limit < q.size()) bytes[t] -= std::min<std::size_t>(bytes[t], 2 * kBlendClasses * kBlendBits / 8);
     if (bytes[t] < bytes[best]) best = t;
   }
   w = ws[best];
@@ -670,8 +676,9 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
   const bool rotate = dec.decode_direct(1) != 0;
-  Blend w;
-  for (int c = 0; c < 2 * kBlendClasses; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
+  Blend w{};
+  if (rotate && dec.decode_direct(1))
+    for (int c = 0; c < 2 * kBlendClasses; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
   const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, rotate, n, st,
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
