@@ -19,6 +19,25 @@
 // - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
 //   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
 //   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
+// - Residual frame: per mesh (one bit; the encoder codes the first max(512, V/32) vertices in the world frame,
+//   rotated, and rotated with the blend below, and keeps the smallest), the residual is either coded on the world axes as above or rotated first so that the summed
+//   normal maps onto +x: two plane rotations, each three integer lifting shears (the reversible rotation by
+//   lifting of Daubechies & Sweldens 1998), so the decoder inverts it exactly; slot 0 is then the normal part,
+//   slots 1-2 the tangential part, and the activities and contexts are per slot. Smooth organic meshes gain
+//   (bunny -7.4 %); CAD meshes with axis-aligned faces keep the world axes. Corpus -3.6 %.
+// - Blend (rotated frame only): slot j's residual is coded minus w_j/32 times slot j of (M - P), M = the mean of
+//   the coded edges' midpoints, P the (selected) parallelogram mean; one weight for the normal slot and one for
+//   the tangential slots per class (parallelogram count 1 and 2, each split by v's fan size <= 5, 6, >= 7, as
+//   the parallelogram's overshoot depends on the valence; count 3; count 4+), chosen by the encoder (the w minimising an
+//   Exp-Golomb-like cost over the mesh) and sent in 6 bits each: a per-mesh correction of the parallelogram's
+//   curvature overshoot (normal) and of its tangential spread (Cohen-Or et al. 2002, Vasa & Brunnett 2013 note
+//   the tangential part is the poorly predicted one). Corpus -1.2 % over the rotation with count classes only,
+//   the fan-size split -0.4 % more. Least-squares weights
+//   lost (cheese +34 %: mostly-zero residuals with large ones at creases), and so did the fitted blend in the
+//   world frame of the CAD meshes (cheese +3 %). Also tried and dropped: a third rotation aligning slot 1 with
+//   the first parallelogram's edge, with per-slot models (+0.25 %); world axes for near-axis-aligned normals
+//   (lost on every threshold); v's own coded faces (at P) in the normal estimate (+0.1 %); the tangential slots
+//   sharing one context (+0.13 %); blend classes split by midpoint count (+0.03 %).
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
@@ -37,13 +56,20 @@ constexpr double kSelBias = 1.0;  // the encoder keeps "all" unless a subset sav
 
 using Bit = entropy::WarmBitModel;
 
+constexpr int kFrac = 14;  // fixed-point bits of the lifting coefficients
+inline std::int64_t shear(std::int32_t t, std::int64_t y) { return (static_cast<std::int64_t>(t) * y + (1 << (kFrac - 1))) >> kFrac; }
+// round(x * 2^kFrac) for |x| <= 1 (truncation of a positive value: no libm call).
+inline std::int32_t fixed(double x) {
+  return static_cast<std::int32_t>(x * (1 << kFrac) + ((1 << kFrac) + 0.5)) - (1 << kFrac);
+}
+
 
 inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
 inline std::uint32_t mag(std::int64_t x) { return static_cast<std::uint32_t>(std::min<std::int64_t>(x < 0 ? -x : x, 0xFFFFFFFFll)); }
 
 struct Models {
-  entropy::SIntModel<25, 2, Bit> r[2][kActivity];  // [0: normal axis, 1: tangential axes][context]
+  entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
   Bit all[kMaxSel + 1];
   entropy::SymbolModel<kMaxSel, Bit> subset[kMaxSel + 1];
 };
@@ -108,8 +134,66 @@ inline std::int64_t floor_div(std::int64_t num, std::int64_t den) {
 // What the predictor found for one vertex.
 struct Prediction {
   IVec3 pred;                      // mean of all parallelograms (or the fallback)
-  std::array<int, 3> ctx;          // per axis: neighbours' mean residual bit length
-  std::array<int, 3> axis;         // coding order of the axes: normal-most axis first
+  std::int64_t ms[3] = {0, 0, 0};  // sum of x + y over the faces with both coded (the edge midpoints, doubled)
+  std::int64_t nm = 0;             // their number
+  int deg = 0;                     // corners in v's fan (its valence when interior), capped at 255
+  std::array<int, 3> ctx;          // per coded slot: neighbours' mean residual bit length
+  std::array<int, 3> axis;         // identity frame: coding order of the axes, normal-most axis first
+  bool rot = false;                // residual coded in the rotated frame (normal first)
+  bool world_act = true;           // activities stored per world axis (else per coded slot)
+  bool flip = false;               // negate x and y before the rotations
+  std::int32_t t1 = 0, s1 = 0, t2 = 0, s2 = 0;  // lifting coefficients of the two plane rotations
+  // The activity to store for slot residuals r.
+  Act stored_act(const IVec3& r) const {
+    const Act a = activity_of(r);
+    if (!world_act) return a;
+    Act w{};
+    for (int j = 0; j < 3; ++j) w[axis[j]] = a[j];
+    return w;
+  }
+  // World residual d -> coded slots.
+  template <class V>
+  std::array<std::int64_t, 3> to_slots64(const V& d) const {
+    if (!rot) return {d[axis[0]], d[axis[1]], d[axis[2]]};
+    std::int64_t x = d[0], y = d[1], z = d[2];
+    if (flip) x = -x, y = -y;
+    x += shear(t1, y);
+    y -= shear(s1, x);
+    x += shear(t1, y);
+    x += shear(t2, z);
+    z -= shear(s2, x);
+    x += shear(t2, z);
+    return {x, y, z};
+  }
+  IVec3 to_slots(const IVec3& d) const {
+    if (!rot) return {d[axis[0]], d[axis[1]], d[axis[2]]};
+    std::int64_t x = d[0], y = d[1], z = d[2];
+    if (flip) x = -x, y = -y;
+    x += shear(t1, y);
+    y -= shear(s1, x);
+    x += shear(t1, y);
+    x += shear(t2, z);
+    z -= shear(s2, x);
+    x += shear(t2, z);
+    return {static_cast<std::int32_t>(x), static_cast<std::int32_t>(y), static_cast<std::int32_t>(z)};
+  }
+  // Coded slots -> world residual (exact inverse of to_slots), 64-bit: a corrupt stream may give anything.
+  std::array<std::int64_t, 3> from_slots(const IVec3& r) const {
+    if (!rot) {
+      std::array<std::int64_t, 3> d{};
+      for (int j = 0; j < 3; ++j) d[axis[j]] = r[j];
+      return d;
+    }
+    std::int64_t x = r[0], y = r[1], z = r[2];
+    x -= shear(t2, z);
+    z += shear(s2, x);
+    x -= shear(t2, z);
+    x -= shear(t1, y);
+    y += shear(s1, x);
+    x -= shear(t1, y);
+    if (flip) x = -x, y = -y;
+    return {x, y, z};
+  }
   std::int64_t par[kMaxSel][3];    // the first kMaxSel parallelograms, in fan order
   int n = 0;                       // number of parallelograms (all of them)
   bool selectable = false;         // 2 <= n <= kMaxSel and the multi-parallelogram mode
@@ -127,12 +211,56 @@ struct Prediction {
   }
 };
 
+// Encoder sampling (not part of the format): the blend weights are fitted on the first max(2048, V/4) vertices
+// in coding order, the frame is chosen by coding the first max(512, V/32) both ways (corpus: +0.05 % bytes
+// against fitting and trying on everything, encode 1.6x faster).
+constexpr std::size_t kStatsMin = 2048, kStatsDiv = 4, kTrialMin = 512, kTrialDiv = 32;
+// Per-mesh blend of a parallelogram prediction P towards the mean edge midpoint M, in the coded slots:
+// slot j's residual is coded minus floor(w/32 * S_j(16 (M - P)) / 16 + 1/2), S = the slot transform, one weight
+// for the normal slot and one for the tangential slots per class (sent in the stream).
+// The offset is clamped to +-2^21 so that coded values stay below 2^25.
+constexpr int kBlendClasses = 8;  // parallelogram count 1 and 2 x fan size <= 5, 6, >= 7; count 3; count 4+
+using Blend = std::array<int, 2 * kBlendClasses>;  // [2 * class + (slot > 0)]
+inline int blend_class(const Prediction& p) {
+  const int d = p.deg <= 5 ? 0 : p.deg == 6 ? 1 : 2;
+  return 2 * (p.n <= 2 ? 3 * (p.n - 1) + d : std::min(p.n, 4) + 3);
+}
+constexpr int kBlendBits = 6;      // each weight is sent as w + 32 in 6 direct bits: w in [-32, 31]
+// About 16 (M - P) in slots: trunc(8 ms / nm) - 16 P, the quotient in binary64 (one reciprocal instead of three
+// 64-bit divisions; exact agreement of encoder and decoder is all that matters). |M - P| < 2^25 per axis: no
+// overflow in the shears.
+inline std::array<std::int64_t, 3> blend_dir(const Prediction& p, const IVec3& pr) {
+  const double inv = 8.0 / static_cast<double>(p.nm);
+  std::int64_t u[3];
+  for (int k = 0; k < 3; ++k) u[k] = static_cast<std::int64_t>(static_cast<double>(p.ms[k]) * inv) - 16 * static_cast<std::int64_t>(pr[k]);
+  return p.to_slots64(u);
+}
+inline IVec3 blend_offset(const Prediction& p, const Blend& w, const IVec3& pr) {
+  if (p.n == 0 || p.nm == 0) return {0, 0, 0};
+  const int c = blend_class(p);
+  if (w[c] == 0 && w[c + 1] == 0) return {0, 0, 0};
+  const auto u = blend_dir(p, pr);
+  IVec3 off;
+  for (int j = 0; j < 3; ++j)
+    off[j] = static_cast<std::int32_t>(std::clamp<std::int64_t>((w[c + (j > 0)] * u[j] + 256) >> 9, -(1 << 21), 1 << 21));
+  return off;
+}
+// The coded values of vertex value x with unblended prediction pr.
+inline IVec3 coded_residual(const Prediction& p, const Blend& w, const IVec3& x, const IVec3& pr) {
+  IVec3 d;
+  for (int k = 0; k < 3; ++k) d[k] = x[k] - pr[k];
+  IVec3 r = p.to_slots(d);
+  const IVec3 off = blend_offset(p, w, pr);
+  for (int j = 0; j < 3; ++j) r[j] -= off[j];
+  return r;
+}
+
 // Context of the j-th coded axis: the neighbours' activity blended with the already coded axes' bit lengths.
 inline int axis_ctx(const Prediction& p, const IVec3& r, int j) {
-  const int a = p.ctx[p.axis[j]];
+  const int a = p.ctx[j];
   if (j == 0) return a;
   int b = 0;
-  for (int i = 0; i < j; ++i) b = std::max(b, entropy::bit_length(mag(r[p.axis[i]])));
+  for (int i = 0; i < j; ++i) b = std::max(b, entropy::bit_length(mag(r[i])));
   return (2 * a + std::min(b, kActivity - 1) + 1) / 3;
 }
 
@@ -210,7 +338,7 @@ class Order {
 // residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
 template <class Code, class Store>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
-         std::int32_t max_code, bool single, Store& st, Code&& code) {
+         std::int32_t max_code, bool single, bool rotate, std::size_t limit, Store& st, Code&& code) {
   auto Q = [&st](std::uint32_t v, int k) -> std::int32_t { return st.code(v, k); };
   const VertexId* V = mesh.indices().data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
@@ -241,7 +369,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     }
   };
   Prediction p;
-  for (std::size_t step = 0; step < n; ++step) {
+  for (std::size_t step = 0; step < n && step < limit; ++step) {
     const std::uint32_t v = order.pop();
     if (v == kNone) return false;  // cannot happen: n pops for n vertices
     auto known = [&](std::uint32_t x) { return x != v && order.coded(x); };
@@ -251,7 +379,9 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     std::uint32_t actsum[3] = {0, 0, 0};
     // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
     // vertices are coded (v now is), so they can be counted before v's residual is coded.
+    std::uint32_t deg = 0;  // corners in v's fan
     auto visit = [&](std::uint32_t c) {
+      ++deg;
       const std::uint32_t cx = next_c(c), cy = prev_c(c);
       const std::uint32_t x = V[cx].value, y = V[cy].value;
       const bool kx = known(x), ky = known(y);
@@ -316,12 +446,43 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     } else {
       pred = {max_code / 2, max_code / 2, max_code / 2};
     }
+    std::array<int, 3> ctx;
     for (int k = 0; k < 3; ++k)
-      p.ctx[k] = nact ? std::min(kActivity - 1, static_cast<int>((actsum[k] + nact / 2) / nact)) : kActivity - 1;
+      ctx[k] = nact ? std::min(kActivity - 1, static_cast<int>((actsum[k] + nact / 2) / nact)) : kActivity - 1;
     const std::int64_t a0 = std::abs(nrm[0]), a1 = std::abs(nrm[1]), a2 = std::abs(nrm[2]);
     const int dom = (a0 >= a1 && a0 >= a2) ? 0 : (a1 >= a2 ? 1 : 2);
     p.axis = {dom, (dom + 1) % 3, (dom + 2) % 3};
+    // Activities are stored per world axis without rotation, per coded slot with it.
+    p.world_act = !rotate;
+    for (int j = 0; j < 3; ++j) p.ctx[j] = rotate ? ctx[j] : ctx[p.axis[j]];
+    p.rot = false;
+    if (rotate && (nrm[0] | nrm[1] | nrm[2]) != 0) {
+      // Frame: rotate N onto +x by two plane rotations, (x, y) then (x, z), each |angle| <= 90 degrees (after
+      // an exact half turn in (x, y) when N_x < 0), each done as three integer lifting shears (exactly invertible).
+      p.rot = true;
+      double a = static_cast<double>(nrm[0]), b = static_cast<double>(nrm[1]);
+      const double c = static_cast<double>(nrm[2]);
+      p.flip = a < 0;
+      if (p.flip) a = -a, b = -b;
+      // t1 = b / (rho + a), s1 = b / rho, t2 = c / (len + rho), s2 = c / len with a single division.
+      const double rho = std::sqrt(a * a + b * b), len = std::sqrt(rho * rho + c * c);
+      const double d1 = rho * (rho + a), d2 = len * (len + rho);
+      if (rho > 0) {
+        const double inv = 1.0 / (d1 * d2);
+        const double b2 = b * d2, c1 = c * d1;
+        p.t1 = fixed(b2 * rho * inv);
+        p.s1 = fixed(b2 * (rho + a) * inv);
+        p.t2 = fixed(c1 * len * inv);
+        p.s2 = fixed(c1 * (len + rho) * inv);
+      } else {  // N along z: a quarter turn in (x, z)
+        p.t1 = p.s1 = 0;
+        p.t2 = p.s2 = c > 0 ? (1 << kFrac) : -(1 << kFrac);
+      }
+    }
     p.n = static_cast<int>(std::min<std::uint32_t>(np, 255));
+    p.nm = nm;
+    p.deg = static_cast<int>(std::min<std::uint32_t>(deg, 255));
+    for (int k = 0; k < 3; ++k) p.ms[k] = ms[k];
     p.selectable = !single && np >= 2 && np <= static_cast<std::uint32_t>(kMaxSel);
     if (!code(v, p)) return false;
     last = v;
@@ -340,12 +501,13 @@ inline double bit_cost(const Bit& m, int b) {
   return table[std::min<std::uint32_t>(p >> 4, 4095)];
 }
 
-// Cost of coding residual vector r (already in the vertex's axis order) with the current model states.
+
+// Cost of coding residual vector r (coded slots) with the current model states.
 inline double model_cost(const Models& models, const Prediction& p, const IVec3& r) {
   double bits = 0;
   for (int j = 0; j < 3; ++j) {
     const auto& m = models.r[j ? 1 : 0][axis_ctx(p, r, j)];
-    const std::int32_t x = r[p.axis[j]];
+    const std::int32_t x = r[j];
     const std::uint32_t u = mag(x);
     const int k = entropy::bit_length(u);
     for (int i = 0; i < k; ++i) bits += bit_cost(m.mag.prefix[i], 1);
@@ -361,22 +523,25 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
 }
 
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                 std::span<const IVec3> q, std::int32_t max_code, bool single, entropy::RangeEncoder& enc) {
+                 std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, const Blend& w,
+                 entropy::RangeEncoder& enc, std::size_t limit = SIZE_MAX) {
   auto models = std::make_unique<Models>();
   // The store never writes codes on the encoder side (set_act only).
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   enc.encode_direct(single ? 1u : 0u, 1);
-  run(mesh, manifold_faces, opposite, q.size(), max_code, single, st,
+  enc.encode_direct(rotate ? 1u : 0u, 1);
+  // The weights only with the rotated frame, after a flag (the world frame never blends).
+  const bool any = rotate && std::any_of(w.begin(), w.end(), [](int x) { return x != 0; });
+  if (rotate) enc.encode_direct(any ? 1u : 0u, 1);
+  if (any)
+    for (int c = 0; c < 2 * kBlendClasses; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
+  run(mesh, manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
         if (p.selectable) {
           // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
-          auto resid = [&](const IVec3& pr) {
-            IVec3 r;
-            for (int k = 0; k < 3; ++k) r[k] = q[v][k] - pr[k];
-            return model_cost(*models, p, r);
-          };
+          auto resid = [&](const IVec3& pr) { return model_cost(*models, p, coded_residual(p, w, q[v], pr)); };
           double best_cost = resid(pred) + bit_cost(models->all[p.n], 0);
           const double other = bit_cost(models->all[p.n], 1) + std::log2(full - 1.0) + kSelBias;
           unsigned best = full;
@@ -390,15 +555,91 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
             pred = p.subset_mean(best, max_code);
           }
         }
-        IVec3 r{0, 0, 0};
-        for (int j = 0; j < 3; ++j) {
-          const int k = p.axis[j];
-          r[k] = q[v][k] - pred[k];
-          models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[k]);
-        }
-        st.set_act(v, activity_of(r));
+        const IVec3 r = coded_residual(p, w, q[v], pred);
+        for (int j = 0; j < 3; ++j) models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[j]);
+        st.set_act(v, p.stored_act(r));
         return true;
       });
+}
+
+// The blend weights (for the given frame): per class and slot kind, the w in [-32, 31] minimising
+// sum log2(1 + |r - w/32 u|) over the mesh (r = the slot residual of P = the mean of all parallelograms, u = the
+// slots of M - P; about the Exp-Golomb length). Least squares was worse: the residuals of CAD meshes are mostly
+// 0 with a few large ones at creases, which pull it off.
+Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                    std::span<const IVec3> q, std::int32_t max_code, bool rotate) {
+  std::vector<std::pair<float, float>> pairs[2 * kBlendClasses];  // (r, u) per class and slot kind
+  SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
+  const std::size_t limit = std::max<std::size_t>(kStatsMin, q.size() / kStatsDiv);  // a sample is enough
+  run(mesh, manifold_faces, opposite, q.size(), max_code, false, rotate, limit, st,
+      [&](std::uint32_t v, const Prediction& p) {
+        if (p.n == 0 || p.nm == 0) return true;
+        const int c = blend_class(p);
+        IVec3 d;
+        for (int k = 0; k < 3; ++k) d[k] = q[v][k] - p.pred[k];
+        const IVec3 r = p.to_slots(d);
+        const auto u = blend_dir(p, p.pred);
+        for (int j = 0; j < 3; ++j)
+          if (u[j] != 0) pairs[c + (j > 0)].emplace_back(static_cast<float>(r[j]), static_cast<float>(u[j]) / 16.0f);
+        return true;
+      });
+  static const std::array<float, 1024> lg = [] {
+    std::array<float, 1024> t{};
+    for (int i = 0; i < 1024; ++i) t[i] = static_cast<float>(std::log2(1.0 + i));
+    return t;
+  }();
+  Blend w{};
+  for (int c = 0; c < 2 * kBlendClasses; ++c) {
+    const auto& pc = pairs[c];
+    if (pc.empty()) continue;
+    const std::size_t stride = std::max<std::size_t>(1, pc.size() / 16384);  // a sample is enough
+    auto cost = [&](int t) {
+      float sum = 0;
+      for (std::size_t i = 0; i < pc.size(); i += stride) {
+        const float r = std::abs(pc[i].first - static_cast<float>(t) / 32.0f * pc[i].second);
+        sum += r < 1023.0f ? lg[static_cast<std::size_t>(r + 0.5f)] : 10.0f + std::log2(r / 1024.0f);
+      }
+      return sum;
+    };
+    // Coarse (step 4) then fine search.
+    float best = cost(0);
+    int bt = 0;
+    for (int t = -32; t < 32; t += 4)
+      if (const float x = cost(t); x < best) best = x, bt = t;
+    const int centre = bt;
+    for (int t = std::max(-32, centre - 3); t <= std::min(31, centre + 3); ++t)
+      if (const float x = cost(t); x < best) best = x, bt = t;
+    w[c] = bt;
+  }
+  return w;
+}
+
+// Whether to code the residuals in the rotated frame: the smaller of the two encodings of the first
+// max(kTrialMin, n/kTrialDiv) vertices in coding order. When that is all of them and `whole` is given, the smaller finished
+// stream is moved there.
+bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                     std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole) {
+  const std::size_t limit = std::max<std::size_t>(kTrialMin, q.size() / kTrialDiv);
+  // Candidates: world axes without blend, rotated without blend, rotated with the fitted blend. A blend fitted
+  // to the mean of all parallelograms lost on the CAD meshes (cheese +3 % in the world frame, fandisk +1.5 %
+  // rotated): their encoder mostly drops the crease parallelograms.
+  const Blend fitted = blend_weights(mesh, manifold_faces, opposite, q, max_code, true);
+  const Blend ws[3] = {Blend{}, Blend{}, fitted};
+  std::string out[3];
+  std::size_t bytes[3];
+  int best = 0;
+  for (int t = 0; t < 3; ++t) {
+    entropy::RangeEncoder enc(out[t]);
+    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit);
+    if (limit >= q.size() && whole) enc.finish();
+    bytes[t] = enc.bytes_so_far();
+    // On a prefix, leave the weights' fixed cost out: the blend pays over the whole mesh.
+    if (t == 2 && limit < q.size()) bytes[t] -= std::min<std::size_t>(bytes[t], 2 * kBlendClasses * kBlendBits / 8);
+    if (bytes[t] < bytes[best]) best = t;
+  }
+  w = ws[best];
+  if (limit >= q.size() && whole) *whole = std::move(out[best]);
+  return best != 0;
 }
 
 }  // namespace
@@ -409,15 +650,20 @@ std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std
   // parallelogram) was larger on every corpus mesh (by 3-30 %), so trying it would double the encode time for
   // nothing. The decoder still reads both.
   std::string out;
+  Blend w;
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, &out);
+  if (!out.empty()) return out;
   entropy::RangeEncoder enc(out);
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, enc);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
   enc.finish();
   return out;
 }
 
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, enc);
+  Blend w;
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, nullptr);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
 }
 
 namespace {
@@ -429,7 +675,11 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
   auto models = std::make_unique<Models>();
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
-  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, st,
+  const bool rotate = dec.decode_direct(1) != 0;
+  Blend w{};
+  if (rotate && dec.decode_direct(1))
+    for (int c = 0; c < 2 * kBlendClasses; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
+  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, rotate, n, st,
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
                         if (p.selectable && dec.decode(models->all[p.n])) {
@@ -439,10 +689,13 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           pred = p.subset_mean(m, max_code);
                         }
                         IVec3 r{0, 0, 0}, x{0, 0, 0};
-                        for (int j = 0; j < 3; ++j) {
-                          const int k = p.axis[j];
-                          r[k] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
-                          const std::int64_t c = static_cast<std::int64_t>(pred[k]) + r[k];
+                        for (int j = 0; j < 3; ++j) r[j] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
+                        const IVec3 off = blend_offset(p, w, pred);
+                        IVec3 rs;
+                        for (int j = 0; j < 3; ++j) rs[j] = r[j] + off[j];  // |r| < 2^25, |off| <= 2^21
+                        const std::array<std::int64_t, 3> d = p.from_slots(rs);
+                        for (int k = 0; k < 3; ++k) {
+                          const std::int64_t c = static_cast<std::int64_t>(pred[k]) + d[k];
                           if (c < 0 || c > max_code) {
                             out_of_grid = true;
                             return false;
@@ -450,7 +703,7 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           x[k] = static_cast<std::int32_t>(c);
                         }
                         if (dec.overrun()) return false;
-                        st.set(v, x, activity_of(r));
+                        st.set(v, x, p.stored_act(r));
                         return true;
                       });
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
