@@ -23,6 +23,9 @@ endif()
 if(TESSERA_WERROR)
   list(APPEND TESSERA_WARNINGS -Werror)
 endif()
+# Encoder and decoder recompute the same floating-point contexts (e.g. the geometry frame's rotation): no fused
+# multiply-add contraction, so every build and target rounds them alike.
+add_compile_options(-ffp-contract=off)
 if(TESSERA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -67,6 +67,11 @@ inline std::int32_t fixed(double x) {
 inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
 inline std::uint32_t mag(std::int64_t x) { return static_cast<std::uint32_t>(std::min<std::int64_t>(x < 0 ? -x : x, 0xFFFFFFFFll)); }
+// |x| as unsigned (defined for INT64_MIN too) and a two's-complement wrapping add (no signed overflow).
+inline std::uint64_t umag(std::int64_t x) { return x < 0 ? 0u - static_cast<std::uint64_t>(x) : static_cast<std::uint64_t>(x); }
+inline void wrap_add(std::int64_t& acc, std::int64_t x) {
+  acc = static_cast<std::int64_t>(static_cast<std::uint64_t>(acc) + static_cast<std::uint64_t>(x));
+}
 
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
@@ -404,9 +409,11 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
             b[k] = Q(z, k) - Q(y, k);
           }
           // Normal of the neighbour triangle (y, x, z), oriented like v's face (v, x, y).
-          nrm[0] += b[1] * a[2] - b[2] * a[1];
-          nrm[1] += b[2] * a[0] - b[0] * a[2];
-          nrm[2] += b[0] * a[1] - b[1] * a[0];
+          // Wrapping sums: each term is < 2^50, but a huge fan of a corrupt or adversarial stream could overflow
+          // a signed sum (undefined behaviour); wrapped, the normal is merely a poor one, the same on both sides.
+          wrap_add(nrm[0], b[1] * a[2] - b[2] * a[1]);
+          wrap_add(nrm[1], b[2] * a[0] - b[0] * a[2]);
+          wrap_add(nrm[2], b[0] * a[1] - b[1] * a[0]);
           if (np < kMaxSel)
             for (int k = 0; k < 3; ++k) p.par[np][k] = t[k];
           if (c < first_corner) {
@@ -449,7 +456,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     std::array<int, 3> ctx;
     for (int k = 0; k < 3; ++k)
       ctx[k] = nact ? std::min(kActivity - 1, static_cast<int>((actsum[k] + nact / 2) / nact)) : kActivity - 1;
-    const std::int64_t a0 = std::abs(nrm[0]), a1 = std::abs(nrm[1]), a2 = std::abs(nrm[2]);
+    const std::uint64_t a0 = umag(nrm[0]), a1 = umag(nrm[1]), a2 = umag(nrm[2]);
     const int dom = (a0 >= a1 && a0 >= a2) ? 0 : (a1 >= a2 ? 1 : 2);
     p.axis = {dom, (dom + 1) % 3, (dom + 2) % 3};
     // Activities are stored per world axis without rotation, per coded slot with it.
