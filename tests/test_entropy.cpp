@@ -141,11 +141,217 @@ TEST(RangeCoder, TruncatedInputSetsOverrunAndNeverReadsOutside) {
   }
 }
 
+// Reference: the straightforward coder the optimised one replaced (bit-by-bit, branchy models with a clz-derived
+// warm-up rate). The optimised RangeEncoder/RangeDecoder and models must give exactly its bytes and decisions.
+namespace ref {
+struct Warm {
+  std::uint16_t fast = kProbOne / 2, slow = kProbOne / 2;
+  std::uint8_t n = 0;
+  std::uint32_t p0() const { return (static_cast<std::uint32_t>(fast) + slow) >> 1; }
+  void update(int bit) {
+    const int t = 32 - __builtin_clz(static_cast<std::uint32_t>(n) + 1u);
+    const int fs = t < 5 ? t : 5, ss = t;
+    n = static_cast<std::uint8_t>(n + (n < 127));
+    if (bit) {
+      fast = static_cast<std::uint16_t>(fast - (fast >> fs));
+      slow = static_cast<std::uint16_t>(slow - (slow >> ss));
+    } else {
+      fast = static_cast<std::uint16_t>(fast + ((kProbOne - fast) >> fs));
+      slow = static_cast<std::uint16_t>(slow + ((kProbOne - slow) >> ss));
+    }
+  }
+};
+struct Plain {
+  std::uint16_t fast = kProbOne / 2, slow = kProbOne / 2;
+  std::uint32_t p0() const { return (static_cast<std::uint32_t>(fast) + slow) >> 1; }
+  void update(int bit) {
+    if (bit) {
+      fast = static_cast<std::uint16_t>(fast - (fast >> 4));
+      slow = static_cast<std::uint16_t>(slow - (slow >> 6));
+    } else {
+      fast = static_cast<std::uint16_t>(fast + ((kProbOne - fast) >> 4));
+      slow = static_cast<std::uint16_t>(slow + ((kProbOne - slow) >> 6));
+    }
+  }
+};
+struct Decoder {
+  const std::uint8_t *p, *end;
+  std::uint32_t code = 0, range = 0xFFFFFFFFu;
+  bool over = false;
+  Decoder(const std::uint8_t* d, std::size_t n) : p(d), end(d + n) {
+    for (int i = 0; i < 5; ++i) code = (code << 8) | next();
+  }
+  std::uint8_t next() {
+    if (p < end) return *p++;
+    over = true;
+    return 0;
+  }
+  void norm() {
+    while (range < kTopValue) range <<= 8, code = (code << 8) | next();
+  }
+  template <class M>
+  int bit(M& m) {
+    const std::uint32_t bound = (range >> kProbBits) * m.p0();
+    int b;
+    if (code < bound) {
+      range = bound, b = 0;
+    } else {
+      code -= bound, range -= bound, b = 1;
+    }
+    m.update(b);
+    norm();
+    return b;
+  }
+  std::uint32_t direct(int n) {
+    std::uint32_t v = 0;
+    for (int i = 0; i < n; ++i) {
+      range >>= 1;
+      std::uint32_t b = 0;
+      if (code >= range) code -= range, b = 1;
+      v = (v << 1) | b;
+      norm();
+    }
+    return v;
+  }
+};
+}  // namespace ref
+
+TEST(RangeCoder, ModelUpdatesEqualTheReferenceFormulas) {
+  std::mt19937_64 rng(17);
+  for (int run = 0; run < 50; ++run) {
+    WarmBitModel w;
+    BitModel b;
+    ref::Warm rw;
+    ref::Plain rb;
+    const std::uint64_t skew = rng() % 64;  // runs from always-0 to always-1 sources
+    for (int i = 0; i < 400; ++i) {
+      const int bit = (rng() % 64) < skew;
+      w.update(bit), rw.update(bit), b.update(bit), rb.update(bit);
+      ASSERT_EQ(w.fast, rw.fast) << run << " " << i;
+      ASSERT_EQ(w.slow, rw.slow) << run << " " << i;
+      ASSERT_EQ(b.p0(), rb.p0()) << run << " " << i;
+    }
+  }
+}
+
+// Random interleaving of adaptive bits (two model kinds), direct bits and integer / symbol models: the optimised
+// decoder returns what the reference decoder returns on the same bytes, decision by decision, including on
+// random (corrupt) input, and ends at the same position with the same overrun state.
+TEST(RangeCoder, OptimisedDecoderEqualsReferenceDecoderOnAnyInput) {
+  std::mt19937_64 rng(23);
+  for (int trial = 0; trial < 40; ++trial) {
+    // Half the trials decode a valid stream, half random bytes (decisions then still agree).
+    std::string bytes;
+    std::vector<int> ops(4000);
+    for (auto& o : ops) o = static_cast<int>(rng() % 6);
+    if (trial % 2 == 0) {
+      RangeEncoder enc(bytes);
+      WarmBitModel wm[8];
+      BitModel bm[8];
+      UIntModel<32, 2, WarmBitModel> um;
+      SIntModel<25, 2, WarmBitModel> sm;
+      SymbolModel<4, WarmBitModel> sym;
+      std::mt19937_64 vals(trial);
+      for (int o : ops) {
+        const std::uint64_t r = vals();
+        switch (o) {
+          case 0: enc.encode(wm[r % 8], static_cast<int>(r >> 8) & ((r >> 20) % 3 != 0)); break;
+          case 1: enc.encode(bm[r % 8], static_cast<int>(r >> 8) & 1); break;
+          case 2: enc.encode_direct(static_cast<std::uint32_t>(r >> 8) & 0xFFFFFFu, 1 + static_cast<int>(r % 24)); break;
+          case 3: um.encode(enc, static_cast<std::uint32_t>(r >> 32) >> (r % 32)); break;
+          case 4: sm.encode(enc, static_cast<std::int32_t>(static_cast<std::int64_t>(r >> 40) - (1 << 23)) >> (r % 24)); break;
+          default: sym.encode(enc, static_cast<std::uint32_t>(r % 16)); break;
+        }
+      }
+      enc.finish();
+    } else {
+      bytes.resize(1 + rng() % 3000);
+      for (auto& c : bytes) c = static_cast<char>(rng());
+    }
+    RangeDecoder dec(u8(bytes), bytes.size());
+    ref::Decoder rd(u8(bytes), bytes.size());
+    WarmBitModel wm[8];
+    BitModel bm[8];
+    ref::Warm rwm[8];
+    ref::Plain rbm[8];
+    UIntModel<32, 2, WarmBitModel> um;
+    SIntModel<25, 2, WarmBitModel> sm;
+    SymbolModel<4, WarmBitModel> sym;
+    ref::Warm rprefix[33], rmant[33][2], rsign, rsprefix[26], rsmant[26][2], rnode[16];
+    auto ref_uint = [&](ref::Warm* prefix, ref::Warm (*mant)[2], int max_bits) {
+      int k = 0;
+      while (k < max_bits && rd.bit(prefix[k])) ++k;
+      if (k == 0) return 0u;
+      std::uint32_t u = 1;
+      int pos = k - 2;
+      for (int j = 0; j < 2 && pos >= 0; ++j, --pos) u = (u << 1) | static_cast<std::uint32_t>(rd.bit(mant[k][j]));
+      if (pos >= 0) {
+        const int n = pos + 1;
+        if (n > 16) {
+          u = (u << (n - 16)) | rd.direct(n - 16);
+          u = (u << 16) | rd.direct(16);
+        } else {
+          u = (u << n) | rd.direct(n);
+        }
+      }
+      return u;
+    };
+    std::mt19937_64 vals(trial);
+    for (std::size_t i = 0; i < ops.size(); ++i) {
+      const std::uint64_t r = vals();
+      switch (ops[i]) {
+        case 0: ASSERT_EQ(dec.decode(wm[r % 8]), rd.bit(rwm[r % 8])) << trial << " op " << i; break;
+        case 1: ASSERT_EQ(dec.decode(bm[r % 8]), rd.bit(rbm[r % 8])) << trial << " op " << i; break;
+        case 2: {
+          const int n = 1 + static_cast<int>(r % 24);
+          ASSERT_EQ(dec.decode_direct(n), rd.direct(n)) << trial << " op " << i;
+          break;
+        }
+        case 3: ASSERT_EQ(um.decode(dec), ref_uint(rprefix, rmant, 32)) << trial << " op " << i; break;
+        case 4: {
+          const std::uint32_t u = ref_uint(rsprefix, rsmant, 25);
+          const std::int64_t want = u == 0 ? 0 : (rd.bit(rsign) ? -static_cast<std::int64_t>(u) : u);
+          ASSERT_EQ(sm.decode(dec), static_cast<std::int32_t>(want)) << trial << " op " << i;
+          break;
+        }
+        default: {
+          std::uint32_t idx = 1;
+          for (int b = 0; b < 4; ++b) idx = (idx << 1) | static_cast<std::uint32_t>(rd.bit(rnode[idx]));
+          ASSERT_EQ(sym.decode(dec), idx - 16) << trial << " op " << i;
+          break;
+        }
+      }
+    }
+    EXPECT_EQ(dec.consumed(), static_cast<std::size_t>(rd.p - u8(bytes))) << trial;
+    EXPECT_EQ(dec.overrun(), rd.over) << trial;
+    if (trial % 2 == 0) {
+      EXPECT_FALSE(dec.overrun()) << trial;
+    }
+  }
+}
+
 TEST(Crc32, CheckValueAndChaining) {
   const std::string s = "123456789";
   EXPECT_EQ(crc32(s.data(), s.size()), 0xCBF43926u);
   EXPECT_EQ(crc32(s.data() + 4, 5, crc32(s.data(), 4)), 0xCBF43926u);
   EXPECT_EQ(crc32(nullptr, 0), 0u);
+}
+
+TEST(Crc32, SlicedEqualsBytewiseAtEveryLengthAndAlignment) {
+  std::mt19937_64 rng(29);
+  std::vector<std::uint8_t> buf(300);
+  for (auto& b : buf) b = static_cast<std::uint8_t>(rng());
+  auto bytewise = [](const std::uint8_t* p, std::size_t n, std::uint32_t crc) {
+    crc = ~crc;
+    for (std::size_t i = 0; i < n; ++i) {
+      crc ^= p[i];
+      for (int k = 0; k < 8; ++k) crc = (crc & 1u) ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
+    }
+    return ~crc;
+  };
+  for (std::size_t off = 0; off < 8; ++off)
+    for (std::size_t n = 0; n + off <= 280; n += 1 + n / 16)
+      ASSERT_EQ(crc32(buf.data() + off, n, 0x1234u), bytewise(buf.data() + off, n, 0x1234u)) << off << " " << n;
 }
 
 TEST(Bytes, WriterReaderRoundTripAndBounds) {

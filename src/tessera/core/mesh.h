@@ -47,9 +47,13 @@ class Mesh {
   std::size_t num_corners() const { return indices_.size(); }
   // Appends a face; ids are not checked here (validate() does that).
   FaceId add_face(std::span<const VertexId> vs);
+  // Inline fast path of add_face for the decoders' inner loops (same result as add_face of {a, b, c}).
   FaceId add_triangle(VertexId a, VertexId b, VertexId c) {
-    const VertexId t[3] = {a, b, c};
-    return add_face(t);
+    indices_.push_back(a);
+    indices_.push_back(b);
+    indices_.push_back(c);
+    face_begin_.push_back(static_cast<std::uint32_t>(indices_.size()));
+    return FaceId(static_cast<std::uint32_t>(face_begin_.size() - 2));
   }
   FaceId add_triangle(std::uint32_t a, std::uint32_t b, std::uint32_t c) {
     return add_triangle(VertexId(a), VertexId(b), VertexId(c));

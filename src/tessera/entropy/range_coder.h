@@ -20,6 +20,7 @@
 // - All operations are O(1) per binary decision, allocation-free; models are plain value types.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -35,34 +36,49 @@ struct BitModel {
   std::uint16_t fast = kProbOne / 2;
   std::uint16_t slow = kProbOne / 2;
   std::uint32_t p0() const { return (static_cast<std::uint32_t>(fast) + slow) >> 1; }  // in [39, 65497]
-  void update(int bit) {
-    if (bit) {
-      fast = static_cast<std::uint16_t>(fast - (fast >> 4));
-      slow = static_cast<std::uint16_t>(slow - (slow >> 6));
-    } else {
-      fast = static_cast<std::uint16_t>(fast + ((kProbOne - fast) >> 4));
-      slow = static_cast<std::uint16_t>(slow + ((kProbOne - slow) >> 6));
-    }
+  void update(int bit) {  // select form, like WarmBitModel::update
+    const std::uint32_t f = fast, s = slow;
+    const std::uint32_t f1 = f - (f >> 4), f0 = f + ((kProbOne - f) >> 4);
+    const std::uint32_t s1 = s - (s >> 6), s0 = s + ((kProbOne - s) >> 6);
+    fast = static_cast<std::uint16_t>(bit ? f1 : f0);
+    slow = static_cast<std::uint16_t>(bit ? s1 : s0);
   }
 };
 
+namespace detail {
+// WarmBitModel's shifts after n updates: bit_length(n + 1) (1..8) as the slow shift in the high nibble, capped
+// at 5 as the fast shift in the low nibble.
+constexpr std::array<std::uint8_t, 128> make_warm_shifts() {
+  std::array<std::uint8_t, 128> t{};
+  for (int n = 0; n < 128; ++n) {
+    int b = 0;
+    for (unsigned x = static_cast<unsigned>(n) + 1u; x; x >>= 1) ++b;
+    t[static_cast<std::size_t>(n)] = static_cast<std::uint8_t>((b < 5 ? b : 5) | b << 4);
+  }
+  return t;
+}
+inline constexpr std::array<std::uint8_t, 128> kWarmShifts = make_warm_shifts();
+}  // namespace detail
+
 // Two-rate model with a warm-up: rate 2^-min(bit_length(n+1), limit) after n updates (n saturates at 127).
+// The shifts come from a 128-entry table (fast shift in the low nibble, slow in the high one) instead of a clz
+// and two compares per update; both candidate probabilities are computed and the bit selects.
 struct WarmBitModel {
   std::uint16_t fast = kProbOne / 2;
   std::uint16_t slow = kProbOne / 2;
-  std::uint8_t n = 0;
+  // Update count. 16-bit rather than 8: a store through a char-sized type may alias anything, which would force
+  // the coder to reload its state after every model update.
+  std::uint16_t n = 0;
   std::uint32_t p0() const { return (static_cast<std::uint32_t>(fast) + slow) >> 1; }  // in [143, 65393]
   void update(int bit) {
-    const int t = 32 - __builtin_clz(static_cast<std::uint32_t>(n) + 1u);  // 1..8
-    const int fs = t < 5 ? t : 5, ss = t;
-    n = static_cast<std::uint8_t>(n + (n < 127));
-    if (bit) {
-      fast = static_cast<std::uint16_t>(fast - (fast >> fs));
-      slow = static_cast<std::uint16_t>(slow - (slow >> ss));
-    } else {
-      fast = static_cast<std::uint16_t>(fast + ((kProbOne - fast) >> fs));
-      slow = static_cast<std::uint16_t>(slow + ((kProbOne - slow) >> ss));
-    }
+    const unsigned sh = detail::kWarmShifts[n];
+    const unsigned fs = sh & 15u, ss = sh >> 4;
+    n = static_cast<std::uint16_t>(n + (n < 127));
+    const std::uint32_t f = fast, s = slow;
+    const std::uint32_t f1 = f - (f >> fs), f0 = f + ((kProbOne - f) >> fs);
+    const std::uint32_t s1 = s - (s >> ss), s0 = s + ((kProbOne - s) >> ss);
+    fast = static_cast<std::uint16_t>(bit ? f1 : f0);
+    slow = static_cast<std::uint16_t>(bit ? s1 : s0);
   }
 };
 
@@ -127,6 +143,8 @@ class RangeDecoder {
   RangeDecoder(const std::uint8_t* data, std::size_t size) : p_(data), end_(data + size), begin_(data) {
     for (int i = 0; i < 5; ++i) code_ = (code_ << 8) | next_byte();
   }
+  // One binary decision. (A mask-select form without the branch measured ~10 % slower per integer than this:
+  // the branch is the caller's loop exit anyway, and a predicted branch keeps the compare off the range chain.)
   template <class Model>
   int decode(Model& m) {
     const std::uint32_t bound = (range_ >> kProbBits) * m.p0();
@@ -140,34 +158,41 @@ class RangeDecoder {
       bit = 1;
     }
     m.update(bit);
-    while (range_ < kTopValue) {
-      range_ <<= 8;
-      code_ = (code_ << 8) | next_byte();
-    }
+    normalize();
     return bit;
   }
+  // n equiprobable bits, most significant first (the encoder's encode_direct). Bit by bit: each step halves the
+  // range with a floor, so a single division by range >> n would not give the same intervals.
   std::uint32_t decode_direct(int n) {
     std::uint32_t v = 0;
     for (int i = 0; i < n; ++i) {
       range_ >>= 1;
-      std::uint32_t b = 0;
-      if (code_ >= range_) {
-        code_ -= range_;
-        b = 1;
-      }
+      const std::uint32_t b = code_ >= range_;
+      code_ -= range_ & (0u - b);
       v = (v << 1) | b;
-      while (range_ < kTopValue) {
-        range_ <<= 8;
-        code_ = (code_ << 8) | next_byte();
-      }
+      normalize();
     }
     return v;
+  }
+  // Continues from a copy of this decoder that has decoded further (same input). Field by field: a whole-object
+  // copy back is compiled into wide loads of just-written narrow stores, which stall store forwarding.
+  void take_state(const RangeDecoder& d) {
+    p_ = d.p_;
+    code_ = d.code_;
+    range_ = d.range_;
+    overrun_ = d.overrun_;
   }
   // True once the decoder needed bytes beyond the end of its input.
   bool overrun() const { return overrun_; }
   std::size_t consumed() const { return static_cast<std::size_t>(p_ - begin_); }
 
  private:
+  void normalize() {
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | next_byte();
+    }
+  }
   std::uint8_t next_byte() {
     if (p_ < end_) return *p_++;
     overrun_ = true;
@@ -200,9 +225,18 @@ struct UIntModel {
   }
   // Decodes a value; never returns more than kMaxBits bits of magnitude.
   std::uint32_t decode(RangeDecoder& dec) {
+    RangeDecoder d = dec;  // register copy of the coder state for the whole integer (see decode_local)
+    const std::uint32_t u = decode_local(d);
+    dec.take_state(d);
+    return u;
+  }
+  // decode() on a decoder the caller keeps in a local variable: the compiler can then hold code and range in
+  // registers across the decisions instead of storing and reloading them around every model update (a
+  // decoder reached through a reference may alias the models).
+  std::uint32_t decode_local(RangeDecoder& d) {
     int k = 0;
-    while (k < kMaxBits && dec.decode(prefix[k])) ++k;
-    return decode_mantissa(dec, k);
+    while (k < kMaxBits && d.decode(prefix[k])) ++k;
+    return decode_mantissa(d, k);
   }
 
   void encode_mantissa(RangeEncoder& enc, std::uint32_t u, int k) {
@@ -248,10 +282,16 @@ struct SIntModel {
     if (u) enc.encode(sign, v < 0);
   }
   std::int32_t decode(RangeDecoder& dec) {
-    const std::uint32_t u = mag.decode(dec);
-    if (!u) return 0;
-    const std::int64_t s = static_cast<std::int64_t>(u);
-    return static_cast<std::int32_t>(dec.decode(sign) ? -s : s);
+    RangeDecoder d = dec;  // see UIntModel::decode_local
+    const std::uint32_t u = mag.decode_local(d);
+    std::int32_t v = 0;
+    if (u) {
+      const std::int64_t s = static_cast<std::int64_t>(u);
+      const std::int64_t neg = -static_cast<std::int64_t>(d.decode(sign));  // 0 or -1
+      v = static_cast<std::int32_t>((s ^ neg) - neg);
+    }
+    dec.take_state(d);
+    return v;
   }
 };
 
@@ -268,8 +308,10 @@ struct SymbolModel {
     }
   }
   std::uint32_t decode(RangeDecoder& dec) {
+    RangeDecoder d = dec;  // see UIntModel::decode_local
     std::uint32_t idx = 1;
-    for (int i = 0; i < kBits; ++i) idx = (idx << 1) | static_cast<std::uint32_t>(dec.decode(node[idx]));
+    for (int i = 0; i < kBits; ++i) idx = (idx << 1) | static_cast<std::uint32_t>(d.decode(node[idx]));
+    dec.take_state(d);
     return idx - (1u << kBits);
   }
 };
