@@ -115,6 +115,13 @@ class RangeEncoder {
     for (int i = 0; i < 5; ++i) shift_low();
   }
   std::size_t bytes_so_far() const { return out_.size() + cache_size_; }
+  // Continues from a copy of this encoder (same output string) that has encoded further.
+  void take_state(const RangeEncoder& e) {
+    low_ = e.low_;
+    range_ = e.range_;
+    cache_ = e.cache_;
+    cache_size_ = e.cache_size_;
+  }
 
  private:
   void shift_low() {
@@ -218,6 +225,11 @@ struct UIntModel {
   Bit mantissa[kMaxBits + 1][kAdaptiveMantissa];
 
   void encode(RangeEncoder& enc, std::uint32_t u) {
+    RangeEncoder e = enc;  // register copy, as in decode(); the output string is shared
+    encode_local(e, u);
+    enc.take_state(e);
+  }
+  void encode_local(RangeEncoder& enc, std::uint32_t u) {
     const int k = bit_length(u);
     for (int i = 0; i < k; ++i) enc.encode(prefix[i], 1);
     if (k < kMaxBits) enc.encode(prefix[k], 0);
@@ -278,8 +290,10 @@ struct SIntModel {
   Bit sign;
   void encode(RangeEncoder& enc, std::int32_t v) {
     const std::uint32_t u = v < 0 ? 0u - static_cast<std::uint32_t>(v) : static_cast<std::uint32_t>(v);
-    mag.encode(enc, u);
-    if (u) enc.encode(sign, v < 0);
+    RangeEncoder e = enc;  // see UIntModel::encode
+    mag.encode_local(e, u);
+    if (u) e.encode(sign, v < 0);
+    enc.take_state(e);
   }
   std::int32_t decode(RangeDecoder& dec) {
     RangeDecoder d = dec;  // see UIntModel::decode_local
@@ -299,13 +313,15 @@ struct SIntModel {
 template <int kBits, class Bit = BitModel>
 struct SymbolModel {
   Bit node[1u << kBits];
-  void encode(RangeEncoder& enc, std::uint32_t s) {
+  void encode(RangeEncoder& enc_ref, std::uint32_t s) {
+    RangeEncoder enc = enc_ref;  // see UIntModel::encode
     std::uint32_t idx = 1;
     for (int i = kBits - 1; i >= 0; --i) {
       const int b = (s >> i) & 1u;
       enc.encode(node[idx], b);
       idx = (idx << 1) | static_cast<std::uint32_t>(b);
     }
+    enc_ref.take_state(enc);
   }
   std::uint32_t decode(RangeDecoder& dec) {
     RangeDecoder d = dec;  // see UIntModel::decode_local
