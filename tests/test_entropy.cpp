@@ -214,7 +214,130 @@ struct Decoder {
     return v;
   }
 };
+struct Encoder {
+  std::string& out;
+  std::uint64_t low = 0;
+  std::uint32_t range = 0xFFFFFFFFu;
+  std::uint8_t cache = 0;
+  std::uint64_t cache_size = 1;
+  void shift_low() {
+    if (static_cast<std::uint32_t>(low) < 0xFF000000u || (low >> 32) != 0) {
+      const std::uint8_t carry = static_cast<std::uint8_t>(low >> 32);
+      std::uint8_t temp = cache;
+      do {
+        out.push_back(static_cast<char>(static_cast<std::uint8_t>(temp + carry)));
+        temp = 0xFF;
+      } while (--cache_size != 0);
+      cache = static_cast<std::uint8_t>(low >> 24);
+    }
+    ++cache_size;
+    low = (low & 0x00FFFFFFu) << 8;
+  }
+  void norm() {
+    while (range < kTopValue) range <<= 8, shift_low();
+  }
+  template <class M>
+  void bit(M& m, int b) {
+    const std::uint32_t bound = (range >> kProbBits) * m.p0();
+    if (!b) {
+      range = bound;
+    } else {
+      low += bound, range -= bound;
+    }
+    m.update(b);
+    norm();
+  }
+  void direct(std::uint32_t v, int n) {
+    for (int i = n - 1; i >= 0; --i) {
+      range >>= 1;
+      if ((v >> i) & 1u) low += range;
+      norm();
+    }
+  }
+  void uint(Warm* prefix, Warm (*mant)[2], int max_bits, std::uint32_t u) {
+    const int k = bit_length(u);
+    for (int i = 0; i < k; ++i) bit(prefix[i], 1);
+    if (k < max_bits) bit(prefix[k], 0);
+    if (k <= 1) return;
+    int pos = k - 2;
+    for (int j = 0; j < 2 && pos >= 0; ++j, --pos) bit(mant[k][j], (u >> pos) & 1u);
+    if (pos >= 0) {
+      const int n = pos + 1;
+      if (n > 16) {
+        direct((u >> 16) & ((1u << (n - 16)) - 1u), n - 16);
+        direct(u & 0xFFFFu, 16);
+      } else {
+        direct(u & ((1u << n) - 1u), n);
+      }
+    }
+  }
+  void finish() {
+    for (int i = 0; i < 5; ++i) shift_low();
+  }
+};
 }  // namespace ref
+
+// The optimised encoder and models write exactly the reference coder's bytes on a random mix of all operations.
+TEST(RangeCoder, OptimisedEncoderBytesEqualReferenceEncoder) {
+  std::mt19937_64 rng(31);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::string a, b;
+    RangeEncoder enc(a);
+    ref::Encoder re{b};
+    WarmBitModel wm[8];
+    BitModel bm[8];
+    UIntModel<32, 2, WarmBitModel> um;
+    SIntModel<25, 2, WarmBitModel> sm;
+    SymbolModel<4, WarmBitModel> sym;
+    ref::Warm rwm[8], rprefix[33], rmant[33][2], rsign, rsprefix[26], rsmant[26][2], rnode[16];
+    ref::Plain rbm[8];
+    for (int i = 0; i < 4000; ++i) {
+      const std::uint64_t r = rng();
+      switch (r % 6) {
+        case 0: {
+          const int bit = static_cast<int>(r >> 8) & ((r >> 20) % 3 != 0);
+          enc.encode(wm[(r >> 3) % 8], bit), re.bit(rwm[(r >> 3) % 8], bit);
+          break;
+        }
+        case 1: enc.encode(bm[(r >> 3) % 8], static_cast<int>(r >> 8) & 1), re.bit(rbm[(r >> 3) % 8], static_cast<int>(r >> 8) & 1); break;
+        case 2: {
+          const int n = 1 + static_cast<int>((r >> 3) % 24);
+          const std::uint32_t v = static_cast<std::uint32_t>(r >> 8) & ((1u << n) - 1u);
+          enc.encode_direct(v, n), re.direct(v, n);
+          break;
+        }
+        case 3: {
+          const std::uint32_t u = static_cast<std::uint32_t>(r >> 32) >> ((r >> 3) % 32);
+          um.encode(enc, u), re.uint(rprefix, rmant, 32, u);
+          break;
+        }
+        case 4: {
+          const std::int32_t v = static_cast<std::int32_t>(static_cast<std::int64_t>(r >> 40) - (1 << 23)) >> ((r >> 3) % 24);
+          sm.encode(enc, v);
+          const std::uint32_t u = v < 0 ? 0u - static_cast<std::uint32_t>(v) : static_cast<std::uint32_t>(v);
+          re.uint(rsprefix, rsmant, 25, u);
+          if (u) re.bit(rsign, v < 0);
+          break;
+        }
+        default: {
+          const std::uint32_t sv = static_cast<std::uint32_t>((r >> 3) % 16);
+          sym.encode(enc, sv);
+          std::uint32_t idx = 1;
+          for (int k = 3; k >= 0; --k) {
+            const int bit = (sv >> k) & 1u;
+            re.bit(rnode[idx], bit);
+            idx = (idx << 1) | static_cast<std::uint32_t>(bit);
+          }
+          break;
+        }
+      }
+      ASSERT_EQ(enc.bytes_so_far(), b.size() + re.cache_size) << trial << " op " << i;
+    }
+    enc.finish();
+    re.finish();
+    ASSERT_EQ(a, b) << trial;
+  }
+}
 
 TEST(RangeCoder, ModelUpdatesEqualTheReferenceFormulas) {
   std::mt19937_64 rng(17);
