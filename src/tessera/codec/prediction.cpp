@@ -385,7 +385,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
     // vertices are coded (v now is), so they can be counted before v's residual is coded.
     std::uint32_t deg = 0;  // corners in v's fan
-    auto visit = [&](std::uint32_t c) __attribute__((always_inline)) {
+    auto visit = [&](std::uint32_t c) {
       ++deg;
       const std::uint32_t cx = next_c(c), cy = prev_c(c);
       const std::uint32_t x = V[cx].value, y = V[cy].value;
@@ -678,9 +678,7 @@ namespace {
 // Decodes n vertices into the store.
 template <class Store>
 Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                   std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec_ref, Store& st) {
-  // A local copy of the coder state, so that the compiler keeps it in registers across the model updates.
-  entropy::RangeDecoder dec = dec_ref;
+                   std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, Store& st) {
   auto models = std::make_unique<Models>();
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
@@ -715,7 +713,6 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                         st.set(v, x, p.stored_act(r));
                         return true;
                       });
-  dec_ref.take_state(dec);
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
   if (out_of_grid) return make_error(ErrorCode::kCorrupt, "geometry section: a position leaves the quantization grid");
   if (!ok) return make_error(ErrorCode::kCorrupt, "geometry section: corrupt parallelogram choice or corner table");
