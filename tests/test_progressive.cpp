@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -93,6 +94,35 @@ TEST(Progressive, GeneratedMeshesRoundTrip) {
   points.add_vertex({1, 2, 3});
   points.add_vertex({1, 2, 4});
   round_trip(points);
+}
+
+// Double cone: a rim of n vertices and two hub vertices of degree n (every face touches a hub). The hubs are never
+// collapsed (more than kMaxRing faces), the rim is simplified around them, and the stream is still lossless.
+Mesh double_cone(std::uint32_t n) {
+  Mesh m;
+  m.add_vertex({0, 0, 1});
+  m.add_vertex({0, 0, -1});
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const double a = 6.283185307179586 * i / n;
+    m.add_vertex({static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0.0f});
+  }
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint32_t j = (i + 1) % n;
+    m.add_triangle(0u, 2 + i, 2 + j);
+    m.add_triangle(1u, 2 + j, 2 + i);
+  }
+  return m;
+}
+
+TEST(Progressive, HubVerticesRoundTrip) {
+  const Mesh m = double_cone(20000);  // 40000 faces, two vertices of degree 20000
+  Encoded e = round_trip(m);
+  ASSERT_FALSE(e.bytes.empty());
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok()) << h.error().message;
+  EXPECT_GE(h->lods.size(), 3u);
+  EXPECT_LT(h->lods[0].vertices, m.num_vertices() / 8);
+  EXPECT_EQ(h->lods.back().faces, m.num_faces());
 }
 
 TEST(Progressive, ActuallyProgressive) {

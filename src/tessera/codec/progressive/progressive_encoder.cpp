@@ -77,6 +77,11 @@ class Simplifier {
       for (int j = 0; j < 3; ++j) quad_[t[j]].add_plane(nn, -dot(nn, p0), w);
     }
     alive_vertices_ = nv;
+    // slot_[3f + j]: where face f sits in vf of its corner j (first corner of that vertex), so that a face leaves
+    // the list of a hub vertex (thousands of faces) in O(1) instead of a scan.
+    slot_.assign(3 * m.tri.size(), 0);
+    for (std::uint32_t x = 0; x < nv; ++x)
+      for (std::uint32_t i = 0; i < m.vf[x].size(); ++i) slot_[corner(m.vf[x][i], x)] = i;
   }
 
   std::vector<std::vector<Collapse>> run() {
@@ -162,11 +167,12 @@ class Simplifier {
       if (t[0] == v || t[1] == v || t[2] == v) {
         alive_face_[f] = 0;
         for (int j = 0; j < 3; ++j)
-          if (t[j] != u) codec::prog::remove_face_from(m_.vf[t[j]], f);
+          if (t[j] != u) remove_face(t[j], f);
         continue;
       }
       for (auto& x : t)
         if (x == u) x = v;
+      slot_[corner(f, v)] = static_cast<std::uint32_t>(m_.vf[v].size());
       m_.vf[v].push_back(f);
     }
     m_.vf[u].clear();
@@ -179,11 +185,25 @@ class Simplifier {
     return true;
   }
 
+  std::size_t corner(std::uint32_t f, std::uint32_t x) const {
+    const auto& t = m_.tri[f];
+    return 3 * static_cast<std::size_t>(f) + (t[0] == x ? 0 : t[1] == x ? 1 : 2);
+  }
+  // Same as remove_face_from (the last face takes f's place, so the lists keep the same order), in O(1).
+  void remove_face(std::uint32_t x, std::uint32_t f) {
+    auto& l = m_.vf[x];
+    const std::uint32_t i = slot_[corner(f, x)];
+    const std::uint32_t last = l.back();
+    l[i] = last;
+    l.pop_back();
+    if (last != f) slot_[corner(last, x)] = i;
+  }
+
   Topo& m_;
   const ProgressiveOptions& opt_;
   std::vector<Quadric> quad_;
   std::vector<std::uint8_t> dead_, alive_face_;
-  std::vector<std::uint32_t> lock_, mark_;
+  std::vector<std::uint32_t> lock_, mark_, slot_;
   std::uint32_t stamp_ = 0;
   std::size_t alive_vertices_ = 0;
 };
