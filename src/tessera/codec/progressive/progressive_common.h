@@ -19,6 +19,9 @@ namespace tessera::codec::prog {
 
 constexpr std::uint32_t kMaxRing = 32;  // a vertex with more faces is never split or collapsed
 constexpr std::uint32_t kNoVertex = 0xFFFFFFFFu;
+// Collapse method: in the centroid of a new vertex's ring the split vertex v counts 1.5 times (u was collapsed
+// onto v because the edge was cheap, so u tends to lie near v); dev corpus 266851 B against 268385 B at weight 1.
+constexpr double kSplitVertexExtraWeight = 0.5;
 constexpr std::size_t kFixedHeader = 40;
 constexpr std::size_t kTableHead = 8;  // u32 number of LODs, f32 diagonal
 constexpr std::uint32_t kMaxLods = 4096;
@@ -162,8 +165,8 @@ inline std::uint32_t predict_start(const Topo& m, std::uint32_t v, const Ring& r
 }
 
 // Geometry of a new vertex u, coded in three steps with exact integer arithmetic on both sides. The ring's
-// centroid c and normal n (sum of the cross products of consecutive ring vertices about c) give the dominant
-// axis D of n; the two other axes are predicted by c (rounded) and coded first; then D is predicted from the
+// centroid c (optionally with one vertex `heavy` counted 1 + extra times) and normal n (sum of the cross
+// products of consecutive ring vertices about c) give the dominant axis D of n; the two other axes are predicted by c (rounded) and coded first; then D is predicted from the
 // plane through c with normal n, evaluated at the two decoded coordinates (a "tangent plane" prediction in the
 // spirit of Alliez & Desbrun 2001's local frames, but without rotating the grid: lossless by construction).
 struct RingFrame {
@@ -172,11 +175,16 @@ struct RingFrame {
   int axis = 2;  // dominant axis of n
 };
 
-inline RingFrame ring_frame(const Topo& m, const Ring& ru) {
+inline RingFrame ring_frame(const Topo& m, const Ring& ru, std::uint32_t heavy = kNoVertex, double extra = 0) {
   RingFrame fr;
   for (std::uint32_t i = 0; i < ru.k; ++i)
     for (int c = 0; c < 3; ++c) fr.c[c] += m.q[ru.v[i]][c];
-  for (double& x : fr.c) x /= ru.k;
+  double wsum = ru.k;
+  if (heavy != kNoVertex) {
+    for (int c = 0; c < 3; ++c) fr.c[c] += extra * m.q[heavy][c];
+    wsum += extra;
+  }
+  for (double& x : fr.c) x /= wsum;
   for (std::uint32_t i = 0; i < ru.k; ++i) {
     const auto& p = m.q[ru.v[i]];
     const auto& s = m.q[ru.v[(i + 1) % ru.k]];

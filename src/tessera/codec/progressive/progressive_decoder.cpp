@@ -238,7 +238,7 @@ Status decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quan
     m.vf.emplace_back();
     split(m, v, r, a, delta, u);
     if (!ring_of(m, u, ru)) return make_error(ErrorCode::kInternal, "batch: a split produced an unclean vertex");
-    const RingFrame fr = ring_frame(m, ru);
+    const RingFrame fr = ring_frame(m, ru, v, kSplitVertexExtraWeight);
     const int ctx = residual_context(m, ru, fr);
     IVec3 qu{0, 0, 0};
     for (int k = 1; k <= 3; ++k) {

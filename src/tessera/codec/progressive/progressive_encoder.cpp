@@ -444,7 +444,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
       dec2in.push_back(c.u);
       in2dec[c.u] = u;
       if (!ring_of(mirror, u, ru)) return make_error(ErrorCode::kInternal, "progressive: split vertex unclean");
-      const codec::prog::RingFrame fr = codec::prog::ring_frame(mirror, ru);
+      const codec::prog::RingFrame fr = codec::prog::ring_frame(mirror, ru, v, codec::prog::kSplitVertexExtraWeight);
       const int ctx = codec::prog::residual_context(mirror, ru, fr);
       const IVec3& qu = q_in[c.u];
       for (int k = 1; k <= 2; ++k) {
