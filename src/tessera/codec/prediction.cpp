@@ -43,6 +43,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <bit>
 
@@ -509,10 +510,13 @@ inline double bit_cost(const Bit& m, int b) {
 }
 
 
-// Cost of coding residual vector r (coded slots) with the current model states.
-inline double model_cost(const Models& models, const Prediction& p, const IVec3& r) {
+// Cost of coding residual vector r (coded slots) with the current model states. Stops early (returning a value
+// >= bound) once the partial sum reaches `bound`: every term is >= 0, so the caller's comparison is unchanged.
+inline double model_cost(const Models& models, const Prediction& p, const IVec3& r,
+                         double bound = std::numeric_limits<double>::infinity()) {
   double bits = 0;
   for (int j = 0; j < 3; ++j) {
+    if (bits >= bound) return bits;
     const auto& m = models.r[j ? 1 : 0][axis_ctx(p, r, j)];
     const std::int32_t x = r[j];
     const std::uint32_t u = mag(x);
@@ -527,6 +531,16 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
     if (u) bits += bit_cost(m.sign, x < 0);
   }
   return bits;
+}
+
+// log2(2^n - 2): the cost of naming one of the proper subsets of n parallelograms.
+inline double log2_subsets(int n) {
+  static const std::array<double, kMaxSel + 1> t = [] {
+    std::array<double, kMaxSel + 1> a{};
+    for (int i = 2; i <= kMaxSel; ++i) a[i] = std::log2(static_cast<double>((1u << i) - 2u));
+    return a;
+  }();
+  return t[n];
 }
 
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
@@ -548,12 +562,14 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
         if (p.selectable) {
           // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
-          auto resid = [&](const IVec3& pr) { return model_cost(*models, p, coded_residual(p, w, q[v], pr)); };
-          double best_cost = resid(pred) + bit_cost(models->all[p.n], 0);
-          const double other = bit_cost(models->all[p.n], 1) + std::log2(full - 1.0) + kSelBias;
+          double best_cost = model_cost(*models, p, coded_residual(p, w, q[v], pred)) + bit_cost(models->all[p.n], 0);
+          const double other = bit_cost(models->all[p.n], 1) + log2_subsets(p.n) + kSelBias;
           unsigned best = full;
-          for (unsigned m = 1; m < full; ++m) {
-            const double c = resid(p.subset_mean(m, max_code)) + other;
+          // A subset pays `other` before its residual: none can win when that alone reaches the full set's cost
+          // (exact pruning, the choice is unchanged).
+          for (unsigned m = 1; m < full && other < best_cost; ++m) {
+            const double c = model_cost(*models, p, coded_residual(p, w, q[v], p.subset_mean(m, max_code)),
+                                        best_cost - other + 1e-6) + other;
             if (c < best_cost) best_cost = c, best = m;
           }
           enc.encode(models->all[p.n], best != full);
