@@ -217,10 +217,11 @@ struct Prediction {
   }
 };
 
-// Encoder sampling (not part of the format): the blend weights are fitted on the first max(2048, V/4) vertices
-// in coding order, the frame is chosen by coding the first max(512, V/32) both ways (corpus: +0.05 % bytes
-// against fitting and trying on everything, encode 1.6x faster).
-constexpr std::size_t kStatsMin = 2048, kStatsDiv = 4, kTrialMin = 512, kTrialDiv = 32;
+// Encoder sampling (not part of the format): the blend weights are fitted on the first max(2048, V/8) vertices
+// in coding order, the frame is chosen by coding the first max(512, V/64) each way (corpus: +0.05 % bytes
+// against fitting and trying on everything, encode 1.6x faster, with V/4 and V/32; V/8 and V/64 cost another
+// +0.04 %, 171558 -> 171627 bytes at 12 bits).
+constexpr std::size_t kStatsMin = 2048, kStatsDiv = 8, kTrialMin = 512, kTrialDiv = 64;
 // Per-mesh blend of a parallelogram prediction P towards the mean edge midpoint M, in the coded slots:
 // slot j's residual is coded minus floor(w/32 * S_j(16 (M - P)) / 16 + 1/2), S = the slot transform, one weight
 // for the normal slot and one for the tangential slots per class (sent in the stream).
