@@ -122,6 +122,48 @@ TEST(Bvh, MatchesBruteForceOnSoupAndSphere) {
   }
 }
 
+// A fan of long slivers (a tilted double cone: two hubs joined to every rim vertex), whose boxes all overlap near
+// the hubs: the BVH splits them into several boxes per triangle, which must not change any distance.
+TEST(Bvh, SliverFanMatchesBruteForce) {
+  constexpr std::uint32_t n = 3000;
+  Mesh m;
+  auto tilt = [](double x, double y, double z) {  // a fixed rotation, so no box is axis-aligned with a sliver
+    const double c = 0.8, s = 0.6;
+    const double x1 = c * x - s * z, z1 = s * x + c * z;
+    return Vec3f{static_cast<float>(x1), static_cast<float>(c * y - s * z1), static_cast<float>(s * y + c * z1)};
+  };
+  m.add_vertex(tilt(0, 0, 1));
+  m.add_vertex(tilt(0, 0, -1));
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const double a = 6.283185307179586 * i / n;
+    m.add_vertex(tilt(std::cos(a), std::sin(a), 0));
+  }
+  for (std::uint32_t i = 0; i < n; ++i) {
+    m.add_triangle(0u, 2 + i, 2 + (i + 1) % n);
+    m.add_triangle(1u, 2 + (i + 1) % n, 2 + i);
+  }
+  const TriangleBvh bvh = TriangleBvh::from_mesh_faces(m);
+  ASSERT_EQ(bvh.num_triangles(), m.num_faces());
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.3, 1.3), w(0, 1), off(-0.02, 0.02);
+  std::uniform_int_distribution<std::uint32_t> face(0, 2 * n - 1);
+  std::uint32_t hint = TriangleBvh::kNoHint;
+  for (int i = 0; i < 1500; ++i) {
+    Vec3d p{u(rng), u(rng), u(rng)};
+    if (i % 2) {  // near the surface: a point of a random triangle, moved a little
+      const auto t = m.triangle(FaceId(face(rng)));
+      double r = w(rng), q = w(rng);
+      if (r + q > 1) r = 1 - r, q = 1 - q;
+      const Vec3d a(m.position(t[0])), b(m.position(t[1])), c(m.position(t[2]));
+      p = a + (b - a) * r + (c - a) * q + Vec3d{off(rng), off(rng), off(rng)};
+    }
+    const ClosestHit h = bvh.closest(p, hint);
+    ASSERT_EQ(h.distance2, brute_distance2(m, p)) << i;  // exact: the same kernel over every triangle
+    ASSERT_EQ(bvh.distance2_to(h.triangle, p), h.distance2);
+    hint = (i % 4 == 0) ? TriangleBvh::kNoHint : (h.triangle * 31 + 7) % m.num_faces();
+  }
+}
+
 TEST(Bvh, PointSetAndQuads) {
   Mesh pts;
   pts.add_vertex({0, 0, 0});

@@ -8,7 +8,10 @@
 // in double. Departures: triangles whose area is numerically zero are flagged at build time and answered with
 // the exact distance to their three segments (a segment of length zero is a point), so slivers, collapsed
 // triangles and point sets (three equal corners) never divide by zero; deep trees are prevented by falling back
-// to a median split below depth 48, which bounds the traversal stack.
+// to a median split below depth 48, which bounds the traversal stack; long slivers across the axes (fans around a
+// high-degree vertex) are indexed by several boxes, one per slice (see slice_triangle), each leaf entry naming the
+// whole triangle, so results are those of the single-box tree (ties aside) and a query skips repeated triangles
+// through a small direct-mapped cache.
 #include "tessera/metric/bvh.h"
 
 #include <algorithm>
@@ -180,30 +183,128 @@ TriangleBvh TriangleBvh::from_points(const Mesh& mesh) {
   return bvh;
 }
 
+namespace {
+
+// Float box around a double point set, rounded outward.
+inline void grow_outward(Box& bx, const Vec3d& q, double margin) {
+  for (int k = 0; k < 3; ++k) {
+    const double xl = q[k] - margin, xh = q[k] + margin;
+    float lo = static_cast<float>(xl), hi = static_cast<float>(xh);
+    if (lo > xl) lo = std::nextafter(lo, -std::numeric_limits<float>::infinity());
+    if (hi < xh) hi = std::nextafter(hi, std::numeric_limits<float>::infinity());
+    bx.lo[k] = std::min(bx.lo[k], lo);
+    bx.hi[k] = std::max(bx.hi[k], hi);
+  }
+}
+
+inline double box_half_area(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  double d[3];
+  for (int k = 0; k < 3; ++k) d[k] = std::max({a[k], b[k], c[k]}) - std::min({a[k], b[k], c[k]});
+  return d[0] * d[1] + d[1] * d[2] + d[2] * d[0];
+}
+
+// Sliver splitting (in the spirit of early split clipping, Ernst and Greiner 2007, and the edge volume heuristic,
+// Dammertz and Keller 2008): a triangle whose box is much larger than the triangle itself (a long thin sliver
+// across the axes) is cut by lines parallel to its shortest edge into k slices of equal length, and each slice gets
+// its own box referencing the same triangle. Slices only shape the boxes; queries still test the whole triangle, so
+// distances are unchanged. kSliverRatio: box half-area over triangle area above which a triangle is sliced (an
+// axis-aligned right triangle has 2, a well-shaped triangle in a generic orientation below ~8); a slice's ratio is
+// about the triangle's over k.
+constexpr double kSliverRatio = 16;
+constexpr int kMaxSlices = 64;
+
+inline double sliver_ratio(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const double area = 0.5 * norm(cross(b - a, c - a));
+  const double h = box_half_area(a, b, c);
+  return h > kSliverRatio * area ? h / area : 0;  // 0: not a sliver (also for NaN)
+}
+
+inline int slice_count(double ratio, int max_slices) {
+  if (!(ratio > 0)) return 1;
+  return static_cast<int>(std::clamp(std::ceil(ratio / kSliverRatio), 1.0, static_cast<double>(max_slices)));
+}
+
+// Calls emit(p, q, r, s) for the corners of each of the k slices of triangle (a, b, c).
+template <class Emit>
+void slice_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, int k, Emit&& emit) {
+  // Apex: the corner opposite the shortest edge.
+  const double lab = norm2(b - a), lbc = norm2(c - b), lca = norm2(a - c);
+  Vec3d o = a, u = b, v = c;
+  if (lca <= lab && lca <= lbc) o = b, u = c, v = a;
+  else if (lab <= lbc && lab <= lca) o = c, u = a, v = b;
+  const Vec3d du = u - o, dv = v - o;
+  for (int j = 0; j < k; ++j) {
+    const double t0 = static_cast<double>(j) / k, t1 = static_cast<double>(j + 1) / k;
+    emit(o + du * t0, o + dv * t0, j + 1 == k ? u : o + du * t1, j + 1 == k ? v : o + dv * t1);
+  }
+}
+
+}  // namespace
+
 void TriangleBvh::build(std::vector<Tri> tris) {
   nodes_.clear();
   tris_.clear();
-  const std::size_t n = tris.size();
-  if (n == 0) return;
-  // Per-triangle boxes (exact: corners are float values) and centroids.
-  std::vector<Box> boxes(n);
-  std::vector<std::array<float, 3>> cent(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  refs_.clear();
+  has_duplicates_ = false;
+  const std::size_t ntris = tris.size();
+  if (ntris == 0) return;
+  // Per-triangle boxes (exact: corners are float values) and sliver ratios.
+  std::vector<Box> tri_box(ntris);
+  std::vector<double> ratio(ntris, 0);
+  std::size_t slivers = 0;
+  for (std::size_t i = 0; i < ntris; ++i) {
     const Vec3d a = tris[i].a, b = tris[i].a + tris[i].ab, c = tris[i].a + tris[i].ac;
-    Box& bx = boxes[i];
-    for (const Vec3d* q : {&a, &b, &c}) {
-      // Outward rounding keeps the float box around the double triangle.
-      for (int k = 0; k < 3; ++k) {
-        const double x = (*q)[k];
-        float lo = static_cast<float>(x), hi = lo;
-        if (lo > x) lo = std::nextafter(lo, -std::numeric_limits<float>::infinity());
-        if (hi < x) hi = std::nextafter(hi, std::numeric_limits<float>::infinity());
-        bx.lo[k] = std::min(bx.lo[k], lo);
-        bx.hi[k] = std::max(bx.hi[k], hi);
-      }
-    }
-    for (int k = 0; k < 3; ++k) cent[i][k] = 0.5f * (bx.lo[k] + bx.hi[k]);
+    for (const Vec3d* q : {&a, &b, &c}) grow_outward(tri_box[i], *q, 0);
+    if (!tris[i].degenerate) ratio[i] = sliver_ratio(a, b, c);
+    slivers += ratio[i] > 0;
   }
+  // Items: one box per triangle, or per slice of a sliver; the slice cap is lowered until the items fit in the
+  // budget (4 boxes per triangle on average: more slices speed up queries, but a progressive encode rebuilds the
+  // BVH of the full mesh for every LOD, and on the 40k-face double cone 16 per triangle was slower overall).
+  std::vector<Box> boxes;
+  std::vector<std::uint32_t> item_tri;
+  const std::size_t budget = 4 * ntris;
+  int max_slices = slivers > 0 ? kMaxSlices : 1;
+  for (; max_slices > 1; max_slices /= 2) {
+    std::size_t items = 0;
+    for (std::size_t i = 0; i < ntris; ++i) items += static_cast<std::size_t>(slice_count(ratio[i], max_slices));
+    if (items <= budget) break;
+  }
+  if (max_slices <= 1) {
+    boxes = tri_box;
+    item_tri.resize(ntris);
+    for (std::size_t i = 0; i < ntris; ++i) item_tri[i] = static_cast<std::uint32_t>(i);
+  } else {
+    for (std::size_t i = 0; i < ntris; ++i) {
+      const auto id = static_cast<std::uint32_t>(i);
+      const int k = slice_count(ratio[i], max_slices);
+      if (k <= 1) {
+        boxes.push_back(tri_box[i]);
+        item_tri.push_back(id);
+        continue;
+      }
+      const Tri& t = tris[i];
+      const Vec3d a = t.a, b = t.a + t.ab, c = t.a + t.ac;
+      // Slice corners are rounded: widen their boxes by far more than that rounding (2^-40 of the largest
+      // coordinate) and clip to the triangle's exact box, so the slices' boxes still cover the triangle.
+      const double scale = std::max({std::abs(a.x), std::abs(a.y), std::abs(a.z), std::abs(b.x), std::abs(b.y),
+                                     std::abs(b.z), std::abs(c.x), std::abs(c.y), std::abs(c.z)});
+      const double margin = scale * 0x1p-40;
+      slice_triangle(a, b, c, k, [&](const Vec3d& p0, const Vec3d& p1, const Vec3d& p2, const Vec3d& p3) {
+        Box bx;
+        for (const Vec3d* q : {&p0, &p1, &p2, &p3}) grow_outward(bx, *q, margin);
+        for (int d = 0; d < 3; ++d)
+          bx.lo[d] = std::max(bx.lo[d], tri_box[i].lo[d]), bx.hi[d] = std::min(bx.hi[d], tri_box[i].hi[d]);
+        boxes.push_back(bx);
+        item_tri.push_back(id);
+      });
+    }
+    has_duplicates_ = item_tri.size() > ntris;
+  }
+  const std::size_t n = boxes.size();
+  std::vector<std::array<float, 3>> cent(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) cent[i][k] = 0.5f * (boxes[i].lo[k] + boxes[i].hi[k]);
   std::vector<std::uint32_t> idx(n);
   for (std::size_t i = 0; i < n; ++i) idx[i] = static_cast<std::uint32_t>(i);
 
@@ -292,8 +393,18 @@ void TriangleBvh::build(std::vector<Tri> tris) {
     stack.push_back({left_child + 1, mid, w.end, w.depth + 1});
     stack.push_back({left_child, w.begin, mid, w.depth + 1});
   }
-  tris_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) tris_[i] = tris[idx[i]];
+  // Triangles in order of first appearance in the leaves (without slivers: the leaf order, refs_ the identity).
+  std::vector<std::uint32_t> slot(ntris, kNoHint);
+  tris_.reserve(ntris);
+  refs_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t t = item_tri[idx[i]];
+    if (slot[t] == kNoHint) {
+      slot[t] = static_cast<std::uint32_t>(tris_.size());
+      tris_.push_back(tris[t]);
+    }
+    refs_[i] = slot[t];
+  }
   pack();
 }
 
@@ -379,6 +490,9 @@ ClosestHit TriangleBvh::closest(const Vec3d& p, std::uint32_t hint) const {
     std::uint32_t ref, count;
     float d2;
   };
+  constexpr std::uint32_t kTested = 64;
+  std::uint32_t tested[kTested];
+  if (has_duplicates_) std::fill(tested, tested + kTested, kNoHint);
   Entry stack[256];
   int top = 0;
   stack[top++] = {0, 0, 0.0f};
@@ -386,7 +500,15 @@ ClosestHit TriangleBvh::closest(const Vec3d& p, std::uint32_t hint) const {
     const Entry e = stack[--top];
     if (e.d2 > bestf) continue;
     if (e.count > 0) {
-      for (std::uint32_t i = e.ref; i < e.ref + e.count; ++i) {
+      for (std::uint32_t r = e.ref; r < e.ref + e.count; ++r) {
+        const std::uint32_t i = refs_[r];
+        if (has_duplicates_) {
+          // A split sliver is reached through several boxes: a direct-mapped cache of the triangles already
+          // tested skips most repeats (a repeat that slips through only costs time, never changes the result).
+          std::uint32_t& seen = tested[i & (kTested - 1)];
+          if (seen == i) continue;
+          seen = i;
+        }
         const Tri& t = tris_[i];
         // The plane distance is a lower bound: a cheap rejection (with a margin far above double rounding, so
         // the result is bit-identical to testing every triangle).

@@ -8,8 +8,9 @@
 //   their segments/points, never a division by zero.
 // - Distances are exact up to double rounding (vertices are read from float and kept in double).
 // - Precondition: positions are finite and indices in range (Mesh::validate()); measure_distance checks that.
-// Complexity: build O(T log T) (binned SAH, T triangles); memory ~120 bytes per triangle. A query visits the
-// nodes whose box is closer than the best distance found so far, nearest child first; with a good starting
+// Complexity: build O(T log T) (binned SAH, T triangles); memory ~120 bytes per triangle, plus ~40 bytes per extra
+// box of a long sliver (a triangle whose box is much larger than its area is indexed by up to 64 boxes, at most
+// 4 T boxes in all). A query visits the nodes whose box is closer than the best distance found so far, nearest child first; with a good starting
 // guess (the closest triangle of a nearby point, see `hint`) that is typically a few dozen triangles.
 // Thread safety: queries are const and may run concurrently.
 #pragma once
@@ -61,14 +62,14 @@ class TriangleBvh {
  private:
   struct Node {
     float lo[3], hi[3];
-    std::uint32_t first;  // leaf: first triangle; inner: index of the left child (right = first + 1)
+    std::uint32_t first;  // leaf: first entry of refs_; inner: index of the left child (right = first + 1)
     std::uint32_t count;  // > 0 for a leaf
   };
   // Query layout: a 4-wide node holds the boxes of its (up to) four children as structure-of-arrays floats,
   // slightly enlarged so that a float box test never rejects a box closer than the best distance.
   struct alignas(64) PackedNode {
     float lo[3][4], hi[3][4];  // [axis][child]
-    std::uint32_t ref[4];      // count > 0: first triangle; count == 0: packed node index; kNoHint: no child
+    std::uint32_t ref[4];      // count > 0: first entry of refs_; count == 0: packed node index; kNoHint: no child
     std::uint32_t count[4];
   };
   struct Tri {
@@ -84,6 +85,8 @@ class TriangleBvh {
   std::vector<Node> nodes_;  // build layout (binary tree, children adjacent)
   std::vector<PackedNode> packed_;
   std::vector<Tri> tris_;
+  std::vector<std::uint32_t> refs_;  // leaf entries -> triangle; a split sliver appears several times
+  bool has_duplicates_ = false;      // some triangle is referenced by more than one leaf entry
 };
 
 }  // namespace tessera::metric
