@@ -3,6 +3,7 @@
 // decoder. Nothing here is public API.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -228,6 +229,48 @@ inline int residual_context(const Topo& m, const Ring& ru, const RingFrame& fr) 
   }
   const auto mean = static_cast<std::uint32_t>(std::min(s / ru.k, 1e9));
   return std::min(entropy::bit_length(mean), 15);
+}
+
+// A new vertex's position against its ring frame, shared by the collapse and removal methods: the two tangent
+// axes (predicted by the ring centroid), then the normal axis (predicted by the tangent plane at the decoded
+// tangent coordinates), each residual with res[0 tangent | 1 normal][ctx]. `res` is an SIntModel[2][N] array.
+template <class Res>
+inline void encode_ring_position(Res& res, entropy::RangeEncoder& enc, const RingFrame& fr, int ctx, const IVec3& q,
+                                 std::int32_t max_code) {
+  for (int k = 1; k <= 2; ++k) {
+    const int ax = (fr.axis + k) % 3;
+    res[0][ctx].encode(enc, q[ax] - predict_tangent(fr, ax, max_code));
+  }
+  res[1][ctx].encode(enc, q[fr.axis] - predict_normal(fr, q, max_code));
+}
+// Decodes what encode_ring_position wrote into q; false (with `bad` the offending value) when a coordinate
+// leaves the grid [0, max_code].
+template <class Res>
+inline bool decode_ring_position(Res& res, entropy::RangeDecoder& dec, const RingFrame& fr, int ctx,
+                                 std::int32_t max_code, IVec3& q, std::int64_t& bad) {
+  q = {0, 0, 0};
+  for (int k = 1; k <= 3; ++k) {
+    const int ax = k == 3 ? fr.axis : (fr.axis + k) % 3;
+    const std::int32_t pred = k == 3 ? predict_normal(fr, q, max_code) : predict_tangent(fr, ax, max_code);
+    const std::int64_t x = static_cast<std::int64_t>(pred) + res[k == 3 ? 1 : 0][ctx].decode(dec);
+    if (x < 0 || x > max_code) {
+      bad = x;
+      return false;
+    }
+    q[ax] = static_cast<std::int32_t>(x);
+  }
+  return true;
+}
+
+// The batches interleave connectivity and geometry in one range-coded stream; their bytes are attributed in the
+// proportion of the two side streams (same decisions coded separately, for the statistics only).
+inline void attribute_batch_bytes(std::uint64_t batch_bytes, double side_conn, double side_geom,
+                                  std::uint64_t& conn_bytes, std::uint64_t& geom_bytes) {
+  const double side_all = side_conn + side_geom;
+  const auto c = static_cast<std::uint64_t>(
+      std::llround(side_all > 0 ? static_cast<double>(batch_bytes) * side_conn / side_all : 0.0));
+  conn_bytes += c;
+  geom_bytes += batch_bytes - std::min(c, batch_bytes);
 }
 
 // The start offset off in [0, k) as a folded signed value: 0, -1, +1, -2, +2, ... (z in [0, k)), so that the

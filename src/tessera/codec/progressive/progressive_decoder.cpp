@@ -240,15 +240,10 @@ Status decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quan
     if (!ring_of(m, u, ru)) return make_error(ErrorCode::kInternal, "batch: a split produced an unclean vertex");
     const RingFrame fr = ring_frame(m, ru, v, kSplitVertexExtraWeight);
     const int ctx = residual_context(m, ru, fr);
-    IVec3 qu{0, 0, 0};
-    for (int k = 1; k <= 3; ++k) {
-      const int ax = k == 3 ? fr.axis : (fr.axis + k) % 3;
-      const std::int32_t pred = k == 3 ? predict_normal(fr, qu, max_code) : predict_tangent(fr, ax, max_code);
-      const std::int64_t x = static_cast<std::int64_t>(pred) + models.res[k == 3 ? 1 : 0][ctx].decode(cd);
-      if (x < 0 || x > max_code)
-        return make_error(ErrorCode::kCorrupt, fmt::format("batch: vertex {} coordinate {} off the grid", u, x));
-      qu[ax] = static_cast<std::int32_t>(x);
-    }
+    IVec3 qu;
+    std::int64_t bad = 0;
+    if (!decode_ring_position(models.res, cd, fr, ctx, max_code, qu, bad))
+      return make_error(ErrorCode::kCorrupt, fmt::format("batch: vertex {} coordinate {} off the grid", u, bad));
     m.q[u] = qu;
   }
   if (cd.overrun()) return make_error(ErrorCode::kCorrupt, "batch: range-coded data ends early");

@@ -446,16 +446,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
       if (!ring_of(mirror, u, ru)) return make_error(ErrorCode::kInternal, "progressive: split vertex unclean");
       const codec::prog::RingFrame fr = codec::prog::ring_frame(mirror, ru, v, codec::prog::kSplitVertexExtraWeight);
       const int ctx = codec::prog::residual_context(mirror, ru, fr);
-      const IVec3& qu = q_in[c.u];
-      for (int k = 1; k <= 2; ++k) {
-        const int ax = (fr.axis + k) % 3;
-        const std::int32_t res = qu[ax] - codec::prog::predict_tangent(fr, ax, max_code);
-        models.res[0][ctx].encode(ce, res);
-        side_models.res[0][ctx].encode(side_ge, res);
-      }
-      const std::int32_t res = qu[fr.axis] - codec::prog::predict_normal(fr, qu, max_code);
-      models.res[1][ctx].encode(ce, res);
-      side_models.res[1][ctx].encode(side_ge, res);
+      codec::prog::encode_ring_position(models.res, ce, fr, ctx, q_in[c.u], max_code);
+      codec::prog::encode_ring_position(side_models.res, side_ge, fr, ctx, q_in[c.u], max_code);
     }
     ce.finish();
     batch_bytes += payload.size();
@@ -475,16 +467,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   side_se.finish();
   side_ce.finish();
   side_ge.finish();
-  {
-    // The batches interleave connectivity and geometry in one stream; divide its bytes in the proportion of the
-    // side streams.
-    const double side_conn = static_cast<double>(side_sel.size() + side_cut.size());
-    const double side_all = side_conn + static_cast<double>(side_geom.size());
-    const auto c = static_cast<std::uint64_t>(
-        std::llround(side_all > 0 ? static_cast<double>(batch_bytes) * side_conn / side_all : 0.0));
-    conn_bytes += c;
-    geom_bytes += batch_bytes - std::min(c, batch_bytes);
-  }
+  codec::prog::attribute_batch_bytes(batch_bytes, static_cast<double>(side_sel.size() + side_cut.size()),
+                                     static_cast<double>(side_geom.size()), conn_bytes, geom_bytes);
   if (mirror.q.size() != nv || mirror.tri.size() != nf)
     return make_error(ErrorCode::kInternal, "progressive: the replay does not end at the input's counts");
 

@@ -96,15 +96,10 @@ Status removal_decode_batch(std::span<const std::uint8_t> payload, const Quantiz
       return make_error(ErrorCode::kInternal, fmt::format("batch: inserting vertex {} into face {} failed", v, f));
     const RingFrame fr = ring_frame(m, ru);
     const int ctx = residual_context(m, ru, fr);
-    IVec3 qv{0, 0, 0};
-    for (int k = 1; k <= 3; ++k) {
-      const int ax = k == 3 ? fr.axis : (fr.axis + k) % 3;
-      const std::int32_t pred = k == 3 ? predict_normal(fr, qv, max_code) : predict_tangent(fr, ax, max_code);
-      const std::int64_t x = static_cast<std::int64_t>(pred) + models.res[k == 3 ? 1 : 0][ctx].decode(cd);
-      if (x < 0 || x > max_code)
-        return make_error(ErrorCode::kCorrupt, fmt::format("batch: vertex {} coordinate {} off the grid", v, x));
-      qv[ax] = static_cast<std::int32_t>(x);
-    }
+    IVec3 qv;
+    std::int64_t bad = 0;
+    if (!decode_ring_position(models.res, cd, fr, ctx, max_code, qv, bad))
+      return make_error(ErrorCode::kCorrupt, fmt::format("batch: vertex {} coordinate {} off the grid", v, bad));
     m.q[v] = qv;
     ++inserted;
     if (cd.overrun()) return make_error(ErrorCode::kCorrupt, "batch: range-coded data ends early");

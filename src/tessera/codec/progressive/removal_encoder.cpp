@@ -447,16 +447,8 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
       in2dec[rec.v] = v;
       const RingFrame fr = ring_frame(mirror, ru);
       const int ctx = residual_context(mirror, ru, fr);
-      const IVec3& qv = q_in[rec.v];
-      for (int k = 1; k <= 2; ++k) {
-        const int ax = (fr.axis + k) % 3;
-        const std::int32_t res = qv[ax] - predict_tangent(fr, ax, max_code);
-        models.res[0][ctx].encode(ce, res);
-        side_models.res[0][ctx].encode(side_ge, res);
-      }
-      const std::int32_t res = qv[fr.axis] - predict_normal(fr, qv, max_code);
-      models.res[1][ctx].encode(ce, res);
-      side_models.res[1][ctx].encode(side_ge, res);
+      encode_ring_position(models.res, ce, fr, ctx, q_in[rec.v], max_code);
+      encode_ring_position(side_models.res, side_ge, fr, ctx, q_in[rec.v], max_code);
       ++inserted;
     }
     if (inserted != recs.size())
@@ -480,14 +472,8 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
   side_se.finish();
   side_we.finish();
   side_ge.finish();
-  {
-    const double side_conn = static_cast<double>(side_sel.size() + side_swap.size());
-    const double side_all = side_conn + static_cast<double>(side_geom.size());
-    const auto c = static_cast<std::uint64_t>(
-        std::llround(side_all > 0 ? static_cast<double>(batch_bytes) * side_conn / side_all : 0.0));
-    conn_bytes += c;
-    geom_bytes += batch_bytes - std::min(c, batch_bytes);
-  }
+  attribute_batch_bytes(batch_bytes, static_cast<double>(side_sel.size() + side_swap.size()),
+                        static_cast<double>(side_geom.size()), conn_bytes, geom_bytes);
   if (mirror.q.size() != nv || mirror.tri.size() != nf)
     return make_error(ErrorCode::kInternal, "progressive removal: the replay does not end at the input's counts");
 
