@@ -7,6 +7,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "tessera/codec/prediction.h"
@@ -314,5 +316,21 @@ Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant
 Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Quantizer& quant, float diagonal,
                                     ProgressiveMethod method, std::vector<LodInfo>& lods,
                                     const std::vector<std::string>& payloads, std::size_t& header_end);
+
+// Step (1) of both encoders: the input's triangles over its positions on the quantization grid.
+Topo quantized_topo(const Mesh& mesh, const Quantizer& quant);
+
+// Steps (3)-(4) of both encoders: the vertices of `work` not `dead` and its `alive` faces, coded by the
+// Edgebreaker encoder (the payload of LOD 0, its connectivity/geometry bytes), then decoded back exactly as the
+// decoder will (`mirror`, the replica the batches are replayed against) with the id maps between the replica
+// and the input (in2dec[v] = kNoVertex for vertices outside the base).
+struct EncodedBase {
+  std::string payload;
+  std::uint64_t conn_bytes = 0, geom_bytes = 0;
+  Topo mirror;
+  std::vector<std::uint32_t> dec2in, in2dec;
+};
+Result<EncodedBase> encode_base(const Topo& work, std::span<const IVec3> q_in, std::span<const std::uint8_t> dead,
+                                std::span<const std::uint8_t> alive_faces, const Quantizer& quant);
 
 }  // namespace tessera::codec::prog

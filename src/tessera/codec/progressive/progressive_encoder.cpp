@@ -219,6 +219,65 @@ std::string varint(std::uint64_t v) {
 
 namespace codec::prog {
 
+Topo quantized_topo(const Mesh& mesh, const Quantizer& quant) {
+  const auto nv = static_cast<std::uint32_t>(mesh.num_vertices());
+  const auto nf = static_cast<std::uint32_t>(mesh.num_faces());
+  Topo work;
+  work.q.resize(nv);
+  work.vf.resize(nv);
+  for (std::uint32_t v = 0; v < nv; ++v)
+    for (int c = 0; c < 3; ++c)
+      work.q[v][c] = static_cast<std::int32_t>(quant.quantize(mesh.position(VertexId(v))[c], c));
+  work.tri.reserve(nf);
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    const auto t = mesh.triangle(FaceId(f));
+    work.add_face(t[0].value, t[1].value, t[2].value);
+  }
+  return work;
+}
+
+Result<EncodedBase> encode_base(const Topo& work, std::span<const IVec3> q_in, std::span<const std::uint8_t> dead,
+                                std::span<const std::uint8_t> alive_faces, const Quantizer& quant) {
+  const auto nv = static_cast<std::uint32_t>(q_in.size());
+  std::vector<std::uint32_t> base_to_in;
+  std::vector<std::uint32_t> base_id(nv, kNoVertex);
+  for (std::uint32_t v = 0; v < nv; ++v)
+    if (!dead[v]) {
+      base_id[v] = static_cast<std::uint32_t>(base_to_in.size());
+      base_to_in.push_back(v);
+    }
+  Mesh base;
+  base.reserve_vertices(base_to_in.size());
+  for (const std::uint32_t v : base_to_in)
+    base.add_vertex({quant.dequantize(static_cast<std::uint32_t>(q_in[v][0]), 0),
+                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][1]), 1),
+                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][2]), 2)});
+  for (std::size_t f = 0; f < work.tri.size(); ++f)
+    if (alive_faces[f]) {
+      const auto& t = work.tri[f];
+      base.add_triangle(base_id[t[0]], base_id[t[1]], base_id[t[2]]);
+    }
+  auto eb_streams = eb::encode(base, quant);
+  if (!eb_streams.ok()) return eb_streams.take_error();
+  EncodedBase out;
+  out.payload = varint(eb_streams->meta.size()) + varint(eb_streams->connectivity.size()) + eb_streams->meta +
+                eb_streams->connectivity + eb_streams->geometry;
+  out.conn_bytes = eb_streams->meta.size() + eb_streams->connectivity.size();
+  out.geom_bytes = eb_streams->geometry.size();
+  TESSERA_TRY(decode_base({reinterpret_cast<const std::uint8_t*>(out.payload.data()), out.payload.size()}, quant,
+                          static_cast<std::uint32_t>(base.num_vertices()), static_cast<std::uint32_t>(base.num_faces()),
+                          out.mirror));
+  out.dec2in.resize(out.mirror.q.size());
+  out.in2dec.assign(nv, kNoVertex);
+  for (std::size_t i = 0; i < out.dec2in.size(); ++i) {
+    out.dec2in[i] = base_to_in[eb_streams->final_to_input[i]];
+    out.in2dec[out.dec2in[i]] = static_cast<std::uint32_t>(i);
+    if (out.mirror.q[i] != q_in[out.dec2in[i]])
+      return make_error(ErrorCode::kInternal, "progressive: base mesh positions do not survive requantization");
+  }
+  return out;
+}
+
 // Header, LOD table and payloads: the layout parse_header reads (docs/progressive.md); shared by both methods.
 Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Quantizer& quant, float diagonal,
                                     ProgressiveMethod method, std::vector<LodInfo>& lods,
@@ -294,18 +353,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   const auto nf = static_cast<std::uint32_t>(mesh.num_faces());
 
   // (1) quantized working mesh
-  Topo work;
-  work.q.resize(nv);
-  work.vf.resize(nv);
-  for (std::uint32_t v = 0; v < nv; ++v)
-    for (int c = 0; c < 3; ++c)
-      work.q[v][c] = static_cast<std::int32_t>(quant.quantize(mesh.position(VertexId(v))[c], c));
+  Topo work = codec::prog::quantized_topo(mesh, quant);
   const std::vector<IVec3> q_in = work.q;
-  work.tri.reserve(nf);
-  for (std::uint32_t f = 0; f < nf; ++f) {
-    const auto t = mesh.triangle(FaceId(f));
-    work.add_face(t[0].value, t[1].value, t[2].value);
-  }
   // Reference for the LOD distances: the full mesh as the full stream decodes it.
   Mesh reference = codec::prog::to_mesh(work, quant);
 
@@ -314,48 +363,15 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   const std::vector<std::vector<Collapse>> batches = simp.run();
   const auto t1 = clock::now();
 
-  // (3) base mesh
-  std::vector<std::uint32_t> base_to_in;
-  std::vector<std::uint32_t> base_id(nv, kNoVertex);
-  for (std::uint32_t v = 0; v < nv; ++v)
-    if (!simp.dead()[v]) {
-      base_id[v] = static_cast<std::uint32_t>(base_to_in.size());
-      base_to_in.push_back(v);
-    }
-  Mesh base;
-  base.reserve_vertices(base_to_in.size());
-  for (const std::uint32_t v : base_to_in)
-    base.add_vertex({quant.dequantize(static_cast<std::uint32_t>(q_in[v][0]), 0),
-                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][1]), 1),
-                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][2]), 2)});
-  for (std::size_t f = 0; f < work.tri.size(); ++f)
-    if (simp.alive_faces()[f]) {
-      const auto& t = work.tri[f];
-      base.add_triangle(base_id[t[0]], base_id[t[1]], base_id[t[2]]);
-    }
-  auto eb_streams = codec::eb::encode(base, quant);
-  if (!eb_streams.ok()) return eb_streams.take_error();
+  // (3) base mesh, (4) decoded back as the decoder will decode it
+  auto coded_base = codec::prog::encode_base(work, q_in, simp.dead(), simp.alive_faces(), quant);
+  if (!coded_base.ok()) return coded_base.take_error();
   std::vector<std::string> payloads;
-  payloads.push_back(varint(eb_streams->meta.size()) + varint(eb_streams->connectivity.size()) + eb_streams->meta +
-                     eb_streams->connectivity + eb_streams->geometry);
-  std::uint64_t conn_bytes = eb_streams->meta.size() + eb_streams->connectivity.size();
-  std::uint64_t geom_bytes = eb_streams->geometry.size();
-
-  // (4) replay against the decoder's own base mesh
-  Topo mirror;
-  {
-    const std::string& p = payloads[0];
-    TESSERA_TRY(codec::prog::decode_base({reinterpret_cast<const std::uint8_t*>(p.data()), p.size()}, quant,
-                                         static_cast<std::uint32_t>(base.num_vertices()),
-                                         static_cast<std::uint32_t>(base.num_faces()), mirror));
-  }
-  std::vector<std::uint32_t> dec2in(mirror.q.size()), in2dec(nv, kNoVertex);
-  for (std::size_t i = 0; i < dec2in.size(); ++i) {
-    dec2in[i] = base_to_in[eb_streams->final_to_input[i]];
-    in2dec[dec2in[i]] = static_cast<std::uint32_t>(i);
-    if (mirror.q[i] != q_in[dec2in[i]])
-      return make_error(ErrorCode::kInternal, "progressive: base mesh positions do not survive requantization");
-  }
+  payloads.push_back(std::move(coded_base->payload));
+  std::uint64_t conn_bytes = coded_base->conn_bytes;
+  std::uint64_t geom_bytes = coded_base->geom_bytes;
+  Topo mirror = std::move(coded_base->mirror);
+  std::vector<std::uint32_t> dec2in = std::move(coded_base->dec2in), in2dec = std::move(coded_base->in2dec);
   std::vector<LodInfo> lods;
   const bool measure = options.hausdorff_samples > 0 && reference.num_faces() > 0;
   double measure_seconds = 0;

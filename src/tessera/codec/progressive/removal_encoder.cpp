@@ -247,13 +247,6 @@ class Remover {
   std::size_t alive_ = 0;
 };
 
-std::string varint(std::uint64_t v) {
-  std::string s;
-  entropy::ByteWriter w(s);
-  w.varint(v);
-  return s;
-}
-
 // The face of m with the vertices (a, b, c) in this cyclic order, or kNoVertex.
 std::uint32_t find_face(const Topo& m, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
   // Rotate so that a has the shortest face list (a hub vertex must not make the replay quadratic).
@@ -300,18 +293,8 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
   const auto nf = static_cast<std::uint32_t>(mesh.num_faces());
 
   // (1) quantized working mesh
-  Topo work;
-  work.q.resize(nv);
-  work.vf.resize(nv);
-  for (std::uint32_t v = 0; v < nv; ++v)
-    for (int c = 0; c < 3; ++c)
-      work.q[v][c] = static_cast<std::int32_t>(quant.quantize(mesh.position(VertexId(v))[c], c));
+  Topo work = quantized_topo(mesh, quant);
   const std::vector<IVec3> q_in = work.q;
-  work.tri.reserve(nf);
-  for (std::uint32_t f = 0; f < nf; ++f) {
-    const auto t = mesh.triangle(FaceId(f));
-    work.add_face(t[0].value, t[1].value, t[2].value);
-  }
   Mesh reference = to_mesh(work, quant);
 
   // (2) simplify
@@ -319,48 +302,15 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
   const std::vector<std::vector<Removal>> batches = rem.run();
   const auto t1 = clock::now();
 
-  // (3) base mesh
-  std::vector<std::uint32_t> base_to_in;
-  std::vector<std::uint32_t> base_id(nv, kNoVertex);
-  for (std::uint32_t v = 0; v < nv; ++v)
-    if (!rem.dead()[v]) {
-      base_id[v] = static_cast<std::uint32_t>(base_to_in.size());
-      base_to_in.push_back(v);
-    }
-  Mesh base;
-  base.reserve_vertices(base_to_in.size());
-  for (const std::uint32_t v : base_to_in)
-    base.add_vertex({quant.dequantize(static_cast<std::uint32_t>(q_in[v][0]), 0),
-                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][1]), 1),
-                     quant.dequantize(static_cast<std::uint32_t>(q_in[v][2]), 2)});
-  for (std::size_t f = 0; f < work.tri.size(); ++f)
-    if (rem.alive_faces()[f]) {
-      const auto& t = work.tri[f];
-      base.add_triangle(base_id[t[0]], base_id[t[1]], base_id[t[2]]);
-    }
-  auto eb_streams = eb::encode(base, quant);
-  if (!eb_streams.ok()) return eb_streams.take_error();
+  // (3) base mesh, (4) decoded back as the decoder will decode it
+  auto coded_base = encode_base(work, q_in, rem.dead(), rem.alive_faces(), quant);
+  if (!coded_base.ok()) return coded_base.take_error();
   std::vector<std::string> payloads;
-  payloads.push_back(varint(eb_streams->meta.size()) + varint(eb_streams->connectivity.size()) + eb_streams->meta +
-                     eb_streams->connectivity + eb_streams->geometry);
-  std::uint64_t conn_bytes = eb_streams->meta.size() + eb_streams->connectivity.size();
-  std::uint64_t geom_bytes = eb_streams->geometry.size();
-
-  // (4) replay against the decoder's own base mesh
-  Topo mirror;
-  {
-    const std::string& p = payloads[0];
-    TESSERA_TRY(decode_base({reinterpret_cast<const std::uint8_t*>(p.data()), p.size()}, quant,
-                            static_cast<std::uint32_t>(base.num_vertices()),
-                            static_cast<std::uint32_t>(base.num_faces()), mirror));
-  }
-  std::vector<std::uint32_t> dec2in(mirror.q.size()), in2dec(nv, kNoVertex);
-  for (std::size_t i = 0; i < dec2in.size(); ++i) {
-    dec2in[i] = base_to_in[eb_streams->final_to_input[i]];
-    in2dec[dec2in[i]] = static_cast<std::uint32_t>(i);
-    if (mirror.q[i] != q_in[dec2in[i]])
-      return make_error(ErrorCode::kInternal, "progressive: base mesh positions do not survive requantization");
-  }
+  payloads.push_back(std::move(coded_base->payload));
+  std::uint64_t conn_bytes = coded_base->conn_bytes;
+  std::uint64_t geom_bytes = coded_base->geom_bytes;
+  Topo mirror = std::move(coded_base->mirror);
+  std::vector<std::uint32_t> dec2in = std::move(coded_base->dec2in), in2dec = std::move(coded_base->in2dec);
   std::vector<LodInfo> lods;
   const bool measure = options.hausdorff_samples > 0 && reference.num_faces() > 0;
   double measure_seconds = 0;
