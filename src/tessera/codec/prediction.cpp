@@ -172,16 +172,8 @@ struct Prediction {
     return {x, y, z};
   }
   IVec3 to_slots(const IVec3& d) const {
-    if (!rot) return {d[axis[0]], d[axis[1]], d[axis[2]]};
-    std::int64_t x = d[0], y = d[1], z = d[2];
-    if (flip) x = -x, y = -y;
-    x += shear(t1, y);
-    y -= shear(s1, x);
-    x += shear(t1, y);
-    x += shear(t2, z);
-    z -= shear(s2, x);
-    x += shear(t2, z);
-    return {static_cast<std::int32_t>(x), static_cast<std::int32_t>(y), static_cast<std::int32_t>(z)};
+    const auto s = to_slots64(d);
+    return {static_cast<std::int32_t>(s[0]), static_cast<std::int32_t>(s[1]), static_cast<std::int32_t>(s[2])};
   }
   // Coded slots -> world residual (exact inverse of to_slots), 64-bit: a corrupt stream may give anything.
   std::array<std::int64_t, 3> from_slots(const IVec3& r) const {

@@ -334,8 +334,6 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
 
 Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOptions& options, EncodeStats* stats,
                                        ProgressiveStats* pstats) {
-  if (options.method == ProgressiveMethod::kRemoval)
-    return codec::prog::removal_encode(mesh, options, stats, pstats);  // removal_encoder.cpp
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   TESSERA_TRY(mesh.validate());
@@ -349,6 +347,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   if (options.max_batches + 1 > codec::prog::kMaxLods)
     return make_error(ErrorCode::kInvalidInput, fmt::format("at most {} batches", codec::prog::kMaxLods - 1));
   const codec::Quantizer quant = codec::Quantizer::fit(mesh.positions(), bits);
+  if (options.method == ProgressiveMethod::kRemoval)
+    return codec::prog::removal_encode(mesh, options, bits, quant, t0, stats, pstats);  // removal_encoder.cpp
   const auto nv = static_cast<std::uint32_t>(mesh.num_vertices());
   const auto nf = static_cast<std::uint32_t>(mesh.num_faces());
 

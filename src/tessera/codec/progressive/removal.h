@@ -7,6 +7,7 @@
 // by the decoder, so both see the same meshes, ids and contexts. Nothing here is public API.
 #pragma once
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -137,8 +138,10 @@ bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::u
   return true;
 }
 
-// removal_encoder.cpp: progressive_encode with options.method == kRemoval.
-Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& options, EncodeStats* stats,
+// removal_encoder.cpp: progressive_encode with options.method == kRemoval, called by it once the mesh is
+// validated and the grid chosen (`bits`, `quant`); t0 is when the encode started (for the reported seconds).
+Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& options, int bits, const Quantizer& quant,
+                                   std::chrono::steady_clock::time_point t0, EncodeStats* stats,
                                    ProgressiveStats* pstats);
 
 // removal_decoder.cpp: one batch of `new_vertices` re-insertions applied to m.

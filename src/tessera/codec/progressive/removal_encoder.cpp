@@ -274,21 +274,10 @@ double log2_factorial(std::uint32_t x) {
 
 }  // namespace
 
-Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& options, EncodeStats* stats,
+Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& options, int bits, const Quantizer& quant,
+                                   std::chrono::steady_clock::time_point t0, EncodeStats* stats,
                                    ProgressiveStats* pstats) {
   using clock = std::chrono::steady_clock;
-  const auto t0 = clock::now();
-  TESSERA_TRY(mesh.validate());
-  if (!mesh.all_triangles())
-    return make_error(ErrorCode::kUnsupported, "the codec encodes triangle meshes only (triangulate first)");
-  if (mesh.num_vertices() >= 0x7FFFFFF0u || mesh.num_faces() >= 0x3FFFFFFFu)
-    return make_error(ErrorCode::kLimit, "mesh too large for the .tess format");
-  auto resolved = resolve_bits(mesh.positions(), options.bits, options.max_error);
-  if (!resolved.ok()) return resolved.take_error();
-  const int bits = *resolved;
-  if (options.max_batches + 1 > kMaxLods)
-    return make_error(ErrorCode::kInvalidInput, fmt::format("at most {} batches", kMaxLods - 1));
-  const Quantizer quant = Quantizer::fit(mesh.positions(), bits);
   const auto nv = static_cast<std::uint32_t>(mesh.num_vertices());
   const auto nf = static_cast<std::uint32_t>(mesh.num_faces());
 
