@@ -320,6 +320,26 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
 // Step (1) of both encoders: the input's triangles over its positions on the quantization grid.
 Topo quantized_topo(const Mesh& mesh, const Quantizer& quant);
 
+// Step (5) of both encoders: the LOD table, each LOD measured against the full mesh `reference` with the metric
+// module (`samples` per direction, exact, one thread; no measure when samples == 0 or the reference is empty).
+class LodMeter {
+ public:
+  LodMeter(const Mesh& reference, const Quantizer& quant, int samples)
+      : reference_(reference), quant_(quant), measure_(samples > 0 && reference.num_faces() > 0), samples_(samples) {}
+  // Appends t's counts and, when `measured`, its Hausdorff distance to the reference (else 0).
+  Status add(const Topo& t, bool measured);
+  std::vector<LodInfo>& lods() { return lods_; }
+  double seconds() const { return seconds_; }
+
+ private:
+  const Mesh& reference_;
+  const Quantizer& quant_;
+  bool measure_;
+  int samples_;
+  std::vector<LodInfo> lods_;
+  double seconds_ = 0;
+};
+
 // Steps (3)-(4) of both encoders: the vertices of `work` not `dead` and its `alive` faces, coded by the
 // Edgebreaker encoder (the payload of LOD 0, its connectivity/geometry bytes), then decoded back exactly as the
 // decoder will (`mirror`, the replica the batches are replayed against) with the id maps between the replica

@@ -236,6 +236,28 @@ Topo quantized_topo(const Mesh& mesh, const Quantizer& quant) {
   return work;
 }
 
+Status LodMeter::add(const Topo& t, bool measured) {
+  LodInfo l;
+  l.vertices = static_cast<std::uint32_t>(t.q.size());
+  l.faces = static_cast<std::uint32_t>(t.tri.size());
+  if (measured && measure_) {
+    const auto m0 = std::chrono::steady_clock::now();
+    const Mesh lod = to_mesh(t, quant_);
+    if (lod.num_faces() > 0) {
+      metric::MeasureOptions mo;
+      mo.samples = samples_;
+      mo.tolerance = 0;
+      mo.threads = 1;
+      auto rep = metric::measure_distance(reference_, lod, mo);
+      seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - m0).count();
+      if (!rep.ok()) return rep.take_error();
+      l.hausdorff = static_cast<float>(rep->hausdorff);
+    }
+  }
+  lods_.push_back(l);
+  return {};
+}
+
 Result<EncodedBase> encode_base(const Topo& work, std::span<const IVec3> q_in, std::span<const std::uint8_t> dead,
                                 std::span<const std::uint8_t> alive_faces, const Quantizer& quant) {
   const auto nv = static_cast<std::uint32_t>(q_in.size());
@@ -372,34 +394,9 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   std::uint64_t geom_bytes = coded_base->geom_bytes;
   Topo mirror = std::move(coded_base->mirror);
   std::vector<std::uint32_t> dec2in = std::move(coded_base->dec2in), in2dec = std::move(coded_base->in2dec);
-  std::vector<LodInfo> lods;
-  const bool measure = options.hausdorff_samples > 0 && reference.num_faces() > 0;
-  double measure_seconds = 0;
-  auto measure_lod = [&](const Topo& t) -> Result<float> {
-    if (!measure) return 0.0f;
-    const auto m0 = clock::now();
-    const Mesh lod = codec::prog::to_mesh(t, quant);
-    if (lod.num_faces() == 0) return 0.0f;
-    metric::MeasureOptions mo;
-    mo.samples = options.hausdorff_samples;
-    mo.tolerance = 0;
-    mo.threads = 1;
-    auto rep = metric::measure_distance(reference, lod, mo);
-    measure_seconds += std::chrono::duration<double>(clock::now() - m0).count();
-    if (!rep.ok()) return rep.take_error();
-    return static_cast<float>(rep->hausdorff);
-  };
-  {
-    LodInfo l;
-    l.vertices = static_cast<std::uint32_t>(mirror.q.size());
-    l.faces = static_cast<std::uint32_t>(mirror.tri.size());
-    if (!batches.empty()) {
-      auto h = measure_lod(mirror);
-      if (!h.ok()) return h.take_error();
-      l.hausdorff = *h;
-    }
-    lods.push_back(l);
-  }
+  codec::prog::LodMeter meter(reference, quant, options.hausdorff_samples);
+  std::vector<LodInfo>& lods = meter.lods();
+  TESSERA_TRY(meter.add(mirror, !batches.empty()));
   codec::prog::Models models;
   // The same split bits and cut records coded again into two side streams (never written), only to report how
   // the connectivity bits divide between them.
@@ -470,15 +467,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     if (static_cast<std::uint64_t>(recs.size()) > (payload.size() + 8) * 9400 / 11)
       return make_error(ErrorCode::kInternal, "progressive: batch denser than the decoder's bound");
     payloads.push_back(std::move(payload));
-    LodInfo l;
-    l.vertices = static_cast<std::uint32_t>(mirror.q.size());
-    l.faces = static_cast<std::uint32_t>(mirror.tri.size());
-    if (bi > 0) {
-      auto h = measure_lod(mirror);
-      if (!h.ok()) return h.take_error();
-      l.hausdorff = *h;
-    }
-    lods.push_back(l);
+    TESSERA_TRY(meter.add(mirror, bi > 0));
   }
   side_se.finish();
   side_ce.finish();
@@ -513,7 +502,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     stats->extra.emplace_back("split_bits", static_cast<double>(8 * side_sel.size()));
     stats->extra.emplace_back("cut_bits", static_cast<double>(8 * side_cut.size()));
     stats->extra.emplace_back("simplify_seconds", std::chrono::duration<double>(t1 - t0).count());
-    stats->extra.emplace_back("measure_seconds", measure_seconds);
+    stats->extra.emplace_back("measure_seconds", meter.seconds());
   }
   if (pstats) {
     pstats->base_bytes = payloads[0].size();
@@ -525,8 +514,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     pstats->split_bits = 8 * side_sel.size();
     pstats->cut_bits = 8 * side_cut.size();
     pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count();
-    pstats->measure_seconds = measure_seconds;
-    pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - measure_seconds;
+    pstats->measure_seconds = meter.seconds();
+    pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - meter.seconds();
   }
   return out;
 }

@@ -300,34 +300,9 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
   std::uint64_t geom_bytes = coded_base->geom_bytes;
   Topo mirror = std::move(coded_base->mirror);
   std::vector<std::uint32_t> dec2in = std::move(coded_base->dec2in), in2dec = std::move(coded_base->in2dec);
-  std::vector<LodInfo> lods;
-  const bool measure = options.hausdorff_samples > 0 && reference.num_faces() > 0;
-  double measure_seconds = 0;
-  auto measure_lod = [&](const Topo& t) -> Result<float> {
-    if (!measure) return 0.0f;
-    const auto m0 = clock::now();
-    const Mesh lod = to_mesh(t, quant);
-    if (lod.num_faces() == 0) return 0.0f;
-    metric::MeasureOptions mo;
-    mo.samples = options.hausdorff_samples;
-    mo.tolerance = 0;
-    mo.threads = 1;
-    auto rep = metric::measure_distance(reference, lod, mo);
-    measure_seconds += std::chrono::duration<double>(clock::now() - m0).count();
-    if (!rep.ok()) return rep.take_error();
-    return static_cast<float>(rep->hausdorff);
-  };
-  {
-    LodInfo l;
-    l.vertices = static_cast<std::uint32_t>(mirror.q.size());
-    l.faces = static_cast<std::uint32_t>(mirror.tri.size());
-    if (!batches.empty()) {
-      auto h = measure_lod(mirror);
-      if (!h.ok()) return h.take_error();
-      l.hausdorff = *h;
-    }
-    lods.push_back(l);
-  }
+  LodMeter meter(reference, quant, options.hausdorff_samples);
+  std::vector<LodInfo>& lods = meter.lods();
+  TESSERA_TRY(meter.add(mirror, !batches.empty()));
   RemovalModels models;
   // The same decisions coded again into side streams (never written), to report how the bits divide.
   RemovalModels side_models;
@@ -398,15 +373,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
     if (static_cast<std::uint64_t>(recs.size()) > (payload.size() + 8) * 9400 / 11)
       return make_error(ErrorCode::kInternal, "progressive removal: batch denser than the decoder's bound");
     payloads.push_back(std::move(payload));
-    LodInfo l;
-    l.vertices = static_cast<std::uint32_t>(mirror.q.size());
-    l.faces = static_cast<std::uint32_t>(mirror.tri.size());
-    if (bi > 0) {
-      auto h = measure_lod(mirror);
-      if (!h.ok()) return h.take_error();
-      l.hausdorff = *h;
-    }
-    lods.push_back(l);
+    TESSERA_TRY(meter.add(mirror, bi > 0));
   }
   side_se.finish();
   side_we.finish();
@@ -448,7 +415,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
     stats->extra.emplace_back("swap_bits", static_cast<double>(8 * side_swap.size()));
     stats->extra.emplace_back("seed_formula_bits", seed_bits);
     stats->extra.emplace_back("simplify_seconds", std::chrono::duration<double>(t1 - t0).count());
-    stats->extra.emplace_back("measure_seconds", measure_seconds);
+    stats->extra.emplace_back("measure_seconds", meter.seconds());
   }
   if (pstats) {
     pstats->base_bytes = payloads[0].size();
@@ -460,8 +427,8 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
     pstats->split_bits = 8 * side_sel.size();
     pstats->cut_bits = 8 * side_swap.size();
     pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count();
-    pstats->measure_seconds = measure_seconds;
-    pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - measure_seconds;
+    pstats->measure_seconds = meter.seconds();
+    pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - meter.seconds();
   }
   return std::move(*out);
 }
