@@ -2,6 +2,9 @@
 // predictive geometry (edgebreaker/), wrapped in the .tess container (container.cpp). See docs/format.md.
 #include "tessera/codec/codec.h"
 
+#include <algorithm>
+#include <thread>
+
 #include <fmt/format.h>
 
 #include "tessera/codec/container.h"
@@ -43,6 +46,10 @@ const char* codec_name(CodecId id) {
 }
 
 namespace {
+
+unsigned encode_threads(const EncodeOptions& options) {
+  return options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+}
 
 // Writes the .tess container around a codec's sections and fills the statistics every codec reports. The last
 // section is the geometry; the ones before it count as connectivity.
@@ -150,7 +157,7 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
       return out;
     }
     case CodecId::kEdgebreaker: {
-      auto encoded = codec::eb::encode(mesh, quant);
+      auto encoded = codec::eb::encode(mesh, quant, encode_threads(options));
       if (!encoded.ok()) return encoded.take_error();
       codec::eb::EncodedStreams& streams = *encoded;
       const codec::SectionInput sections[] = {{codec::kSectionMeta, streams.meta},

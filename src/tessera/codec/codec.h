@@ -49,6 +49,9 @@ struct EncodeOptions {
   // kGuided only: code every position first (Morton order), then the connectivity ranked with all positions
   // known; default codes each new vertex's position right at its connectivity code (codec/guided/guided.h).
   bool guided_positions_first = false;
+  // Threads the encoder may use (0 = std::thread::hardware_concurrency(), 1 = this thread only). The stream is
+  // byte-identical for every value; today only the default codec's geometry trials use a second thread.
+  unsigned threads = 0;
 };
 
 struct EncodeStats {

@@ -46,6 +46,7 @@
 #include <limits>
 #include <memory>
 #include <bit>
+#include <thread>
 
 namespace tessera::codec {
 namespace {
@@ -214,6 +215,8 @@ struct Prediction {
 // against fitting and trying on everything, encode 1.6x faster, with V/4 and V/32; V/8 and V/64 cost another
 // +0.04 %, 171558 -> 171627 bytes at 12 bits).
 constexpr std::size_t kStatsMin = 2048, kStatsDiv = 8, kTrialMin = 512, kTrialDiv = 64;
+// Below this many vertices the trials run on one thread (starting a thread costs more than it saves).
+constexpr std::size_t kParallelTrialMin = 256;
 // Per-mesh blend of a parallelogram prediction P towards the mean edge midpoint M, in the coded slots:
 // slot j's residual is coded minus floor(w/32 * S_j(16 (M - P)) / 16 + 1/2), S = the slot transform, one weight
 // for the normal slot and one for the tangential slots per class (sent in the stream).
@@ -632,27 +635,44 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 
 // Whether to code the residuals in the rotated frame: the smaller of the two encodings of the first
 // max(kTrialMin, n/kTrialDiv) vertices in coding order. When that is all of them and `whole` is given, the smaller finished
-// stream is moved there.
+// stream is moved there. The three trials (and the blend fit the third needs) are independent computations on
+// read-only inputs, each with its own models, store and output string; with threads > 1 the fit and the third
+// trial run on a second std::thread while this one runs the first two. The choice compares the same byte counts
+// in the same order whatever the thread count, so the stream is identical.
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                     std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole) {
+                     std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole, unsigned threads) {
   const std::size_t limit = std::max<std::size_t>(kTrialMin, q.size() / kTrialDiv);
   // Candidates: world axes without blend, rotated without blend, rotated with the fitted blend. A blend fitted
   // to the mean of all parallelograms lost on the CAD meshes (cheese +3 % in the world frame, fandisk +1.5 %
   // rotated): their encoder mostly drops the crease parallelograms.
-  const Blend fitted = blend_weights(mesh, manifold_faces, opposite, q, max_code, true);
-  const Blend ws[3] = {Blend{}, Blend{}, fitted};
+  Blend ws[3] = {Blend{}, Blend{}, Blend{}};
   std::string out[3];
   std::size_t bytes[3];
-  int best = 0;
-  for (int t = 0; t < 3; ++t) {
+  auto trial = [&](int t) {
     entropy::RangeEncoder enc(out[t]);
     encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit);
     if (limit >= q.size() && whole) enc.finish();
     bytes[t] = enc.bytes_so_far();
     // On a prefix, leave the weights' fixed cost out: the blend pays over the whole mesh.
     if (t == 2 && limit < q.size()) bytes[t] -= std::min<std::size_t>(bytes[t], 2 * kBlendClasses * kBlendBits / 8);
-    if (bytes[t] < bytes[best]) best = t;
+  };
+  auto fitted_trial = [&] {
+    ws[2] = blend_weights(mesh, manifold_faces, opposite, q, max_code, true);
+    trial(2);
+  };
+  if (threads > 1 && q.size() >= kParallelTrialMin) {
+    std::thread helper(fitted_trial);
+    trial(0);
+    trial(1);
+    helper.join();
+  } else {
+    fitted_trial();
+    trial(0);
+    trial(1);
   }
+  int best = 0;
+  for (int t = 1; t < 3; ++t)
+    if (bytes[t] < bytes[best]) best = t;
   w = ws[best];
   if (limit >= q.size() && whole) *whole = std::move(out[best]);
   return best != 0;
@@ -661,13 +681,13 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
 }  // namespace
 
 std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                             std::span<const IVec3> q, std::int32_t max_code) {
+                             std::span<const IVec3> q, std::int32_t max_code, unsigned threads) {
   // Mode 0 (mean of the selected parallelograms) only: with per-vertex selection, mode 1 (the creation triangle's
   // parallelogram) was larger on every corpus mesh (by 3-30 %), so trying it would double the encode time for
   // nothing. The decoder still reads both.
   std::string out;
   Blend w;
-  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, &out);
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, &out, threads);
   if (!out.empty()) return out;
   entropy::RangeEncoder enc(out);
   encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
@@ -678,7 +698,7 @@ std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
   Blend w;
-  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, nullptr);
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, nullptr, 1);
   encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
 }
 

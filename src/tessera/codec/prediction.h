@@ -28,9 +28,10 @@ using IVec3 = std::array<std::int32_t, 3>;
 // of `mesh`. The stream starts with one direct bit choosing the predictor (0: mean of all parallelograms,
 // 1: the parallelogram of v's creation triangle, i.e. of its lowest corner; this encoder writes 0, decoders read
 // both), then one direct bit choosing the residual frame (0: world axes, 1: rotated so the normal is axis 0;
-// then a flag and, if set, the 16 blend weights; docs/format.md §7).
+// then a flag and, if set, the 16 blend weights; docs/format.md §7). threads > 1: the encoder's per-mesh trials
+// run on two threads (same bytes for every thread count).
 std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                             std::span<const IVec3> q, std::int32_t max_code);
+                             std::span<const IVec3> q, std::int32_t max_code, unsigned threads = 1);
 // The same into an existing stream with the multi-parallelogram predictor (mode bit 0), no trial.
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc);

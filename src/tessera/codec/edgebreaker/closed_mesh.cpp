@@ -51,29 +51,41 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
   out.num_real_faces = nc / 3;
 
   // --- twins: bucket half-edges by smaller endpoint, sort each bucket by the larger one ---
+  // Each entry is (larger endpoint << 32 | corner): one 64-bit compare per step, no indirect loads in the sort.
   std::vector<std::uint32_t> start(nv0 + 1, 0);
   for (std::uint32_t c = 0; c < nc; ++c) ++start[std::min(cv[c], cv[next_corner(c)]) + 1];
   for (std::uint32_t v = 0; v < nv0; ++v) start[v + 1] += start[v];
-  std::vector<std::uint32_t> order(nc);
+  std::vector<std::uint64_t> order(nc);
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::uint32_t c = 0; c < nc; ++c) order[fill[std::min(cv[c], cv[next_corner(c)])]++] = c;
+    for (std::uint32_t f = 0; f < nc; f += 3)
+      for (std::uint32_t k = 0; k < 3; ++k) {
+        const std::uint32_t c = f + k, a = cv[c], b = cv[k == 2 ? f : c + 1];
+        order[fill[std::min(a, b)]++] = static_cast<std::uint64_t>(std::max(a, b)) << 32 | c;
+      }
   }
   std::vector<std::uint32_t> twin(nc, kNone);
   for (std::uint32_t v = 0; v < nv0; ++v) {
     auto* b = order.data() + start[v];
     auto* e = order.data() + start[v + 1];
-    auto other = [&](std::uint32_t c) { return std::max(cv[c], cv[next_corner(c)]); };
-    std::sort(b, e, [&](std::uint32_t x, std::uint32_t y) {
-      const std::uint32_t ox = other(x), oy = other(y);
-      return ox != oy ? ox < oy : x < y;
-    });
+    // Buckets hold about a vertex's valence: insertion sort when short, std::sort when a fan is huge.
+    if (e - b > 24) {
+      std::sort(b, e);
+    } else {
+      for (auto* i = b + 1; i < e; ++i) {
+        const std::uint64_t x = *i;
+        auto* j = i;
+        for (; j > b && j[-1] > x; --j) *j = j[-1];
+        *j = x;
+      }
+    }
     for (auto* g = b; g < e;) {
       auto* h = g;
-      while (h < e && other(*h) == other(*g)) ++h;
-      if (h - g == 2 && cv[g[0]] != cv[g[1]]) {
-        twin[g[0]] = g[1];
-        twin[g[1]] = g[0];
+      while (h < e && (*h >> 32) == (*g >> 32)) ++h;
+      const std::uint32_t c0 = static_cast<std::uint32_t>(g[0]), c1 = static_cast<std::uint32_t>(g[1]);
+      if (h - g == 2 && cv[c0] != cv[c1]) {
+        twin[c0] = c1;
+        twin[c1] = c0;
       }
       g = h;
     }

@@ -117,10 +117,11 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   SymbolCoder sym;
   OffsetCoder off;
   ValenceCoder val;
-  // Per traversal vertex, appended as vertices are decoded (st.size() == trav); the reservation trusts no more
-  // than the header's vertex count.
+  // Per traversal vertex, appended as vertices are decoded (st.size() == trav). The reservation is all of them:
+  // trav_vertices = mesh_vertices + n_dummies + n_glue, checked above against the header's vertex count and the
+  // dummy and glue lists already read (meshes with holes no longer reallocate near the end).
   std::vector<VertexState> st;
-  st.reserve(static_cast<std::size_t>(std::min(trav_vertices, limits.num_vertices)));
+  st.reserve(static_cast<std::size_t>(trav_vertices));
   std::uint64_t trav = 0, faces = 0, nfinal = 0;
   std::size_t di = 0, gi = 0;
 

@@ -171,8 +171,9 @@ struct EncodedStreams {
   std::vector<std::uint32_t> final_to_input;  // decoded vertex id -> input vertex id
 };
 
-// Encodes a triangle mesh (all faces triangles, validated) with positions quantized by `quant`.
-Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant);
+// Encodes a triangle mesh (all faces triangles, validated) with positions quantized by `quant`; threads > 1 lets
+// the geometry encoder use a second thread (the streams do not depend on it).
+Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads = 1);
 
 struct DecodeLimits {
   std::uint64_t num_vertices = 0;  // exact final counts announced by the container header

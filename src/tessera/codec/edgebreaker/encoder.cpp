@@ -64,7 +64,7 @@ struct Loops {
 
 }  // namespace
 
-Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
+Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads) {
   EncodedStreams out;
   const ClosedMesh cm = build_closed_mesh(mesh);
   const std::uint32_t nv0 = static_cast<std::uint32_t>(mesh.num_vertices());
@@ -355,7 +355,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
                                                 decoded.error().message);
   std::vector<IVec3> qf(nv0);
   for (std::uint32_t i = 0; i < nv0; ++i) qf[i] = qin[out.final_to_input[i]];
-  out.geometry = encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code);
+  out.geometry = encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code, threads);
   return out;
 }
 
