@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <memory>
 #include <numeric>
 
 namespace tessera::codec::eb {
@@ -55,7 +56,8 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
   std::vector<std::uint32_t> start(nv0 + 1, 0);
   for (std::uint32_t c = 0; c < nc; ++c) ++start[std::min(cv[c], cv[next_corner(c)]) + 1];
   for (std::uint32_t v = 0; v < nv0; ++v) start[v + 1] += start[v];
-  std::vector<std::uint64_t> order(nc);
+  const auto order_buf = std::make_unique_for_overwrite<std::uint64_t[]>(nc);  // every entry is written below
+  std::uint64_t* const order = order_buf.get();
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::uint32_t f = 0; f < nc; f += 3)
@@ -64,10 +66,15 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
         order[fill[std::min(a, b)]++] = static_cast<std::uint64_t>(std::max(a, b)) << 32 | c;
       }
   }
-  std::vector<std::uint32_t> twin(nc, kNone);
+  // Room for the dummy faces of up to nc boundary half-edges, so that closing the holes does not move (copy and
+  // fault in) the whole array again; the unused tail is address space only.
+  std::vector<std::uint32_t> twin;
+  twin.reserve(4ull * nc);
+  twin.assign(nc, kNone);
+  std::uint32_t glued = 0;
   for (std::uint32_t v = 0; v < nv0; ++v) {
-    auto* b = order.data() + start[v];
-    auto* e = order.data() + start[v + 1];
+    auto* b = order + start[v];
+    auto* e = order + start[v + 1];
     // Buckets hold about a vertex's valence: insertion sort when short, std::sort when a fan is huge.
     if (e - b > 24) {
       std::sort(b, e);
@@ -86,6 +93,7 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
       if (h - g == 2 && cv[c0] != cv[c1]) {
         twin[c0] = c1;
         twin[c1] = c0;
+        glued += 2;
       }
       g = h;
     }
@@ -100,32 +108,33 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
     const std::uint32_t r1 = find_root(parent, c), r2 = find_root(parent, twin[in]);
     if (r1 != r2) parent[std::max(r1, r2)] = std::min(r1, r2);
   }
-  std::vector<std::uint32_t> split_of_root(nc, kNone);
+  // Every union links the larger root under the smaller, so parent[c] <= c and a set's root is its smallest
+  // corner: in ascending order, parent[parent[c]] is already c's root, and a root is met before the rest of its
+  // fan (split vertex ids in order of their first corner).
+  const std::uint32_t nb = nc - glued;  // boundary half-edges: one dummy face each
+  out.corner_vertex.reserve(nc + 3ull * nb);
   out.corner_vertex.resize(nc);
   for (std::uint32_t c = 0; c < nc; ++c) {
-    const std::uint32_t r = find_root(parent, c);
-    if (split_of_root[r] == kNone) {
-      split_of_root[r] = static_cast<std::uint32_t>(out.original.size());
+    const std::uint32_t r = parent[parent[c]];
+    parent[c] = r;
+    if (r == c) {
+      out.corner_vertex[c] = static_cast<std::uint32_t>(out.original.size());
       out.original.push_back(cv[c]);
+    } else {
+      out.corner_vertex[c] = out.corner_vertex[r];
     }
-    out.corner_vertex[c] = split_of_root[r];
   }
   parent.clear();
   parent.shrink_to_fit();
-  split_of_root.clear();
-  split_of_root.shrink_to_fit();
   out.num_split = static_cast<std::uint32_t>(out.original.size());
 
   // --- close every boundary loop with a dummy-vertex fan ---
   std::vector<std::uint32_t> bout(out.num_split, kNone);
-  std::uint32_t nb = 0;
   for (std::uint32_t c = 0; c < nc; ++c) {
     if (twin[c] != kNone) continue;
     assert(bout[out.corner_vertex[c]] == kNone);
     bout[out.corner_vertex[c]] = c;
-    ++nb;
   }
-  out.corner_vertex.reserve(nc + 3ull * nb);
   twin.resize(nc + 3ull * nb, kNone);
   std::uint32_t vid = out.num_split;
   std::vector<std::uint32_t> loop;
