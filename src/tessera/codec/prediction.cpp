@@ -46,6 +46,7 @@
 #include <limits>
 #include <memory>
 #include <bit>
+#include <system_error>
 #include <thread>
 
 namespace tessera::codec {
@@ -660,16 +661,19 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     ws[2] = blend_weights(mesh, manifold_faces, opposite, q, max_code, true);
     trial(2);
   };
+  std::thread helper;
   if (threads > 1 && q.size() >= kParallelTrialMin) {
-    std::thread helper(fitted_trial);
-    trial(0);
-    trial(1);
-    helper.join();
-  } else {
-    fitted_trial();
-    trial(0);
-    trial(1);
+    try {
+      helper = std::thread(fitted_trial);
+    } catch (const std::system_error&) {  // no thread available: run it here
+    }
   }
+  trial(0);
+  trial(1);
+  if (helper.joinable())
+    helper.join();
+  else
+    fitted_trial();
   int best = 0;
   for (int t = 1; t < 3; ++t)
     if (bytes[t] < bytes[best]) best = t;
