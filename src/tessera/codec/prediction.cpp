@@ -46,6 +46,7 @@
 #include <limits>
 #include <memory>
 #include <bit>
+#include <cstdlib>
 
 namespace tessera::codec {
 namespace {
@@ -74,10 +75,14 @@ inline void wrap_add(std::int64_t& acc, std::int64_t x) {
   acc = static_cast<std::int64_t>(static_cast<std::uint64_t>(acc) + static_cast<std::uint64_t>(x));
 }
 
+constexpr int kSnapMax = 8;  // world frame: distinct neighbour coordinates kept per axis as snap candidates
+
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
   Bit all[kMaxSel + 1];
   entropy::SymbolModel<kMaxSel, Bit> subset[kMaxSel + 1];
+  Bit hit[2][2][kActivity];                      // [slot kind][P on a candidate][context]: x equals a candidate
+  entropy::SymbolModel<3, Bit> idx[2][3];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
 };
 
 using Act = std::array<std::uint8_t, 3>;
@@ -191,6 +196,39 @@ struct Prediction {
     x -= shear(t1, y);
     if (flip) x = -x, y = -y;
     return {x, y, z};
+  }
+  bool snap = false;               // world frame: coordinates may be coded as one of the candidates below
+  std::int32_t cand[3][kSnapMax];  // per world axis: distinct coordinates of the neighbours used, walk order
+  int ncand[3] = {0, 0, 0};
+  void add_cand(int k, std::int32_t c) {
+    const int m = ncand[k];
+    for (int i = 0; i < m; ++i)
+      if (cand[k][i] == c) return;
+    if (m < kSnapMax) cand[k][ncand[k]++] = c;
+  }
+  // Rank of candidate value x on axis k by distance to pr (ties: smaller value first), -1 if not a candidate.
+  int snap_rank(int k, std::int32_t pr, std::int32_t x) const {
+    bool in = false;
+    int rank = 0;
+    const std::int64_t dx = std::abs(static_cast<std::int64_t>(x) - pr);
+    for (int i = 0; i < ncand[k]; ++i) {
+      const std::int32_t c = cand[k][i];
+      const std::int64_t dc = std::abs(static_cast<std::int64_t>(c) - pr);
+      in |= c == x;
+      rank += dc < dx || (dc == dx && c < x);
+    }
+    return in ? rank : -1;
+  }
+  // The candidate of rank `rank` (< ncand[k]).
+  std::int32_t snap_value(int k, std::int32_t pr, int rank) const {
+    for (int i = 0; i < ncand[k]; ++i)
+      if (snap_rank(k, pr, cand[k][i]) == rank) return cand[k][i];
+    return cand[k][0];
+  }
+  bool pred_on_cand(int k, std::int32_t pr) const {
+    for (int i = 0; i < ncand[k]; ++i)
+      if (cand[k][i] == pr) return true;
+    return false;
   }
   std::int64_t par[kMaxSel][3];    // the first kMaxSel parallelograms, in fan order
   int n = 0;                       // number of parallelograms (all of them)
@@ -379,6 +417,8 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
     // vertices are coded (v now is), so they can be counted before v's residual is coded.
     std::uint32_t deg = 0;  // corners in v's fan
+    p.snap = !rotate;
+    p.ncand[0] = p.ncand[1] = p.ncand[2] = 0;
     auto visit = [&](std::uint32_t c) {
       ++deg;
       const std::uint32_t cx = next_c(c), cy = prev_c(c);
@@ -418,6 +458,11 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         }
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
         ++nm;
+        if (!rotate)
+          for (int k = 0; k < 3; ++k) {
+            p.add_cand(k, Q(x, k));
+            p.add_cand(k, Q(y, k));
+          }
         for (int k = 0; k < 3; ++k) actsum[k] += st.act(x, k) + st.act(y, k);
         nact += 2;
       } else if (kx) {
@@ -505,12 +550,35 @@ inline double bit_cost(const Bit& m, int b) {
 
 // Cost of coding residual vector r (coded slots) with the current model states. Stops early (returning a value
 // >= bound) once the partial sum reaches `bound`: every term is >= 0, so the caller's comparison is unchanged.
-inline double model_cost(const Models& models, const Prediction& p, const IVec3& r,
+inline double model_cost(const Models& models, const Prediction& p, const IVec3& r, const IVec3& pred,
                          double bound = std::numeric_limits<double>::infinity()) {
   double bits = 0;
+  IVec3 rc = r;
   for (int j = 0; j < 3; ++j) {
     if (bits >= bound) return bits;
-    const auto& m = models.r[j ? 1 : 0][axis_ctx(p, r, j)];
+    const int ctx = axis_ctx(p, rc, j);
+    if (p.snap) {
+      const int a = p.axis[j];
+      if (p.ncand[a]) {
+        const Bit& h = models.hit[j ? 1 : 0][p.pred_on_cand(a, pred[a])][ctx];
+        const int rk = p.snap_rank(a, pred[a], pred[a] + r[j]);
+        bits += bit_cost(h, rk >= 0);
+        if (rk >= 0) {
+          if (p.ncand[a] > 1) {
+            const auto& sm = models.idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2];
+            std::uint32_t idx = 1;
+            for (int i = 2; i >= 0; --i) {
+              const int b = (rk >> i) & 1;
+              bits += bit_cost(sm.node[idx], b);
+              idx = (idx << 1) | static_cast<std::uint32_t>(b);
+            }
+          }
+          rc[j] = 0;
+          continue;
+        }
+      }
+    }
+    const auto& m = models.r[j ? 1 : 0][ctx];
     const std::int32_t x = r[j];
     const std::uint32_t u = mag(x);
     const int k = entropy::bit_length(u);
@@ -555,14 +623,14 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
         if (p.selectable) {
           // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
-          double best_cost = model_cost(*models, p, coded_residual(p, w, q[v], pred)) + bit_cost(models->all[p.n], 0);
+          double best_cost = model_cost(*models, p, coded_residual(p, w, q[v], pred), pred) + bit_cost(models->all[p.n], 0);
           const double other = bit_cost(models->all[p.n], 1) + log2_subsets(p.n) + kSelBias;
           unsigned best = full;
           // A subset pays `other` before its residual: none can win when that alone reaches the full set's cost
           // (exact pruning, the choice is unchanged).
           for (unsigned m = 1; m < full && other < best_cost; ++m) {
-            const double c = model_cost(*models, p, coded_residual(p, w, q[v], p.subset_mean(m, max_code)),
-                                        best_cost - other + 1e-6) + other;
+            const IVec3 pm = p.subset_mean(m, max_code);
+            const double c = model_cost(*models, p, coded_residual(p, w, q[v], pm), pm, best_cost - other + 1e-6) + other;
             if (c < best_cost) best_cost = c, best = m;
           }
           enc.encode(models->all[p.n], best != full);
@@ -572,8 +640,24 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
           }
         }
         const IVec3 r = coded_residual(p, w, q[v], pred);
-        for (int j = 0; j < 3; ++j) models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[j]);
-        st.set_act(v, p.stored_act(r));
+        IVec3 rc = r;
+        for (int j = 0; j < 3; ++j) {
+          const int ctx = axis_ctx(p, rc, j);
+          if (p.snap) {
+            const int a = p.axis[j];
+            if (p.ncand[a]) {
+              const int rk = p.snap_rank(a, pred[a], q[v][a]);
+              enc.encode(models->hit[j ? 1 : 0][p.pred_on_cand(a, pred[a])][ctx], rk >= 0);
+              if (rk >= 0) {
+                if (p.ncand[a] > 1) models->idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2].encode(enc, static_cast<std::uint32_t>(rk));
+                rc[j] = 0;
+                continue;
+              }
+            }
+          }
+          models->r[j ? 1 : 0][ctx].encode(enc, r[j]);
+        }
+        st.set_act(v, p.stored_act(rc));
         return true;
       });
 }
@@ -705,7 +789,25 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           pred = p.subset_mean(m, max_code);
                         }
                         IVec3 r{0, 0, 0}, x{0, 0, 0};
-                        for (int j = 0; j < 3; ++j) r[j] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
+                        IVec3 rc{0, 0, 0};
+                        for (int j = 0; j < 3; ++j) {
+                          const int ctx = axis_ctx(p, rc, j);
+                          if (p.snap) {
+                            const int a = p.axis[j];
+                            if (p.ncand[a] && dec.decode(models->hit[j ? 1 : 0][p.pred_on_cand(a, pred[a])][ctx])) {
+                              int rk = 0;
+                              if (p.ncand[a] > 1) {
+                                rk = static_cast<int>(models->idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2].decode(dec));
+                                if (rk >= p.ncand[a]) return false;  // never written: corrupt stream
+                              }
+                              r[j] = p.snap_value(a, pred[a], rk) - pred[a];
+                              rc[j] = 0;
+                              continue;
+                            }
+                          }
+                          r[j] = models->r[j ? 1 : 0][ctx].decode(dec);
+                          rc[j] = r[j];
+                        }
                         const IVec3 off = blend_offset(p, w, pred);
                         IVec3 rs;
                         for (int j = 0; j < 3; ++j) rs[j] = r[j] + off[j];  // |r| < 2^25, |off| <= 2^21
@@ -719,7 +821,7 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           x[k] = static_cast<std::int32_t>(c);
                         }
                         if (dec.overrun()) return false;
-                        st.set(v, x, p.stored_act(r));
+                        st.set(v, x, p.stored_act(rc));
                         return true;
                       });
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
