@@ -75,14 +75,15 @@ inline void wrap_add(std::int64_t& acc, std::int64_t x) {
   acc = static_cast<std::int64_t>(static_cast<std::uint64_t>(acc) + static_cast<std::uint64_t>(x));
 }
 
-constexpr int kSnapMax = 8;  // world frame: distinct neighbour coordinates kept per axis as snap candidates
+constexpr int kSnapBits = 2;
+constexpr int kSnapMax = 1 << kSnapBits;  // world frame: distinct neighbour coordinates kept per axis as snap candidates
 
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
   Bit all[kMaxSel + 1];
   entropy::SymbolModel<kMaxSel, Bit> subset[kMaxSel + 1];
-  Bit hit[2][2][kActivity];                      // [slot kind][P on a candidate][context]: x equals a candidate
-  entropy::SymbolModel<3, Bit> idx[2][3];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
+  Bit hit[2][4][kActivity];  // [slot kind][P on a candidate, 2+ candidates][context]: x equals a candidate
+  entropy::SymbolModel<kSnapBits, Bit> idx[2][3];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
 };
 
 using Act = std::array<std::uint8_t, 3>;
@@ -225,6 +226,7 @@ struct Prediction {
       if (snap_rank(k, pr, cand[k][i]) == rank) return cand[k][i];
     return cand[k][0];
   }
+  int hit_ctx(int k, std::int32_t pr) const { return 2 * pred_on_cand(k, pr) + (ncand[k] >= 2); }
   bool pred_on_cand(int k, std::int32_t pr) const {
     for (int i = 0; i < ncand[k]; ++i)
       if (cand[k][i] == pr) return true;
@@ -467,8 +469,12 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         nact += 2;
       } else if (kx) {
         nb = x;
+        if (!rotate)
+          for (int k = 0; k < 3; ++k) p.add_cand(k, Q(x, k));
       } else if (ky) {
         nb = y;
+        if (!rotate)
+          for (int k = 0; k < 3; ++k) p.add_cand(k, Q(y, k));
       }
     };
     if (!fan(v, visit)) return false;
@@ -560,14 +566,14 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
     if (p.snap) {
       const int a = p.axis[j];
       if (p.ncand[a]) {
-        const Bit& h = models.hit[j ? 1 : 0][p.pred_on_cand(a, pred[a])][ctx];
+        const Bit& h = models.hit[j ? 1 : 0][p.hit_ctx(a, pred[a])][ctx];
         const int rk = p.snap_rank(a, pred[a], pred[a] + r[j]);
         bits += bit_cost(h, rk >= 0);
         if (rk >= 0) {
           if (p.ncand[a] > 1) {
             const auto& sm = models.idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2];
             std::uint32_t idx = 1;
-            for (int i = 2; i >= 0; --i) {
+            for (int i = kSnapBits - 1; i >= 0; --i) {
               const int b = (rk >> i) & 1;
               bits += bit_cost(sm.node[idx], b);
               idx = (idx << 1) | static_cast<std::uint32_t>(b);
@@ -647,7 +653,7 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
             const int a = p.axis[j];
             if (p.ncand[a]) {
               const int rk = p.snap_rank(a, pred[a], q[v][a]);
-              enc.encode(models->hit[j ? 1 : 0][p.pred_on_cand(a, pred[a])][ctx], rk >= 0);
+              enc.encode(models->hit[j ? 1 : 0][p.hit_ctx(a, pred[a])][ctx], rk >= 0);
               if (rk >= 0) {
                 if (p.ncand[a] > 1) models->idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2].encode(enc, static_cast<std::uint32_t>(rk));
                 rc[j] = 0;
@@ -794,7 +800,7 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           const int ctx = axis_ctx(p, rc, j);
                           if (p.snap) {
                             const int a = p.axis[j];
-                            if (p.ncand[a] && dec.decode(models->hit[j ? 1 : 0][p.pred_on_cand(a, pred[a])][ctx])) {
+                            if (p.ncand[a] && dec.decode(models->hit[j ? 1 : 0][p.hit_ctx(a, pred[a])][ctx])) {
                               int rk = 0;
                               if (p.ncand[a] > 1) {
                                 rk = static_cast<int>(models->idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2].decode(dec));
