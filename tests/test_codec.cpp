@@ -192,14 +192,16 @@ TEST(CodecSafety, RandomByteFlipsGiveErrorOrValidMesh) {
   auto enc = encode_mesh(m);
   ASSERT_TRUE(enc.ok());
   std::mt19937_64 rng(12345);
-  int decoded = 0, checksum_rejects = 0;
+  int decoded = 0, checksum_rejects = 0, checked = 0;
   const int trials = std::getenv("TESSERA_SANITIZER_BUILD") ? 1500 : 4000;
   for (int i = 0; i < trials; ++i) {
     std::string b = *enc;
     const int flips = 1 + static_cast<int>(rng() % 4);
     for (int k = 0; k < flips; ++k) b[rng() % b.size()] ^= static_cast<char>(1 + rng() % 255);
+    if (b == *enc) continue;  // two flips of one byte that cancel: nothing to catch
     DecodeOptions o;
     o.verify_checksum = (i % 4 == 0);
+    checked += o.verify_checksum;
     auto d = decode_mesh(as_bytes(b), o);
     if (d.ok()) {
       ++decoded;
@@ -208,7 +210,8 @@ TEST(CodecSafety, RandomByteFlipsGiveErrorOrValidMesh) {
       ++checksum_rejects;
     }
   }
-  EXPECT_EQ(checksum_rejects, (trials + 3) / 4) << "the CRC must catch every flip";
+  EXPECT_GT(checked, trials / 5);
+  EXPECT_EQ(checksum_rejects, checked) << "the CRC must catch every flip";
   (void)decoded;
 }
 

@@ -75,15 +75,15 @@ inline void wrap_add(std::int64_t& acc, std::int64_t x) {
   acc = static_cast<std::int64_t>(static_cast<std::uint64_t>(acc) + static_cast<std::uint64_t>(x));
 }
 
-constexpr int kSnapBits = 2;
-constexpr int kSnapMax = 1 << kSnapBits;  // world frame: distinct neighbour coordinates kept per axis as snap candidates
+constexpr int kSnapNbr = 8;  // world frame: coded 1-ring neighbours recorded as snap candidates
 
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
   Bit all[kMaxSel + 1];
   entropy::SymbolModel<kMaxSel, Bit> subset[kMaxSel + 1];
+  Bit zero[2][4][kActivity];  // snap: [slot kind][P on a candidate, 2+ candidates][context]: x != P
   Bit hit[2][4][kActivity];  // [slot kind][P on a candidate, 2+ candidates][context]: x equals a candidate
-  entropy::SymbolModel<kSnapBits, Bit> idx[2][3];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
+  Bit idx[2][3][4];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
 };
 
 using Act = std::array<std::uint8_t, 3>;
@@ -198,40 +198,9 @@ struct Prediction {
     if (flip) x = -x, y = -y;
     return {x, y, z};
   }
-  bool snap = false;               // world frame: coordinates may be coded as one of the candidates below
-  std::int32_t cand[3][kSnapMax];  // per world axis: distinct coordinates of the neighbours used, walk order
-  int ncand[3] = {0, 0, 0};
-  void add_cand(int k, std::int32_t c) {
-    const int m = ncand[k];
-    for (int i = 0; i < m; ++i)
-      if (cand[k][i] == c) return;
-    if (m < kSnapMax) cand[k][ncand[k]++] = c;
-  }
-  // Rank of candidate value x on axis k by distance to pr (ties: smaller value first), -1 if not a candidate.
-  int snap_rank(int k, std::int32_t pr, std::int32_t x) const {
-    bool in = false;
-    int rank = 0;
-    const std::int64_t dx = std::abs(static_cast<std::int64_t>(x) - pr);
-    for (int i = 0; i < ncand[k]; ++i) {
-      const std::int32_t c = cand[k][i];
-      const std::int64_t dc = std::abs(static_cast<std::int64_t>(c) - pr);
-      in |= c == x;
-      rank += dc < dx || (dc == dx && c < x);
-    }
-    return in ? rank : -1;
-  }
-  // The candidate of rank `rank` (< ncand[k]).
-  std::int32_t snap_value(int k, std::int32_t pr, int rank) const {
-    for (int i = 0; i < ncand[k]; ++i)
-      if (snap_rank(k, pr, cand[k][i]) == rank) return cand[k][i];
-    return cand[k][0];
-  }
-  int hit_ctx(int k, std::int32_t pr) const { return 2 * pred_on_cand(k, pr) + (ncand[k] >= 2); }
-  bool pred_on_cand(int k, std::int32_t pr) const {
-    for (int i = 0; i < ncand[k]; ++i)
-      if (cand[k][i] == pr) return true;
-    return false;
-  }
+  bool snap = false;                  // world frame: coordinates may be coded as a neighbour's (Snap)
+  std::int32_t nv[3][kSnapNbr];       // per world axis: the codes of the first kSnapNbr coded 1-ring neighbours
+  int nn = 0;                         // their number (walk order, each neighbour once)
   std::int64_t par[kMaxSel][3];    // the first kMaxSel parallelograms, in fan order
   int n = 0;                       // number of parallelograms (all of them)
   bool selectable = false;         // 2 <= n <= kMaxSel and the multi-parallelogram mode
@@ -248,6 +217,67 @@ struct Prediction {
     return r;
   }
 };
+
+// The snap candidates of one world axis: the distinct values among the coordinates of v's recorded neighbours,
+// ranked by distance to the prediction (ties: smaller value first). Computed without stores (bit masks), so the
+// fan walk only appends codes.
+struct Snap {
+  const std::int32_t* c;
+  int n;
+  unsigned first = 0;  // bit i: c[i] is the first occurrence of its value
+  int distinct = 0;
+  Snap(const Prediction& p, int a) : c(p.nv[a]), n(p.nn) {
+    for (int i = 0; i < n; ++i) {
+      bool dup = false;
+      for (int j = 0; j < i; ++j) dup |= c[j] == c[i];
+      first |= static_cast<unsigned>(!dup) << i;
+    }
+    distinct = std::popcount(first);
+  }
+  bool has(std::int32_t x) const {
+    bool in = false;
+    for (int i = 0; i < n; ++i) in |= c[i] == x;
+    return in;
+  }
+  // Rank of x among the candidates (x must be one).
+  int rank(std::int32_t pr, std::int32_t x) const {
+    const std::int64_t dx = std::abs(static_cast<std::int64_t>(x) - pr);
+    int r = 0;
+    for (int i = 0; i < n; ++i) {
+      const std::int64_t dc = std::abs(static_cast<std::int64_t>(c[i]) - pr);
+      r += (first >> i & 1u) && (dc < dx || (dc == dx && c[i] < x));
+    }
+    return r;
+  }
+  std::int32_t value(std::int32_t pr, int rk) const {
+    for (int i = 0; i < n; ++i)
+      if ((first >> i & 1u) && rank(pr, c[i]) == rk) return c[i];
+    return c[0];
+  }
+  int hit_ctx(std::int32_t pr) const { return 2 * has(pr) + (distinct >= 2); }
+};
+
+using SModel = entropy::SIntModel<25, 2, Bit>;
+// A non-zero value with m, its zero decision already coded elsewhere: the length prefix from bit 1 on.
+inline void encode_nonzero(SModel& m, std::int32_t x, entropy::RangeEncoder& enc_ref) {
+  entropy::RangeEncoder enc = enc_ref;
+  const std::uint32_t u = mag(x);
+  const int k = entropy::bit_length(u);
+  for (int i = 1; i < k; ++i) enc.encode(m.mag.prefix[i], 1);
+  if (k < 25) enc.encode(m.mag.prefix[k], 0);
+  m.mag.encode_mantissa(enc, u, k);
+  enc.encode(m.sign, x < 0);
+  enc_ref.take_state(enc);
+}
+inline std::int32_t decode_nonzero(SModel& m, entropy::RangeDecoder& dec) {
+  entropy::RangeDecoder d = dec;
+  int k = 1;
+  while (k < 25 && d.decode(m.mag.prefix[k])) ++k;
+  const std::int64_t u = m.mag.decode_mantissa(d, k);
+  const std::int64_t neg = -static_cast<std::int64_t>(d.decode(m.sign));
+  dec.take_state(d);
+  return static_cast<std::int32_t>((u ^ neg) - neg);
+}
 
 // Encoder sampling (not part of the format): the blend weights are fitted on the first max(2048, V/8) vertices
 // in coding order, the frame is chosen by coding the first max(512, V/64) each way (corpus: +0.05 % bytes
@@ -420,7 +450,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     // vertices are coded (v now is), so they can be counted before v's residual is coded.
     std::uint32_t deg = 0;  // corners in v's fan
     p.snap = !rotate;
-    p.ncand[0] = p.ncand[1] = p.ncand[2] = 0;
+    p.nn = 0;
     auto visit = [&](std::uint32_t c) {
       ++deg;
       const std::uint32_t cx = next_c(c), cy = prev_c(c);
@@ -460,21 +490,23 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         }
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
         ++nm;
-        if (!rotate)
-          for (int k = 0; k < 3; ++k) {
-            p.add_cand(k, Q(x, k));
-            p.add_cand(k, Q(y, k));
-          }
         for (int k = 0; k < 3; ++k) actsum[k] += st.act(x, k) + st.act(y, k);
         nact += 2;
       } else if (kx) {
         nb = x;
-        if (!rotate)
-          for (int k = 0; k < 3; ++k) p.add_cand(k, Q(x, k));
       } else if (ky) {
         nb = y;
-        if (!rotate)
-          for (int k = 0; k < 3; ++k) p.add_cand(k, Q(y, k));
+      }
+      // Snap candidates: every coded neighbour once, as the x of its corner, or as the y where the fan ends.
+      if (!rotate && p.nn < kSnapNbr) {
+        if (kx) {
+          for (int k = 0; k < 3; ++k) p.nv[k][p.nn] = Q(x, k);
+          ++p.nn;
+        }
+        if (ky && opp[cx] == kNone && p.nn < kSnapNbr) {
+          for (int k = 0; k < 3; ++k) p.nv[k][p.nn] = Q(y, k);
+          ++p.nn;
+        }
       }
     };
     if (!fan(v, visit)) return false;
@@ -565,23 +597,39 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
     const int ctx = axis_ctx(p, rc, j);
     if (p.snap) {
       const int a = p.axis[j];
-      if (p.ncand[a]) {
-        const Bit& h = models.hit[j ? 1 : 0][p.hit_ctx(a, pred[a])][ctx];
-        const int rk = p.snap_rank(a, pred[a], pred[a] + r[j]);
-        bits += bit_cost(h, rk >= 0);
-        if (rk >= 0) {
-          if (p.ncand[a] > 1) {
-            const auto& sm = models.idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2];
-            std::uint32_t idx = 1;
-            for (int i = kSnapBits - 1; i >= 0; --i) {
-              const int b = (rk >> i) & 1;
-              bits += bit_cost(sm.node[idx], b);
-              idx = (idx << 1) | static_cast<std::uint32_t>(b);
+      if (p.nn) {
+        const Snap sn(p, a);
+        const bool on = sn.has(pred[a]);
+        const int d2 = sn.distinct - on;
+        bits += bit_cost(models.zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], r[j] != 0);
+        if (r[j] == 0) continue;
+        const std::int32_t xa = pred[a] + r[j];
+        if (d2 > 0) {
+          const bool hit = sn.has(xa);
+          bits += bit_cost(models.hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], hit);
+          if (hit) {
+            const int rk = sn.rank(pred[a], xa) - on;
+            const Bit* sm = models.idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
+            for (int i = 0; i + 1 < d2; ++i) {
+              bits += bit_cost(sm[std::min(i, 3)], rk > i);
+              if (rk == i) break;
             }
+            rc[j] = 0;
+            continue;
           }
-          rc[j] = 0;
-          continue;
         }
+        const auto& m = models.r[j ? 1 : 0][ctx];
+        const std::uint32_t u = mag(r[j]);
+        const int k = entropy::bit_length(u);
+        for (int i = 1; i < k; ++i) bits += bit_cost(m.mag.prefix[i], 1);
+        if (k < 25) bits += bit_cost(m.mag.prefix[k], 0);
+        if (k >= 2) {
+          int pos = k - 2;
+          for (int i = 0; i < 2 && pos >= 0; ++i, --pos) bits += bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
+          bits += pos + 1;
+        }
+        bits += bit_cost(m.sign, r[j] < 0);
+        continue;
       }
     }
     const auto& m = models.r[j ? 1 : 0][ctx];
@@ -651,14 +699,28 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
           const int ctx = axis_ctx(p, rc, j);
           if (p.snap) {
             const int a = p.axis[j];
-            if (p.ncand[a]) {
-              const int rk = p.snap_rank(a, pred[a], q[v][a]);
-              enc.encode(models->hit[j ? 1 : 0][p.hit_ctx(a, pred[a])][ctx], rk >= 0);
-              if (rk >= 0) {
-                if (p.ncand[a] > 1) models->idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2].encode(enc, static_cast<std::uint32_t>(rk));
-                rc[j] = 0;
-                continue;
+            if (p.nn) {
+              const Snap sn(p, a);
+              const bool on = sn.has(pred[a]);
+              const int d2 = sn.distinct - on;
+              enc.encode(models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], r[j] != 0);
+              if (r[j] == 0) continue;
+              if (d2 > 0) {
+                const bool hit = sn.has(q[v][a]);
+                enc.encode(models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], hit);
+                if (hit) {
+                  const int rk = sn.rank(pred[a], q[v][a]) - on;
+                  Bit* sm = models->idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
+                  for (int i = 0; i + 1 < d2; ++i) {
+                    enc.encode(sm[std::min(i, 3)], rk > i);
+                    if (rk == i) break;
+                  }
+                  rc[j] = 0;
+                  continue;
+                }
               }
+              encode_nonzero(models->r[j ? 1 : 0][ctx], r[j], enc);
+              continue;
             }
           }
           models->r[j ? 1 : 0][ctx].encode(enc, r[j]);
@@ -800,14 +862,19 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           const int ctx = axis_ctx(p, rc, j);
                           if (p.snap) {
                             const int a = p.axis[j];
-                            if (p.ncand[a] && dec.decode(models->hit[j ? 1 : 0][p.hit_ctx(a, pred[a])][ctx])) {
-                              int rk = 0;
-                              if (p.ncand[a] > 1) {
-                                rk = static_cast<int>(models->idx[j ? 1 : 0][std::min(p.ncand[a], 4) - 2].decode(dec));
-                                if (rk >= p.ncand[a]) return false;  // never written: corrupt stream
+                            if (p.nn) {
+                              const Snap sn(p, a);
+                              const bool on = sn.has(pred[a]);
+                              const int d2 = sn.distinct - on;
+                              if (!dec.decode(models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx])) continue;
+                              if (d2 > 0 && dec.decode(models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx])) {
+                                int rk = 0;  // truncated unary: always < d2
+                                Bit* sm = models->idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
+                                while (rk + 1 < d2 && dec.decode(sm[std::min(rk, 3)])) ++rk;
+                                r[j] = sn.value(pred[a], rk + on) - pred[a];
+                                continue;
                               }
-                              r[j] = p.snap_value(a, pred[a], rk) - pred[a];
-                              rc[j] = 0;
+                              r[j] = rc[j] = decode_nonzero(models->r[j ? 1 : 0][ctx], dec);
                               continue;
                             }
                           }
