@@ -75,12 +75,14 @@ inline void wrap_add(std::int64_t& acc, std::int64_t x) {
   acc = static_cast<std::int64_t>(static_cast<std::uint64_t>(acc) + static_cast<std::uint64_t>(x));
 }
 
-constexpr int kSnapNbr = 8;  // world frame: coded 1-ring neighbours recorded as snap candidates
+constexpr int kSnapNbr = 8;
+constexpr int kSignVote[4] = {0, 1, -1, 0};  // stored sign code (0 zero, 1 positive, 2 negative) -> vote  // world frame: coded 1-ring neighbours recorded as snap candidates
 
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
   Bit all[kMaxSel + 1];
   entropy::SymbolModel<kMaxSel, Bit> subset[kMaxSel + 1];
+  Bit sgn[2][9];  // residual sign: [slot kind][4 x the neighbours' mean sign vote, rounded, + 4]
   Bit zero[2][4][kActivity];  // snap: [slot kind][P on a candidate, 2+ candidates][context]: x != P
   Bit hit[2][4][kActivity];  // [slot kind][P on a candidate, 2+ candidates][context]: x equals a candidate
   Bit idx[2][3][4];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
@@ -91,7 +93,8 @@ using Act = std::array<std::uint8_t, 3>;
 // Per-axis activity of a vertex: bit length of its residual, capped.
 inline Act activity_of(const IVec3& r) {
   Act a;
-  for (int k = 0; k < 3; ++k) a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1));
+  for (int k = 0; k < 3; ++k)
+    a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1) | (r[k] > 0 ? 8 : r[k] < 0 ? 16 : 0));
   return a;
 }
 
@@ -101,7 +104,8 @@ class SeparateStore {  // codes in an IVec3 array (given to the encoder, filled 
  public:
   SeparateStore(IVec3* q, std::size_t n) : q_(q), act_(n, Act{0, 0, 0}), corner_(n, kNone) {}
   std::int32_t code(std::uint32_t v, int k) const { return q_[v][k]; }
-  int act(std::uint32_t v, int k) const { return act_[v][k]; }
+  int act(std::uint32_t v, int k) const { return act_[v][k] & 7; }
+  int sgn(std::uint32_t v, int k) const { return act_[v][k] >> 3; }
   std::uint32_t corner(std::uint32_t v) const { return corner_[v]; }
   void set_corner(std::uint32_t v, std::uint32_t c) { corner_[v] = c; }
   void set_act(std::uint32_t v, const Act& a) { act_[v] = a; }
@@ -124,7 +128,8 @@ class SlotStore {
     for (std::size_t v = 0; v < n; ++v) p_[v][0] = std::bit_cast<float>(kNone);
   }
   std::int32_t code(std::uint32_t v, int k) const { return static_cast<std::int32_t>(bits(v, k) & 0xFFFFFFu); }
-  int act(std::uint32_t v, int k) const { return static_cast<int>(bits(v, k) >> 24); }
+  int act(std::uint32_t v, int k) const { return static_cast<int>(bits(v, k) >> 24 & 7u); }
+  int sgn(std::uint32_t v, int k) const { return static_cast<int>(bits(v, k) >> 27 & 3u); }
   std::uint32_t corner(std::uint32_t v) const { return bits(v, 0); }
   void set_corner(std::uint32_t v, std::uint32_t c) { p_[v][0] = std::bit_cast<float>(c); }
   void set(std::uint32_t v, const IVec3& x, const Act& a) {
@@ -150,6 +155,7 @@ struct Prediction {
   std::int64_t nm = 0;             // their number
   int deg = 0;                     // corners in v's fan (its valence when interior), capped at 255
   std::array<int, 3> ctx;          // per coded slot: neighbours' mean residual bit length
+  std::array<int, 3> sctx;         // per coded slot: neighbours' mean residual sign (+1 / 0 / -1), 9 classes
   std::array<int, 3> axis;         // identity frame: coding order of the axes, normal-most axis first
   bool rot = false;                // residual coded in the rotated frame (normal first)
   bool world_act = true;           // activities stored per world axis (else per coded slot)
@@ -259,24 +265,43 @@ struct Snap {
 
 using SModel = entropy::SIntModel<25, 2, Bit>;
 // A non-zero value with m, its zero decision already coded elsewhere: the length prefix from bit 1 on.
-inline void encode_nonzero(SModel& m, std::int32_t x, entropy::RangeEncoder& enc_ref) {
+inline void encode_nonzero(SModel& m, Bit& sg, std::int32_t x, entropy::RangeEncoder& enc_ref) {
   entropy::RangeEncoder enc = enc_ref;
   const std::uint32_t u = mag(x);
   const int k = entropy::bit_length(u);
   for (int i = 1; i < k; ++i) enc.encode(m.mag.prefix[i], 1);
   if (k < 25) enc.encode(m.mag.prefix[k], 0);
   m.mag.encode_mantissa(enc, u, k);
-  enc.encode(m.sign, x < 0);
+  enc.encode(sg, x < 0);
   enc_ref.take_state(enc);
 }
-inline std::int32_t decode_nonzero(SModel& m, entropy::RangeDecoder& dec) {
+inline std::int32_t decode_nonzero(SModel& m, Bit& sg, entropy::RangeDecoder& dec) {
   entropy::RangeDecoder d = dec;
   int k = 1;
   while (k < 25 && d.decode(m.mag.prefix[k])) ++k;
   const std::int64_t u = m.mag.decode_mantissa(d, k);
-  const std::int64_t neg = -static_cast<std::int64_t>(d.decode(m.sign));
+  const std::int64_t neg = -static_cast<std::int64_t>(d.decode(sg));
   dec.take_state(d);
   return static_cast<std::int32_t>((u ^ neg) - neg);
+}
+// A residual with m's magnitude and the sign model sg.
+inline void encode_signed(SModel& m, Bit& sg, std::int32_t x, entropy::RangeEncoder& enc_ref) {
+  entropy::RangeEncoder enc = enc_ref;
+  const std::uint32_t u = mag(x);
+  m.mag.encode_local(enc, u);
+  if (u) enc.encode(sg, x < 0);
+  enc_ref.take_state(enc);
+}
+inline std::int32_t decode_signed(SModel& m, Bit& sg, entropy::RangeDecoder& dec) {
+  entropy::RangeDecoder d = dec;
+  const std::uint32_t u = m.mag.decode_local(d);
+  std::int32_t v = 0;
+  if (u) {
+    const std::int64_t neg = -static_cast<std::int64_t>(d.decode(sg));
+    v = static_cast<std::int32_t>((static_cast<std::int64_t>(u) ^ neg) - neg);
+  }
+  dec.take_state(d);
+  return v;
 }
 
 // Encoder sampling (not part of the format): the blend weights are fitted on the first max(2048, V/8) vertices
@@ -446,6 +471,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     std::uint32_t first_corner = kNone;  // smallest corner giving a parallelogram: v's creation triangle
     std::uint32_t np = 0, nm = 0, nb = kNone, nact = 0;
     std::uint32_t actsum[3] = {0, 0, 0};
+    int sgnsum[3] = {0, 0, 0};
     // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
     // vertices are coded (v now is), so they can be counted before v's residual is coded.
     std::uint32_t deg = 0;  // corners in v's fan
@@ -491,6 +517,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
         ++nm;
         for (int k = 0; k < 3; ++k) actsum[k] += st.act(x, k) + st.act(y, k);
+        for (int k = 0; k < 3; ++k) sgnsum[k] += kSignVote[st.sgn(x, k)] + kSignVote[st.sgn(y, k)];
         nact += 2;
       } else if (kx) {
         nb = x;
@@ -536,6 +563,12 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     const std::uint64_t a0 = umag(nrm[0]), a1 = umag(nrm[1]), a2 = umag(nrm[2]);
     const int dom = (a0 >= a1 && a0 >= a2) ? 0 : (a1 >= a2 ? 1 : 2);
     p.axis = {dom, (dom + 1) % 3, (dom + 2) % 3};
+    for (int j = 0; j < 3; ++j) {
+      const int sv = sgnsum[rotate ? j : p.axis[j]];
+      // 4 x the mean vote, rounded half away from zero: classes 0..8.
+      const int t = 4 * sv, na = static_cast<int>(nact);
+      p.sctx[j] = na ? (t >= 0 ? (t + na / 2) / na : -((-t + na / 2) / na)) + 4 : 4;
+    }
     // Activities are stored per world axis without rotation, per coded slot with it.
     p.world_act = !rotate;
     for (int j = 0; j < 3; ++j) p.ctx[j] = rotate ? ctx[j] : ctx[p.axis[j]];
@@ -628,7 +661,7 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
           for (int i = 0; i < 2 && pos >= 0; ++i, --pos) bits += bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
           bits += pos + 1;
         }
-        bits += bit_cost(m.sign, r[j] < 0);
+        bits += bit_cost(models.sgn[j ? 1 : 0][p.sctx[j]], r[j] < 0);
         continue;
       }
     }
@@ -643,7 +676,7 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
       for (int i = 0; i < 2 && pos >= 0; ++i, --pos) bits += bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
       bits += pos + 1;
     }
-    if (u) bits += bit_cost(m.sign, x < 0);
+    if (u) bits += bit_cost(models.sgn[j ? 1 : 0][p.sctx[j]], x < 0);
   }
   return bits;
 }
@@ -719,11 +752,11 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
                   continue;
                 }
               }
-              encode_nonzero(models->r[j ? 1 : 0][ctx], r[j], enc);
+              encode_nonzero(models->r[j ? 1 : 0][ctx], models->sgn[j ? 1 : 0][p.sctx[j]], r[j], enc);
               continue;
             }
           }
-          models->r[j ? 1 : 0][ctx].encode(enc, r[j]);
+          encode_signed(models->r[j ? 1 : 0][ctx], models->sgn[j ? 1 : 0][p.sctx[j]], r[j], enc);
         }
         st.set_act(v, p.stored_act(rc));
         return true;
@@ -874,11 +907,11 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                                 r[j] = sn.value(pred[a], rk + on) - pred[a];
                                 continue;
                               }
-                              r[j] = rc[j] = decode_nonzero(models->r[j ? 1 : 0][ctx], dec);
+                              r[j] = rc[j] = decode_nonzero(models->r[j ? 1 : 0][ctx], models->sgn[j ? 1 : 0][p.sctx[j]], dec);
                               continue;
                             }
                           }
-                          r[j] = models->r[j ? 1 : 0][ctx].decode(dec);
+                          r[j] = decode_signed(models->r[j ? 1 : 0][ctx], models->sgn[j ? 1 : 0][p.sctx[j]], dec);
                           rc[j] = r[j];
                         }
                         const IVec3 off = blend_offset(p, w, pred);
