@@ -19,7 +19,7 @@
 // - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
 //   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
 //   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
-// - Residual frame: per mesh (one bit; the encoder codes the first max(512, V/32) vertices in the world frame,
+// - Residual frame: per mesh (one bit; the encoder codes the first max(512, V/64) vertices in the world frame,
 //   rotated, and rotated with the blend below, and keeps the smallest), the residual is either coded on the world axes as above or rotated first so that the summed
 //   normal maps onto +x: two plane rotations, each three integer lifting shears (the reversible rotation by
 //   lifting of Daubechies & Sweldens 1998), so the decoder inverts it exactly; slot 0 is then the normal part,
@@ -38,6 +38,12 @@
 //   the first parallelogram's edge, with per-slot models (+0.25 %); world axes for near-axis-aligned normals
 //   (lost on every threshold); v's own coded faces (at P) in the normal estimate (+0.1 %); the tangential slots
 //   sharing one context (+0.13 %); blend classes split by midpoint count (+0.03 %).
+// - Snap (world frame, i.e. the CAD meshes): axis-aligned faces repeat coordinates exactly, so a slot first codes
+//   "x = P?" (context: whether P equals a coded neighbour's coordinate on that axis), then "x equals another
+//   neighbour's coordinate?" and which one (rank by distance to P), else the non-zero residual. Cheese -13 %.
+// - Sign context: a residual's sign is coded by the neighbours' mean sign in the same slot (9 classes): the
+//   normal slot's sign follows the local convexity, which the per-mesh blend only corrects on average.
+//   Corpus -1.5 % (knot1, mushroom -8 %).
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
