@@ -19,7 +19,7 @@
 // - Residual contexts: the axis most aligned with the summed normal of the parallelogram triangles is coded first
 //   with its own models, the two tangential axes share theirs; the context of an axis is the mean residual bit
 //   length of the neighbours used, blended (2:1) with the largest bit length among the axes already coded.
-// - Residual frame: per mesh (one bit; the encoder codes the first max(512, V/32) vertices in the world frame,
+// - Residual frame: per mesh (one bit; the encoder codes the first max(512, V/64) vertices in the world frame,
 //   rotated, and rotated with the blend below, and keeps the smallest), the residual is either coded on the world axes as above or rotated first so that the summed
 //   normal maps onto +x: two plane rotations, each three integer lifting shears (the reversible rotation by
 //   lifting of Daubechies & Sweldens 1998), so the decoder inverts it exactly; slot 0 is then the normal part,
@@ -38,6 +38,12 @@
 //   the first parallelogram's edge, with per-slot models (+0.25 %); world axes for near-axis-aligned normals
 //   (lost on every threshold); v's own coded faces (at P) in the normal estimate (+0.1 %); the tangential slots
 //   sharing one context (+0.13 %); blend classes split by midpoint count (+0.03 %).
+// - Snap (world frame, i.e. the CAD meshes): axis-aligned faces repeat coordinates exactly, so a slot first codes
+//   "x = P?" (context: whether P equals a coded neighbour's coordinate on that axis), then "x equals another
+//   neighbour's coordinate?" and which one (rank by distance to P), else the non-zero residual. Cheese -13 %.
+// - Sign context: a residual's sign is coded by the neighbours' mean sign in the same slot (9 classes): the
+//   normal slot's sign follows the local convexity, which the per-mesh blend only corrects on average.
+//   Corpus -1.5 % (knot1, mushroom -8 %).
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
@@ -48,6 +54,7 @@
 #include <bit>
 #include <system_error>
 #include <thread>
+#include <cstdlib>
 
 namespace tessera::codec {
 namespace {
@@ -76,10 +83,17 @@ inline void wrap_add(std::int64_t& acc, std::int64_t x) {
   acc = static_cast<std::int64_t>(static_cast<std::uint64_t>(acc) + static_cast<std::uint64_t>(x));
 }
 
+constexpr int kSnapNbr = 8;
+constexpr int kSignVote[4] = {0, 1, -1, 0};  // stored sign code (0 zero, 1 positive, 2 negative) -> vote  // world frame: coded 1-ring neighbours recorded as snap candidates
+
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
   Bit all[kMaxSel + 1];
   entropy::SymbolModel<kMaxSel, Bit> subset[kMaxSel + 1];
+  Bit sgn[2][9];  // residual sign: [slot kind][4 x the neighbours' mean sign vote, rounded, + 4]
+  Bit zero[2][4][kActivity];  // snap: [slot kind][P on a candidate, 2+ candidates][context]: x != P
+  Bit hit[2][4][kActivity];  // [slot kind][P on a candidate, 2+ candidates][context]: x equals a candidate
+  Bit idx[2][3][4];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
 };
 
 using Act = std::array<std::uint8_t, 3>;
@@ -87,7 +101,8 @@ using Act = std::array<std::uint8_t, 3>;
 // Per-axis activity of a vertex: bit length of its residual, capped.
 inline Act activity_of(const IVec3& r) {
   Act a;
-  for (int k = 0; k < 3; ++k) a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1));
+  for (int k = 0; k < 3; ++k)
+    a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1) | (r[k] > 0 ? 8 : r[k] < 0 ? 16 : 0));
   return a;
 }
 
@@ -97,7 +112,8 @@ class SeparateStore {  // codes in an IVec3 array (given to the encoder, filled 
  public:
   SeparateStore(IVec3* q, std::size_t n) : q_(q), act_(n, Act{0, 0, 0}), corner_(n, kNone) {}
   std::int32_t code(std::uint32_t v, int k) const { return q_[v][k]; }
-  int act(std::uint32_t v, int k) const { return act_[v][k]; }
+  int act(std::uint32_t v, int k) const { return act_[v][k] & 7; }
+  int sgn(std::uint32_t v, int k) const { return act_[v][k] >> 3; }
   std::uint32_t corner(std::uint32_t v) const { return corner_[v]; }
   void set_corner(std::uint32_t v, std::uint32_t c) { corner_[v] = c; }
   void set_act(std::uint32_t v, const Act& a) { act_[v] = a; }
@@ -120,7 +136,8 @@ class SlotStore {
     for (std::size_t v = 0; v < n; ++v) p_[v][0] = std::bit_cast<float>(kNone);
   }
   std::int32_t code(std::uint32_t v, int k) const { return static_cast<std::int32_t>(bits(v, k) & 0xFFFFFFu); }
-  int act(std::uint32_t v, int k) const { return static_cast<int>(bits(v, k) >> 24); }
+  int act(std::uint32_t v, int k) const { return static_cast<int>(bits(v, k) >> 24 & 7u); }
+  int sgn(std::uint32_t v, int k) const { return static_cast<int>(bits(v, k) >> 27 & 3u); }
   std::uint32_t corner(std::uint32_t v) const { return bits(v, 0); }
   void set_corner(std::uint32_t v, std::uint32_t c) { p_[v][0] = std::bit_cast<float>(c); }
   void set(std::uint32_t v, const IVec3& x, const Act& a) {
@@ -146,6 +163,7 @@ struct Prediction {
   std::int64_t nm = 0;             // their number
   int deg = 0;                     // corners in v's fan (its valence when interior), capped at 255
   std::array<int, 3> ctx;          // per coded slot: neighbours' mean residual bit length
+  std::array<int, 3> sctx;         // per coded slot: neighbours' mean residual sign (+1 / 0 / -1), 9 classes
   std::array<int, 3> axis;         // identity frame: coding order of the axes, normal-most axis first
   bool rot = false;                // residual coded in the rotated frame (normal first)
   bool world_act = true;           // activities stored per world axis (else per coded slot)
@@ -194,6 +212,9 @@ struct Prediction {
     if (flip) x = -x, y = -y;
     return {x, y, z};
   }
+  bool snap = false;                  // world frame: coordinates may be coded as a neighbour's (Snap)
+  std::int32_t nv[3][kSnapNbr];       // per world axis: the codes of the first kSnapNbr coded 1-ring neighbours
+  int nn = 0;                         // their number (walk order, each neighbour once)
   std::int64_t par[kMaxSel][3];    // the first kMaxSel parallelograms, in fan order
   int n = 0;                       // number of parallelograms (all of them)
   bool selectable = false;         // 2 <= n <= kMaxSel and the multi-parallelogram mode
@@ -210,6 +231,86 @@ struct Prediction {
     return r;
   }
 };
+
+// The snap candidates of one world axis: the distinct values among the coordinates of v's recorded neighbours,
+// ranked by distance to the prediction (ties: smaller value first). Computed without stores (bit masks), so the
+// fan walk only appends codes.
+struct Snap {
+  const std::int32_t* c;
+  int n;
+  unsigned first = 0;  // bit i: c[i] is the first occurrence of its value
+  int distinct = 0;
+  Snap(const Prediction& p, int a) : c(p.nv[a]), n(p.nn) {
+    for (int i = 0; i < n; ++i) {
+      bool dup = false;
+      for (int j = 0; j < i; ++j) dup |= c[j] == c[i];
+      first |= static_cast<unsigned>(!dup) << i;
+    }
+    distinct = std::popcount(first);
+  }
+  bool has(std::int32_t x) const {
+    bool in = false;
+    for (int i = 0; i < n; ++i) in |= c[i] == x;
+    return in;
+  }
+  // Rank of x among the candidates (x must be one).
+  int rank(std::int32_t pr, std::int32_t x) const {
+    const std::int64_t dx = std::abs(static_cast<std::int64_t>(x) - pr);
+    int r = 0;
+    for (int i = 0; i < n; ++i) {
+      const std::int64_t dc = std::abs(static_cast<std::int64_t>(c[i]) - pr);
+      r += (first >> i & 1u) && (dc < dx || (dc == dx && c[i] < x));
+    }
+    return r;
+  }
+  std::int32_t value(std::int32_t pr, int rk) const {
+    for (int i = 0; i < n; ++i)
+      if ((first >> i & 1u) && rank(pr, c[i]) == rk) return c[i];
+    return c[0];
+  }
+  int hit_ctx(std::int32_t pr) const { return 2 * has(pr) + (distinct >= 2); }
+};
+
+using SModel = entropy::SIntModel<25, 2, Bit>;
+// A non-zero value with m, its zero decision already coded elsewhere: the length prefix from bit 1 on.
+inline void encode_nonzero(SModel& m, Bit& sg, std::int32_t x, entropy::RangeEncoder& enc_ref) {
+  entropy::RangeEncoder enc = enc_ref;
+  const std::uint32_t u = mag(x);
+  const int k = entropy::bit_length(u);
+  for (int i = 1; i < k; ++i) enc.encode(m.mag.prefix[i], 1);
+  if (k < 25) enc.encode(m.mag.prefix[k], 0);
+  m.mag.encode_mantissa(enc, u, k);
+  enc.encode(sg, x < 0);
+  enc_ref.take_state(enc);
+}
+inline std::int32_t decode_nonzero(SModel& m, Bit& sg, entropy::RangeDecoder& dec) {
+  entropy::RangeDecoder d = dec;
+  int k = 1;
+  while (k < 25 && d.decode(m.mag.prefix[k])) ++k;
+  const std::int64_t u = m.mag.decode_mantissa(d, k);
+  const std::int64_t neg = -static_cast<std::int64_t>(d.decode(sg));
+  dec.take_state(d);
+  return static_cast<std::int32_t>((u ^ neg) - neg);
+}
+// A residual with m's magnitude and the sign model sg.
+inline void encode_signed(SModel& m, Bit& sg, std::int32_t x, entropy::RangeEncoder& enc_ref) {
+  entropy::RangeEncoder enc = enc_ref;
+  const std::uint32_t u = mag(x);
+  m.mag.encode_local(enc, u);
+  if (u) enc.encode(sg, x < 0);
+  enc_ref.take_state(enc);
+}
+inline std::int32_t decode_signed(SModel& m, Bit& sg, entropy::RangeDecoder& dec) {
+  entropy::RangeDecoder d = dec;
+  const std::uint32_t u = m.mag.decode_local(d);
+  std::int32_t v = 0;
+  if (u) {
+    const std::int64_t neg = -static_cast<std::int64_t>(d.decode(sg));
+    v = static_cast<std::int32_t>((static_cast<std::int64_t>(u) ^ neg) - neg);
+  }
+  dec.take_state(d);
+  return v;
+}
 
 // Encoder sampling (not part of the format): the blend weights are fitted on the first max(2048, V/8) vertices
 // in coding order, the frame is chosen by coding the first max(512, V/64) each way (corpus: +0.05 % bytes
@@ -380,9 +481,12 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     std::uint32_t first_corner = kNone;  // smallest corner giving a parallelogram: v's creation triangle
     std::uint32_t np = 0, nm = 0, nb = kNone, nact = 0;
     std::uint32_t actsum[3] = {0, 0, 0};
+    int sgnsum[3] = {0, 0, 0};
     // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
     // vertices are coded (v now is), so they can be counted before v's residual is coded.
     std::uint32_t deg = 0;  // corners in v's fan
+    p.snap = !rotate;
+    p.nn = 0;
     auto visit = [&](std::uint32_t c) {
       ++deg;
       const std::uint32_t cx = next_c(c), cy = prev_c(c);
@@ -423,11 +527,23 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
         ++nm;
         for (int k = 0; k < 3; ++k) actsum[k] += st.act(x, k) + st.act(y, k);
+        for (int k = 0; k < 3; ++k) sgnsum[k] += kSignVote[st.sgn(x, k)] + kSignVote[st.sgn(y, k)];
         nact += 2;
       } else if (kx) {
         nb = x;
       } else if (ky) {
         nb = y;
+      }
+      // Snap candidates: every coded neighbour once, as the x of its corner, or as the y where the fan ends.
+      if (!rotate && p.nn < kSnapNbr) {
+        if (kx) {
+          for (int k = 0; k < 3; ++k) p.nv[k][p.nn] = Q(x, k);
+          ++p.nn;
+        }
+        if (ky && opp[cx] == kNone && p.nn < kSnapNbr) {
+          for (int k = 0; k < 3; ++k) p.nv[k][p.nn] = Q(y, k);
+          ++p.nn;
+        }
       }
     };
     if (!fan(v, visit)) return false;
@@ -457,6 +573,12 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     const std::uint64_t a0 = umag(nrm[0]), a1 = umag(nrm[1]), a2 = umag(nrm[2]);
     const int dom = (a0 >= a1 && a0 >= a2) ? 0 : (a1 >= a2 ? 1 : 2);
     p.axis = {dom, (dom + 1) % 3, (dom + 2) % 3};
+    for (int j = 0; j < 3; ++j) {
+      const int sv = sgnsum[rotate ? j : p.axis[j]];
+      // 4 x the mean vote, rounded half away from zero: classes 0..8.
+      const int t = 4 * sv, na = static_cast<int>(nact);
+      p.sctx[j] = na ? (t >= 0 ? (t + na / 2) / na : -((-t + na / 2) / na)) + 4 : 4;
+    }
     // Activities are stored per world axis without rotation, per coded slot with it.
     p.world_act = !rotate;
     for (int j = 0; j < 3; ++j) p.ctx[j] = rotate ? ctx[j] : ctx[p.axis[j]];
@@ -509,12 +631,51 @@ inline double bit_cost(const Bit& m, int b) {
 
 // Cost of coding residual vector r (coded slots) with the current model states. Stops early (returning a value
 // >= bound) once the partial sum reaches `bound`: every term is >= 0, so the caller's comparison is unchanged.
-inline double model_cost(const Models& models, const Prediction& p, const IVec3& r,
+inline double model_cost(const Models& models, const Prediction& p, const IVec3& r, const IVec3& pred,
                          double bound = std::numeric_limits<double>::infinity()) {
   double bits = 0;
+  IVec3 rc = r;
   for (int j = 0; j < 3; ++j) {
     if (bits >= bound) return bits;
-    const auto& m = models.r[j ? 1 : 0][axis_ctx(p, r, j)];
+    const int ctx = axis_ctx(p, rc, j);
+    if (p.snap) {
+      const int a = p.axis[j];
+      if (p.nn) {
+        const Snap sn(p, a);
+        const bool on = sn.has(pred[a]);
+        const int d2 = sn.distinct - on;
+        bits += bit_cost(models.zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], r[j] != 0);
+        if (r[j] == 0) continue;
+        const std::int32_t xa = pred[a] + r[j];
+        if (d2 > 0) {
+          const bool hit = sn.has(xa);
+          bits += bit_cost(models.hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], hit);
+          if (hit) {
+            const int rk = sn.rank(pred[a], xa) - on;
+            const Bit* sm = models.idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
+            for (int i = 0; i + 1 < d2; ++i) {
+              bits += bit_cost(sm[std::min(i, 3)], rk > i);
+              if (rk == i) break;
+            }
+            rc[j] = 0;
+            continue;
+          }
+        }
+        const auto& m = models.r[j ? 1 : 0][ctx];
+        const std::uint32_t u = mag(r[j]);
+        const int k = entropy::bit_length(u);
+        for (int i = 1; i < k; ++i) bits += bit_cost(m.mag.prefix[i], 1);
+        if (k < 25) bits += bit_cost(m.mag.prefix[k], 0);
+        if (k >= 2) {
+          int pos = k - 2;
+          for (int i = 0; i < 2 && pos >= 0; ++i, --pos) bits += bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
+          bits += pos + 1;
+        }
+        bits += bit_cost(models.sgn[j ? 1 : 0][p.sctx[j]], r[j] < 0);
+        continue;
+      }
+    }
+    const auto& m = models.r[j ? 1 : 0][ctx];
     const std::int32_t x = r[j];
     const std::uint32_t u = mag(x);
     const int k = entropy::bit_length(u);
@@ -525,7 +686,7 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
       for (int i = 0; i < 2 && pos >= 0; ++i, --pos) bits += bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
       bits += pos + 1;
     }
-    if (u) bits += bit_cost(m.sign, x < 0);
+    if (u) bits += bit_cost(models.sgn[j ? 1 : 0][p.sctx[j]], x < 0);
   }
   return bits;
 }
@@ -559,14 +720,14 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
         if (p.selectable) {
           // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
           const unsigned full = (1u << p.n) - 1u;
-          double best_cost = model_cost(*models, p, coded_residual(p, w, q[v], pred)) + bit_cost(models->all[p.n], 0);
+          double best_cost = model_cost(*models, p, coded_residual(p, w, q[v], pred), pred) + bit_cost(models->all[p.n], 0);
           const double other = bit_cost(models->all[p.n], 1) + log2_subsets(p.n) + kSelBias;
           unsigned best = full;
           // A subset pays `other` before its residual: none can win when that alone reaches the full set's cost
           // (exact pruning, the choice is unchanged).
           for (unsigned m = 1; m < full && other < best_cost; ++m) {
-            const double c = model_cost(*models, p, coded_residual(p, w, q[v], p.subset_mean(m, max_code)),
-                                        best_cost - other + 1e-6) + other;
+            const IVec3 pm = p.subset_mean(m, max_code);
+            const double c = model_cost(*models, p, coded_residual(p, w, q[v], pm), pm, best_cost - other + 1e-6) + other;
             if (c < best_cost) best_cost = c, best = m;
           }
           enc.encode(models->all[p.n], best != full);
@@ -576,8 +737,38 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
           }
         }
         const IVec3 r = coded_residual(p, w, q[v], pred);
-        for (int j = 0; j < 3; ++j) models->r[j ? 1 : 0][axis_ctx(p, r, j)].encode(enc, r[j]);
-        st.set_act(v, p.stored_act(r));
+        IVec3 rc = r;
+        for (int j = 0; j < 3; ++j) {
+          const int ctx = axis_ctx(p, rc, j);
+          if (p.snap) {
+            const int a = p.axis[j];
+            if (p.nn) {
+              const Snap sn(p, a);
+              const bool on = sn.has(pred[a]);
+              const int d2 = sn.distinct - on;
+              enc.encode(models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], r[j] != 0);
+              if (r[j] == 0) continue;
+              if (d2 > 0) {
+                const bool hit = sn.has(q[v][a]);
+                enc.encode(models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], hit);
+                if (hit) {
+                  const int rk = sn.rank(pred[a], q[v][a]) - on;
+                  Bit* sm = models->idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
+                  for (int i = 0; i + 1 < d2; ++i) {
+                    enc.encode(sm[std::min(i, 3)], rk > i);
+                    if (rk == i) break;
+                  }
+                  rc[j] = 0;
+                  continue;
+                }
+              }
+              encode_nonzero(models->r[j ? 1 : 0][ctx], models->sgn[j ? 1 : 0][p.sctx[j]], r[j], enc);
+              continue;
+            }
+          }
+          encode_signed(models->r[j ? 1 : 0][ctx], models->sgn[j ? 1 : 0][p.sctx[j]], r[j], enc);
+        }
+        st.set_act(v, p.stored_act(rc));
         return true;
       });
 }
@@ -729,7 +920,30 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           pred = p.subset_mean(m, max_code);
                         }
                         IVec3 r{0, 0, 0}, x{0, 0, 0};
-                        for (int j = 0; j < 3; ++j) r[j] = models->r[j ? 1 : 0][axis_ctx(p, r, j)].decode(dec);
+                        IVec3 rc{0, 0, 0};
+                        for (int j = 0; j < 3; ++j) {
+                          const int ctx = axis_ctx(p, rc, j);
+                          if (p.snap) {
+                            const int a = p.axis[j];
+                            if (p.nn) {
+                              const Snap sn(p, a);
+                              const bool on = sn.has(pred[a]);
+                              const int d2 = sn.distinct - on;
+                              if (!dec.decode(models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx])) continue;
+                              if (d2 > 0 && dec.decode(models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx])) {
+                                int rk = 0;  // truncated unary: always < d2
+                                Bit* sm = models->idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
+                                while (rk + 1 < d2 && dec.decode(sm[std::min(rk, 3)])) ++rk;
+                                r[j] = sn.value(pred[a], rk + on) - pred[a];
+                                continue;
+                              }
+                              r[j] = rc[j] = decode_nonzero(models->r[j ? 1 : 0][ctx], models->sgn[j ? 1 : 0][p.sctx[j]], dec);
+                              continue;
+                            }
+                          }
+                          r[j] = decode_signed(models->r[j ? 1 : 0][ctx], models->sgn[j ? 1 : 0][p.sctx[j]], dec);
+                          rc[j] = r[j];
+                        }
                         const IVec3 off = blend_offset(p, w, pred);
                         IVec3 rs;
                         for (int j = 0; j < 3; ++j) rs[j] = r[j] + off[j];  // |r| < 2^25, |off| <= 2^21
@@ -743,7 +957,7 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
                           x[k] = static_cast<std::int32_t>(c);
                         }
                         if (dec.overrun()) return false;
-                        st.set(v, x, p.stored_act(r));
+                        st.set(v, x, p.stored_act(rc));
                         return true;
                       });
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
