@@ -74,15 +74,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   if (n_isolated > limits.num_vertices) return corrupt("meta", "isolated vertex count exceeds the vertex count");
   const std::uint64_t n_dummies = m_count.decode(meta);
   if (n_dummies > trav_vertices) return corrupt("meta", "dummy count exceeds vertex count");
-  std::vector<std::uint32_t> dummies(static_cast<std::size_t>(n_dummies));
   std::uint64_t prev_id = 0;
-  for (std::size_t i = 0; i < dummies.size(); ++i) {
-    const std::uint64_t id = m_delta.decode(meta) + (i ? prev_id + 1 : 0);
-    if (meta.overrun()) return truncated("meta");
-    if (id >= trav_vertices) return corrupt("meta", "dummy vertex id out of range");
-    dummies[i] = static_cast<std::uint32_t>(id);
-    prev_id = id;
-  }
   const std::uint64_t n_glue = m_count.decode(meta);
   if (n_glue > trav_vertices) return corrupt("meta", "glue count exceeds vertex count");
   std::vector<std::uint32_t> glue_trav(static_cast<std::size_t>(n_glue)), glue_rep(static_cast<std::size_t>(n_glue));
@@ -122,14 +114,16 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   std::vector<VertexState> st;
   st.reserve(static_cast<std::size_t>(std::min(trav_vertices, limits.num_vertices)));
   std::uint64_t trav = 0, faces = 0, nfinal = 0;
-  std::size_t di = 0, gi = 0;
+  std::uint64_t di = 0;
+  std::size_t gi = 0;
 
   // Next vertex in traversal order: its final id, kDummy, or kNone if the stream contradicts the meta section.
-  auto visit = [&]() -> std::uint32_t {
+  // `dummy`: the connectivity stream says the vertex is a hole's dummy vertex.
+  auto visit = [&](bool dummy) -> std::uint32_t {
     const std::uint64_t t = trav++;
-    if (di < dummies.size() && dummies[di] == t) {
+    if (dummy) {
+      if (di >= n_dummies || (gi < glue_trav.size() && glue_trav[gi] == t)) return kNone;
       ++di;
-      if (gi < glue_trav.size() && glue_trav[gi] == t) return kNone;
       return kDummy;
     }
     if (gi < glue_trav.size() && glue_trav[gi] == t) {
@@ -159,7 +153,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   for (std::uint64_t comp = 0; comp < components; ++comp) {
     if (trav + 3 > trav_vertices || faces >= trav_faces) return corrupt("connectivity", "too many components");
     const std::uint32_t t0 = static_cast<std::uint32_t>(trav);
-    const std::uint32_t v0 = visit(), v1 = visit(), v2 = visit();
+    const std::uint32_t v0 = visit(false), v1 = visit(false), v2 = visit(false);  // a seed face is a real face
     if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex;
     for (const std::uint32_t v : {v0, v1, v2})
       st.push_back({val.decode(conn, v == kDummy, ValenceCoder::kSeedCtx), 1, 1});
@@ -196,7 +190,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
         case kC: {
           if (trav >= trav_vertices) return corrupt("connectivity", "more vertices than announced");
           const std::uint32_t tv = static_cast<std::uint32_t>(trav);
-          const std::uint32_t v = visit();
+          const bool hole = di < n_dummies && a != kDummy && b != kDummy && conn.decode(val.hole);
+          const std::uint32_t v = visit(hole);
           if (v == kNone) return bad_vertex;
           const std::uint32_t ctx = ValenceCoder::context(sa.valence, sb.valence, a == kDummy || b == kDummy);
           st.push_back({val.decode(conn, v == kDummy, ctx), 1, 1});  // sa, sb may dangle from here on
@@ -253,31 +248,46 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
         }
         default: {  // S or M
           std::uint32_t w;
-          std::uint64_t new_size;
+          std::uint64_t new_size, pushed_size = 0;
+          const bool split = s == kS;
+          bool swap_loops = false;
           if (s == kS) {
             const int dir = conn.decode(off.dir);
-            const std::uint64_t k = static_cast<std::uint64_t>(off.offset.decode(conn)) + 1;
+            const std::uint64_t j = off.offset.decode(conn);
             if (conn.overrun()) return truncated("connectivity");
-            if (size < 3 || k > size - 2) return corrupt("connectivity", "split offset outside the loop");
-            w = dir ? n : m;
-            for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
+            if (size < 3) return corrupt("connectivity", "split on a loop of two");
+            // w: the j-th split candidate (0-based) after b (before a), at most size - 2 nodes away.
+            std::uint64_t k = 1, seen = 0;
+            w = dir ? pool.prev[n] : pool.next[m];
+            for (;;) {
+              if (split_candidate(st[pool.tv[w]]) && seen++ == j) break;
+              if (++k > size - 2) return corrupt("connectivity", "split offset outside the loop");
+              w = dir ? pool.prev[w] : pool.next[w];
+            }
             // After the splice: B = {w2, m .. prev(w)}, A = {n, w .. p}.
-            const std::uint64_t size_b = dir ? size - k : k + 1;
-            stack.emplace_back(n, size + 1 - size_b);
-            new_size = size_b;
+            const std::uint64_t size_b = dir ? size - k : k + 1, size_a = size + 1 - size_b;
+            swap_loops = size_b > size_a;
+            new_size = swap_loops ? size_a : size_b;
+            pushed_size = swap_loops ? size_b : size_a;
           } else {
             const std::uint64_t j = off.stack_index.decode(conn);
             const int dir = conn.decode(off.dir);
-            std::uint64_t k = off.offset.decode(conn);
+            const std::uint64_t jw = off.offset.decode(conn);
             if (conn.overrun()) return truncated("connectivity");
             if (j >= stack.size()) return corrupt("connectivity", "merge with a loop that does not exist");
             const std::size_t idx = stack.size() - 1 - static_cast<std::size_t>(j);
             const std::uint32_t g = stack[idx].first;
             const std::uint64_t s2 = stack[idx].second;
-            if (dir) ++k;
+            // w: the jw-th split candidate (0-based) from g forward (from g's predecessor backward), fewer than s2
+            // nodes away.
+            std::uint64_t k = dir ? 1 : 0, seen = 0;
             if (k >= s2) return corrupt("connectivity", "merge offset outside the loop");
-            w = g;
-            for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
+            w = dir ? pool.prev[g] : g;
+            for (;;) {
+              if (split_candidate(st[pool.tv[w]]) && seen++ == jw) break;
+              if (++k >= s2) return corrupt("connectivity", "merge offset outside the loop");
+              w = dir ? pool.prev[w] : pool.next[w];
+            }
             stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(idx));
             new_size = size + s2 + 1;
           }
@@ -293,6 +303,10 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           pool.next[w2] = m, pool.prev[m] = w2;
           size = new_size;
           gate = w2;
+          if (split) {
+            stack.emplace_back(swap_loops ? w2 : n, pushed_size);
+            if (swap_loops) gate = n;
+          }
           break;
         }
       }
@@ -304,7 +318,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
       }
     }
   }
-  if (trav != trav_vertices || faces != trav_faces || di != dummies.size() || gi != glue_trav.size() ||
+  if (trav != trav_vertices || faces != trav_faces || di != n_dummies || gi != glue_trav.size() ||
       nfinal != mesh_vertices)
     return corrupt("connectivity", "decoded counts differ from the meta section");
   out.manifold_faces = mesh.num_faces();

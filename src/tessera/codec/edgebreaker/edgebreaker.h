@@ -115,6 +115,9 @@ struct ValenceCoder {
   static constexpr std::uint32_t kNumCtx = 19;
   static constexpr std::uint32_t kUp = 8;
   entropy::WarmBitModel is6[kNumCtx], above[kNumCtx], up[kNumCtx][kUp], down[kNumCtx][3];
+  // "Is the new vertex a hole's dummy vertex?", coded before a C vertex's valence while dummy vertices remain
+  // to be found (their count is in the meta section) and neither a nor b is one (dummies are never adjacent).
+  entropy::WarmBitModel hole;
   entropy::UIntModel<32, 2, entropy::WarmBitModel> big, dummy;
   // Context of a vertex created on gate (a, b); `touches_dummy`: a or b is a hole's dummy vertex.
   static std::uint32_t context(std::uint32_t va, std::uint32_t vb, bool touches_dummy) {
@@ -156,6 +159,12 @@ struct ValenceCoder {
     return 2;
   }
 };
+
+// A loop vertex that can be the third vertex of an S or M triangle: that triangle lies strictly inside one of the
+// vertex's unconquered wedges (neither of its edges at the vertex is on a loop), so at least three triangles are
+// left at the vertex (counting the gate's a and b as already holding the new triangle). S/M offsets count only
+// these loop nodes.
+inline bool split_candidate(const VertexState& x) { return x.valence > x.done && x.valence - x.done >= 3; }
 
 // Extra payload of S and M symbols (loop offsets, stack index).
 struct OffsetCoder {

@@ -7,7 +7,10 @@
 // Departures from the paper: S symbols carry an explicit signed offset (the shorter way round the loop to the
 // third vertex) instead of being resolved by the decoder's look-ahead or Wrap&Zip; handles produce an M symbol
 // (merge with a loop on the stack: stack index + offset), like the cut-border machine of Gumhold & Strasser
-// (1998). That keeps the decoder a single forward pass with O(1) work per C/L/R/E symbol. The symbols are coded
+// (1998); after a split the traversal goes on with the smaller of the two loops. S and M offsets count only the
+// loop nodes that can be a split's third vertex (three or more triangles left, from the valences), and hole
+// (dummy) vertices are flagged in the connectivity stream at their C. That keeps the decoder a single forward
+// pass with O(1) work per C/L/R/E symbol. The symbols are coded
 // valence-aware, after Touma & Gotsman's valence coder (1998) and Alliez & Desbrun's "Valence-driven
 // connectivity encoding for 3D meshes" (2001): each vertex's valence in its closed piece is coded when the vertex
 // is created (seed vertices, C), and the remaining degrees of the gate's vertices then force L/R/E (not coded)
@@ -82,7 +85,8 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
   std::vector<std::uint8_t> face_done(nf, 0), visited(cm.num_vertices, 0);
   std::vector<std::uint32_t> final_of(cm.num_vertices, kNone), final_of_original(nv0, kNone);
   out.final_to_input.reserve(nv0);
-  std::vector<std::uint32_t> dummies;
+  std::uint32_t num_dummies = 0;
+  std::uint32_t dummies_left = cm.num_vertices - cm.num_split;  // the decoder knows the count from the meta section
   std::vector<std::pair<std::uint32_t, std::uint32_t>> glue;  // (traversal id, representative final id)
   std::uint32_t trav = 0, nfinal = 0;
   std::uint64_t trav_faces = 0, components = 0;
@@ -99,7 +103,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
     visited[v] = 1;
     const std::uint32_t t = trav++;
     if (v >= cm.num_split) {
-      dummies.push_back(t);
+      ++num_dummies, --dummies_left;
       final_of[v] = kDummy;
       return;
     }
@@ -159,8 +163,11 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
       ++trav_faces;
       if (!visited[v]) {
         code_symbol(kC, n, m);
+        const bool holes_left = dummies_left > 0;  // before visit(v) counts v
         visit(v);
         const std::uint32_t a = lp.vtx[n], b = lp.vtx[m];
+        if (holes_left && !is_dummy(a) && !is_dummy(b))
+          conn.encode(val.hole, is_dummy(v) ? 1 : 0);
         val.encode(conn, st[v].valence, is_dummy(v),
                    ValenceCoder::context(st[a].valence, st[b].valence, is_dummy(a) || is_dummy(b)));
         conquer(a, b, v);
@@ -230,6 +237,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
       const std::uint32_t lw = lp.loop[w];
       const std::uint64_t s = lp.size[L];
       std::uint32_t newL = L;
+      std::uint32_t next_gate = kNone;
       if (lw == L) {
         // Split: the shorter way round from the gate.
         std::uint32_t fw = m, bw = n, k = 0;
@@ -242,10 +250,16 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
           if (bw == w) break;
         }
         code_symbol(kS, n, m);
+        // The offset counts the split candidates strictly between the gate and w (a and b already count T).
+        ++st[lp.vtx[n]].done, ++st[lp.vtx[m]].done;
+        std::uint32_t j = 0;
+        for (std::uint32_t x = forward ? lp.next[m] : lp.prev[n]; x != w; x = forward ? lp.next[x] : lp.prev[x])
+          j += split_candidate(st[lp.vtx[x]]);
+        valences_ok &= split_candidate(st[v]);
         conn.encode(off.dir, forward ? 0 : 1);
-        off.offset.encode(conn, k - 1);
+        off.offset.encode(conn, j);
         const std::uint32_t w2 = lp.make(v, cv, L);
-        conquer(lp.vtx[n], lp.vtx[m], v);
+        ++st[v].done;
         ++st[v].occ;
         const std::uint32_t pw = lp.prev[w];
         lp.he[n] = nt;
@@ -263,8 +277,16 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
           lp.size[LB] = s - k;
           lp.relabel(n, LA);
         }
-        stack.emplace_back(n, LA);
-        newL = LB;
+        // Continue on the smaller loop and push the larger one (with the gate of its own edge of T): small
+        // loops close soon, which keeps the stack short and the merge stack indices small.
+        if (lp.size[LB] > lp.size[LA]) {
+          stack.emplace_back(w2, LB);
+          newL = LA;
+          next_gate = n;
+        } else {
+          stack.emplace_back(n, LA);
+          newL = LB;
+        }
       } else {
         // Merge with a loop waiting on the stack (a handle).
         std::size_t j = stack.size();
@@ -285,8 +307,13 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
         }
         code_symbol(kM, n, m);
         off.stack_index.encode(conn, static_cast<std::uint32_t>(stack.size() - 1 - j));
+        ++st[lp.vtx[n]].done, ++st[lp.vtx[m]].done;
+        std::uint32_t jw = 0;
+        for (std::uint32_t x = forward ? g : lp.prev[g]; x != w; x = forward ? lp.next[x] : lp.prev[x])
+          jw += split_candidate(st[lp.vtx[x]]);
+        valences_ok &= split_candidate(st[v]);
         conn.encode(off.dir, forward ? 0 : 1);
-        off.offset.encode(conn, forward ? k : k - 1);
+        off.offset.encode(conn, jw);
         const std::uint64_t s2 = lp.size[lw];
         if (s2 < s) {
           lp.relabel(w, L);
@@ -297,7 +324,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
         lp.size[newL] = s + s2 + 1;
         stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(j));
         const std::uint32_t w2 = lp.make(v, cv, newL);
-        conquer(lp.vtx[n], lp.vtx[m], v);
+        ++st[v].done;
         ++st[v].occ;
         const std::uint32_t pw = lp.prev[w];
         lp.he[n] = nt;
@@ -307,7 +334,8 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
       }
       face_done[tf] = 1;
       L = newL;
-      gate = lp.prev[m];  // w2: continue with T's edge v->b
+      // w2: continue with T's edge v->b, unless a split left the larger loop there (then a->v, on loop A).
+      gate = next_gate != kNone ? next_gate : lp.prev[m];
     }
   }
   const std::uint32_t trav_vertices = trav;
@@ -326,12 +354,8 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant) {
   m_count.encode(meta, static_cast<std::uint32_t>(trav_faces));
   m_count.encode(meta, trav_vertices);
   m_count.encode(meta, static_cast<std::uint32_t>(cm.isolated.size()));
-  m_count.encode(meta, static_cast<std::uint32_t>(dummies.size()));
+  m_count.encode(meta, num_dummies);
   std::uint32_t prev_id = 0;
-  for (std::size_t i = 0; i < dummies.size(); ++i) {
-    m_delta.encode(meta, dummies[i] - (i ? prev_id + 1 : 0));
-    prev_id = dummies[i];
-  }
   m_count.encode(meta, static_cast<std::uint32_t>(glue.size()));
   for (std::size_t i = 0; i < glue.size(); ++i) {
     m_delta.encode(meta, glue[i].first - (i ? prev_id + 1 : 0));
