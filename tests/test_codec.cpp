@@ -97,6 +97,34 @@ TEST(Codec, NoisySphereAllBitDepths) {
 
 TEST(Codec, GridWithBoundary) { round_trip(gen::grid(30, 20)); }
 
+// Many holes (every 7th face of a grid removed, several holes sharing a vertex): the dummy vertices are flagged in
+// the connectivity stream (format §6), which must find every one of them.
+TEST(Codec, GridWithManyHoles) {
+  const Mesh grid = gen::grid(40, 30);
+  Mesh m;
+  for (std::uint32_t v = 0; v < grid.num_vertices(); ++v) m.add_vertex(grid.position(VertexId(v)));
+  std::size_t kept = 0;
+  for (std::uint32_t f = 0; f < grid.num_faces(); ++f) {
+    if (f % 7 == 3) continue;
+    const auto t = grid.triangle(FaceId(f));
+    m.add_triangle(t[0], t[1], t[2]);
+    ++kept;
+  }
+  ASSERT_EQ(m.num_faces(), kept);
+  const auto st = round_trip(m);
+  EXPECT_EQ(st.vertices, grid.num_vertices());
+  EXPECT_EQ(st.faces, kept);
+}
+
+// High genus: one S and one M per handle, whose offsets count only split candidates (format §6).
+TEST(Codec, HighGenusSurfaces) {
+  for (int g : {12, 40}) {
+    const Mesh m = gen::genus_surface(g, 3);
+    const auto st = round_trip(m);
+    EXPECT_EQ(st.vertices, m.num_vertices());
+  }
+}
+
 TEST(Codec, NonManifoldVertexAndEdge) {
   round_trip(gen::two_parts_one_vertex());
   round_trip(gen::fin());

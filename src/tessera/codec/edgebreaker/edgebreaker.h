@@ -36,9 +36,9 @@ struct VertexState {
 };
 
 constexpr std::uint32_t kRemCap = 3;  // remaining degrees 0..kRemCap (capped)
-constexpr std::uint32_t kHitCtx = 2 * 2 * 2 * (kRemCap + 1) * (kRemCap + 1);
+constexpr std::uint32_t kHitCtx = 2 * 2 * 2 * 2 * (kRemCap + 1) * (kRemCap + 1);
 struct SymbolContext {
-  std::uint32_t ctx = 0;    // (multi, closing p, closing mm, rem_a, rem_b)
+  std::uint32_t ctx = 0;    // (small loop, multi, closing p, closing mm, rem_a, rem_b)
   std::uint32_t pred = kC;  // the symbol the remaining degrees predict: C, L, R or E
   std::uint32_t multi = 0;  // a gate vertex occurs more than once on the loops
 };
@@ -57,16 +57,18 @@ inline std::uint32_t ear_gate(std::uint32_t gate, const std::uint32_t* next, con
   if (ear(prev[gate])) return prev[gate];
   return gate;
 }
-// Gate a -> b on the loop p -> a -> b -> mm. A loop neighbour with one triangle left (p or mm) hints at a split
-// right next to the gate (T = (b, a, next(mm)) when b has two triangles left, and symmetrically).
+// Gate a -> b on the loop p -> a -> b -> mm of `loop_size` nodes. A loop neighbour with one triangle left (p or
+// mm) hints at a split right next to the gate (T = (b, a, next(mm)) when b has two triangles left, and
+// symmetrically); on a loop of four nodes or fewer S and M are much more frequent (the rims of handles).
 inline SymbolContext symbol_context(const VertexState& p, const VertexState& a, const VertexState& b,
-                                    const VertexState& mm) {
+                                    const VertexState& mm, std::uint64_t loop_size) {
   const std::uint32_t ra = remaining(a), rb = remaining(b);
   SymbolContext c;
   c.multi = (a.occ > 1 || b.occ > 1) ? 1u : 0u;
   c.pred = ra <= 1 ? (rb <= 1 ? kE : kL) : (rb <= 1 ? kR : kC);
   const std::uint32_t cp = is_ear(p), cm = is_ear(mm);
-  c.ctx = (((c.multi * 2 + cp) * 2 + cm) * (kRemCap + 1) + ra) * (kRemCap + 1) + rb;
+  const std::uint32_t small = loop_size <= 4 ? 1u : 0u;
+  c.ctx = ((((small * 2 + c.multi) * 2 + cp) * 2 + cm) * (kRemCap + 1) + ra) * (kRemCap + 1) + rb;
   return c;
 }
 
