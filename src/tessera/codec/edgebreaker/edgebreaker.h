@@ -41,6 +41,7 @@ struct SymbolContext {
   std::uint32_t ctx = 0;    // (small loop, multi, closing p, closing mm, rem_a, rem_b)
   std::uint32_t pred = kC;  // the symbol the remaining degrees predict: C, L, R or E
   std::uint32_t multi = 0;  // a gate vertex occurs more than once on the loops
+  std::uint32_t small = 0;  // the loop has at most four nodes
 };
 inline std::uint32_t remaining(const VertexState& x) {
   return std::min(x.valence > x.done ? x.valence - x.done : 0u, kRemCap);
@@ -67,14 +68,14 @@ inline SymbolContext symbol_context(const VertexState& p, const VertexState& a, 
   c.multi = (a.occ > 1 || b.occ > 1) ? 1u : 0u;
   c.pred = ra <= 1 ? (rb <= 1 ? kE : kL) : (rb <= 1 ? kR : kC);
   const std::uint32_t cp = is_ear(p), cm = is_ear(mm);
-  const std::uint32_t small = loop_size <= 4 ? 1u : 0u;
-  c.ctx = ((((small * 2 + c.multi) * 2 + cp) * 2 + cm) * (kRemCap + 1) + ra) * (kRemCap + 1) + rb;
+  c.small = loop_size <= 4 ? 1u : 0u;
+  c.ctx = ((((c.small * 2 + c.multi) * 2 + cp) * 2 + cm) * (kRemCap + 1) + ra) * (kRemCap + 1) + rb;
   return c;
 }
 
 // CLERS(+M) symbols: nothing for a forced symbol, else one decision "is it the predicted symbol?" in the
 // context above, then, if not, the other five symbols in a fixed order per predicted symbol (contexts: predicted
-// symbol, multi).
+// symbol, multi, small loop).
 struct SymbolCoder {
   static constexpr std::uint32_t kOrder[4][5] = {
       {kS, kR, kL, kE, kM},  // predicted C
@@ -83,7 +84,7 @@ struct SymbolCoder {
       {kC, kS, kL, kR, kM},  // predicted E
   };
   entropy::WarmBitModel hit[kHitCtx];
-  entropy::WarmBitModel rest[4][2][4];
+  entropy::WarmBitModel rest[4][2][2][4];
   // With single occurrences, exact valences force a predicted L, R or E: nothing is coded for it.
   static bool forced(const SymbolContext& c) { return !c.multi && c.pred != kC; }
   // Returns false if `s` contradicts a forced symbol (valences that do not match the mesh).
@@ -92,7 +93,7 @@ struct SymbolCoder {
     enc.encode(hit[c.ctx], s != c.pred);
     if (s == c.pred) return true;
     const std::uint32_t* order = kOrder[c.pred];
-    auto* m = rest[c.pred][c.multi];
+    auto* m = rest[c.pred][c.multi][c.small];
     for (int i = 0; i < 4; ++i) {
       enc.encode(m[i], s != order[i]);
       if (s == order[i]) break;
@@ -102,7 +103,7 @@ struct SymbolCoder {
   std::uint32_t decode(entropy::RangeDecoder& dec, const SymbolContext& c) {
     if (forced(c) || !dec.decode(hit[c.ctx])) return c.pred;
     const std::uint32_t* order = kOrder[c.pred];
-    auto* m = rest[c.pred][c.multi];
+    auto* m = rest[c.pred][c.multi][c.small];
     for (int i = 0; i < 4; ++i)
       if (!dec.decode(m[i])) return order[i];
     return order[4];
