@@ -36,11 +36,12 @@ struct VertexState {
 };
 
 constexpr std::uint32_t kRemCap = 3;  // remaining degrees 0..kRemCap (capped)
-constexpr std::uint32_t kHitCtx = 2 * 2 * 2 * (kRemCap + 1) * (kRemCap + 1);
+constexpr std::uint32_t kHitCtx = 2 * 2 * 2 * 2 * (kRemCap + 1) * (kRemCap + 1);
 struct SymbolContext {
-  std::uint32_t ctx = 0;    // (multi, closing p, closing mm, rem_a, rem_b)
+  std::uint32_t ctx = 0;    // (small loop, multi, closing p, closing mm, rem_a, rem_b)
   std::uint32_t pred = kC;  // the symbol the remaining degrees predict: C, L, R or E
   std::uint32_t multi = 0;  // a gate vertex occurs more than once on the loops
+  std::uint32_t small = 0;  // the loop has at most four nodes
 };
 inline std::uint32_t remaining(const VertexState& x) {
   return std::min(x.valence > x.done ? x.valence - x.done : 0u, kRemCap);
@@ -57,22 +58,24 @@ inline std::uint32_t ear_gate(std::uint32_t gate, const std::uint32_t* next, con
   if (ear(prev[gate])) return prev[gate];
   return gate;
 }
-// Gate a -> b on the loop p -> a -> b -> mm. A loop neighbour with one triangle left (p or mm) hints at a split
-// right next to the gate (T = (b, a, next(mm)) when b has two triangles left, and symmetrically).
+// Gate a -> b on the loop p -> a -> b -> mm of `loop_size` nodes. A loop neighbour with one triangle left (p or
+// mm) hints at a split right next to the gate (T = (b, a, next(mm)) when b has two triangles left, and
+// symmetrically); on a loop of four nodes or fewer S and M are much more frequent (the rims of handles).
 inline SymbolContext symbol_context(const VertexState& p, const VertexState& a, const VertexState& b,
-                                    const VertexState& mm) {
+                                    const VertexState& mm, std::uint64_t loop_size) {
   const std::uint32_t ra = remaining(a), rb = remaining(b);
   SymbolContext c;
   c.multi = (a.occ > 1 || b.occ > 1) ? 1u : 0u;
   c.pred = ra <= 1 ? (rb <= 1 ? kE : kL) : (rb <= 1 ? kR : kC);
   const std::uint32_t cp = is_ear(p), cm = is_ear(mm);
-  c.ctx = (((c.multi * 2 + cp) * 2 + cm) * (kRemCap + 1) + ra) * (kRemCap + 1) + rb;
+  c.small = loop_size <= 4 ? 1u : 0u;
+  c.ctx = ((((c.small * 2 + c.multi) * 2 + cp) * 2 + cm) * (kRemCap + 1) + ra) * (kRemCap + 1) + rb;
   return c;
 }
 
 // CLERS(+M) symbols: nothing for a forced symbol, else one decision "is it the predicted symbol?" in the
 // context above, then, if not, the other five symbols in a fixed order per predicted symbol (contexts: predicted
-// symbol, multi).
+// symbol, multi, small loop).
 struct SymbolCoder {
   static constexpr std::uint32_t kOrder[4][5] = {
       {kS, kR, kL, kE, kM},  // predicted C
@@ -81,7 +84,7 @@ struct SymbolCoder {
       {kC, kS, kL, kR, kM},  // predicted E
   };
   entropy::WarmBitModel hit[kHitCtx];
-  entropy::WarmBitModel rest[4][2][4];
+  entropy::WarmBitModel rest[4][2][2][4];
   // With single occurrences, exact valences force a predicted L, R or E: nothing is coded for it.
   static bool forced(const SymbolContext& c) { return !c.multi && c.pred != kC; }
   // Returns false if `s` contradicts a forced symbol (valences that do not match the mesh).
@@ -90,7 +93,7 @@ struct SymbolCoder {
     enc.encode(hit[c.ctx], s != c.pred);
     if (s == c.pred) return true;
     const std::uint32_t* order = kOrder[c.pred];
-    auto* m = rest[c.pred][c.multi];
+    auto* m = rest[c.pred][c.multi][c.small];
     for (int i = 0; i < 4; ++i) {
       enc.encode(m[i], s != order[i]);
       if (s == order[i]) break;
@@ -100,7 +103,7 @@ struct SymbolCoder {
   std::uint32_t decode(entropy::RangeDecoder& dec, const SymbolContext& c) {
     if (forced(c) || !dec.decode(hit[c.ctx])) return c.pred;
     const std::uint32_t* order = kOrder[c.pred];
-    auto* m = rest[c.pred][c.multi];
+    auto* m = rest[c.pred][c.multi][c.small];
     for (int i = 0; i < 4; ++i)
       if (!dec.decode(m[i])) return order[i];
     return order[4];
@@ -115,6 +118,9 @@ struct ValenceCoder {
   static constexpr std::uint32_t kNumCtx = 19;
   static constexpr std::uint32_t kUp = 8;
   entropy::WarmBitModel is6[kNumCtx], above[kNumCtx], up[kNumCtx][kUp], down[kNumCtx][3];
+  // "Is the new vertex a hole's dummy vertex?", coded before a C vertex's valence while dummy vertices remain
+  // to be found (their count is in the meta section) and neither a nor b is one (dummies are never adjacent).
+  entropy::WarmBitModel hole;
   entropy::UIntModel<32, 2, entropy::WarmBitModel> big, dummy;
   // Context of a vertex created on gate (a, b); `touches_dummy`: a or b is a hole's dummy vertex.
   static std::uint32_t context(std::uint32_t va, std::uint32_t vb, bool touches_dummy) {
@@ -156,6 +162,12 @@ struct ValenceCoder {
     return 2;
   }
 };
+
+// A loop vertex that can be the third vertex of an S or M triangle: that triangle lies strictly inside one of the
+// vertex's unconquered wedges (neither of its edges at the vertex is on a loop), so at least three triangles are
+// left at the vertex (counting the gate's a and b as already holding the new triangle). S/M offsets count only
+// these loop nodes.
+inline bool split_candidate(const VertexState& x) { return x.valence > x.done && x.valence - x.done >= 3; }
 
 // Extra payload of S and M symbols (loop offsets, stack index).
 struct OffsetCoder {
