@@ -310,6 +310,31 @@ TEST(Measure, IcosphereAgainstScaledCopy) {
   EXPECT_GT(r->a_to_b.max, 0.09);
 }
 
+TEST(Measure, PrebuiltTreeGivesTheSameReport) {
+  // measure_distance(a, tree of a, b) is the same computation as measure_distance(a, b) without A's tree rebuild:
+  // every field equal, for several B against one tree, with and without bounds.
+  const Mesh a = gen::icosphere(3, 1.0f);
+  const TriangleBvh tree = target_bvh(a);
+  for (const Mesh& b : {gen::icosphere(1, 1.05f), gen::icosphere(2, 0.97f), gen::torus(20, 8)}) {
+    for (const double tol : {0.0, 1e-4}) {
+      MeasureOptions o;
+      o.samples = 3000;
+      o.tolerance = tol;
+      o.threads = 1;
+      auto r0 = measure_distance(a, b, o);
+      auto r1 = measure_distance(a, tree, b, o);
+      ASSERT_TRUE(r0.ok() && r1.ok());
+      EXPECT_EQ(r0->hausdorff, r1->hausdorff);
+      EXPECT_EQ(r0->a_to_b.max, r1->a_to_b.max);
+      EXPECT_EQ(r0->b_to_a.max, r1->b_to_a.max);
+      EXPECT_EQ(r0->a_to_b.mean, r1->a_to_b.mean);
+      EXPECT_EQ(r0->b_to_a.mean, r1->b_to_a.mean);
+      EXPECT_EQ(r0->hausdorff_upper, r1->hausdorff_upper);
+      EXPECT_GT(r1->hausdorff, 0.0);
+    }
+  }
+}
+
 TEST(Measure, TriangleAgainstDistantPoint) {
   Mesh point;
   point.add_vertex({2, 2, 3});

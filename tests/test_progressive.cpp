@@ -19,6 +19,7 @@
 #include "cli_util.h"
 #include "tessera/codec/codec.h"
 #include "tessera/codec/progressive/progressive.h"
+#include "tessera/codec/progressive/progressive_common.h"
 #include "tessera/codec/verify.h"
 #include "tessera/core/generators.h"
 #include "tessera/io/mesh_io.h"
@@ -112,6 +113,37 @@ Mesh double_cone(std::uint32_t n) {
     m.add_triangle(1u, 2 + j, 2 + i);
   }
   return m;
+}
+
+TEST(Progressive, RingFrameRotationIsExactAndNormalFirst) {
+  // The integer lifting rotation of the ring-position coder: inverse(forward(d)) == d for any normal (including
+  // the axes, their negatives and zero) and any residual; and a residual along the normal lands in slot 0.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> un(-1.0, 1.0);
+  std::uniform_int_distribution<std::int32_t> ud(-(1 << 24), 1 << 24);
+  std::vector<std::array<double, 3>> normals = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1},
+                                                {0, 0, -1}, {0, 0, 0}, {-1e-9, 1, 0}};
+  for (int i = 0; i < 200; ++i) {
+    std::array<double, 3> n = {un(rng), un(rng), un(rng)};
+    const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (double& x : n) x /= l;
+    normals.push_back(n);
+  }
+  for (const auto& n : normals) {
+    const codec::prog::LiftRotation rot(n.data());
+    for (int j = 0; j < 50; ++j) {
+      const std::int64_t x = ud(rng), y = ud(rng), z = ud(rng);
+      const auto s = rot.forward(x, y, z);
+      const auto d = rot.inverse(s[0], s[1], s[2]);
+      ASSERT_EQ(d[0], x);
+      ASSERT_EQ(d[1], y);
+      ASSERT_EQ(d[2], z);
+    }
+    if (n[0] == 0 && n[1] == 0 && n[2] == 0) continue;
+    const auto s = rot.forward(std::llround(1000 * n[0]), std::llround(1000 * n[1]), std::llround(1000 * n[2]));
+    EXPECT_NEAR(static_cast<double>(s[0]), 1000.0, 3.0);
+    EXPECT_LE(std::abs(s[1]) + std::abs(s[2]), 4);
+  }
 }
 
 TEST(Progressive, HubVerticesRoundTrip) {

@@ -147,11 +147,11 @@ Status check_mesh(const Mesh& m, const char* name) {
   return {};
 }
 
+}  // namespace
+
 TriangleBvh target_bvh(const Mesh& m) {
   return m.num_faces() > 0 ? TriangleBvh::from_mesh_faces(m) : TriangleBvh::from_points(m);
 }
-
-}  // namespace
 
 Result<DirectionReport> one_sided_distance(const Mesh& from, const Mesh& to, const MeasureOptions& options,
                                            double diagonal, std::vector<float>* vertex_distance) {
@@ -162,7 +162,12 @@ Result<DirectionReport> one_sided_distance(const Mesh& from, const Mesh& to, con
   return run_direction(from, bvh, options, diagonal, vertex_distance);
 }
 
-Result<HausdorffReport> measure_distance(const Mesh& a, const Mesh& b, const MeasureOptions& options) {
+namespace {
+
+// Both directions with A's tree given (a_bvh) or built here (a_bvh == nullptr; in parallel with B's when threads
+// allow, as before).
+Result<HausdorffReport> measure_impl(const Mesh& a, const TriangleBvh* a_bvh, const Mesh& b,
+                                     const MeasureOptions& options) {
   TESSERA_TRY(check_mesh(a, "A"));
   TESSERA_TRY(check_mesh(b, "B"));
   if (b.num_faces() == 0)
@@ -172,7 +177,9 @@ Result<HausdorffReport> measure_distance(const Mesh& a, const Mesh& b, const Mea
   HausdorffReport rep;
   rep.diagonal = a.bounding_box().diagonal();
   TriangleBvh bvh_a, bvh_b;
-  if (options.both_directions && thread_count(options.threads) > 1) {
+  if (a_bvh) {
+    bvh_b = target_bvh(b);
+  } else if (options.both_directions && thread_count(options.threads) > 1) {
     std::thread ta([&] { bvh_a = target_bvh(a); });
     bvh_b = target_bvh(b);
     ta.join();
@@ -180,13 +187,25 @@ Result<HausdorffReport> measure_distance(const Mesh& a, const Mesh& b, const Mea
     bvh_b = target_bvh(b);
     if (options.both_directions) bvh_a = target_bvh(a);
   }
+  const TriangleBvh& tree_a = a_bvh ? *a_bvh : bvh_a;
   rep.a_to_b = run_direction(a, bvh_b, options, rep.diagonal,
                              options.vertex_distances ? &rep.a_vertex_distance : nullptr);
-  if (options.both_directions) rep.b_to_a = run_direction(b, bvh_a, options, rep.diagonal, nullptr);
+  if (options.both_directions) rep.b_to_a = run_direction(b, tree_a, options, rep.diagonal, nullptr);
   rep.hausdorff = std::max(rep.a_to_b.max, rep.b_to_a.max);
   rep.hausdorff_lower = std::max(rep.a_to_b.lower_bound, rep.b_to_a.lower_bound);
   rep.hausdorff_upper = std::max(rep.a_to_b.upper_bound, rep.b_to_a.upper_bound);
   return rep;
+}
+
+}  // namespace
+
+Result<HausdorffReport> measure_distance(const Mesh& a, const Mesh& b, const MeasureOptions& options) {
+  return measure_impl(a, nullptr, b, options);
+}
+
+Result<HausdorffReport> measure_distance(const Mesh& a, const TriangleBvh& a_bvh, const Mesh& b,
+                                         const MeasureOptions& options) {
+  return measure_impl(a, &a_bvh, b, options);
 }
 
 }  // namespace tessera::metric

@@ -26,6 +26,7 @@
 
 #include "tessera/core/mesh.h"
 #include "tessera/core/result.h"
+#include "tessera/metric/bvh.h"
 
 namespace tessera::metric {
 
@@ -60,6 +61,12 @@ struct HausdorffReport {
 };
 
 Result<HausdorffReport> measure_distance(const Mesh& a, const Mesh& b, const MeasureOptions& options = {});
+// The tree measure_distance builds for a mesh it measures against: from_mesh_faces, or from_points without faces.
+TriangleBvh target_bvh(const Mesh& m);
+// The same as measure_distance(a, b, options), identical result, with A's tree built once by the caller
+// (a_bvh = target_bvh(a)): for measuring many meshes B against one A.
+Result<HausdorffReport> measure_distance(const Mesh& a, const TriangleBvh& a_bvh, const Mesh& b,
+                                         const MeasureOptions& options = {});
 
 // One direction only: from -> to, values relative to `diagonal`. `vertex_distance`, when not null, receives
 // d(v, to) for every vertex of `from`. `to` must have vertices; with no faces it is treated as a point set.

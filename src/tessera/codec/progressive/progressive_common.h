@@ -17,6 +17,7 @@
 #include "tessera/core/mesh.h"
 #include "tessera/core/result.h"
 #include "tessera/entropy/range_coder.h"
+#include "tessera/metric/bvh.h"
 
 namespace tessera::codec::prog {
 
@@ -167,38 +168,88 @@ inline std::uint32_t predict_start(const Topo& m, std::uint32_t v, const Ring& r
   return best;
 }
 
-// Geometry of a new vertex u, coded in three steps with exact integer arithmetic on both sides. The ring's
-// centroid c (optionally with one vertex `heavy` counted 1 + extra times) and normal n (sum of the cross
-// products of consecutive ring vertices about c) give the dominant axis D of n; the two other axes are predicted by c (rounded) and coded first; then D is predicted from the
-// plane through c with normal n, evaluated at the two decoded coordinates (a "tangent plane" prediction in the
-// spirit of Alliez & Desbrun 2001's local frames, but without rotating the grid: lossless by construction).
+// Geometry of a new vertex u (both methods), exact in integers on both sides. From u's ring (all decoded):
+// - the ring's centroid c (optionally with one vertex `heavy`, the collapse method's split vertex v, counted
+//   1 + extra times) and normal n (sum of the cross products of consecutive ring vertices about c);
+// - the prediction p = c + alpha * T(heavy - c) + beta * h * n/|n|, where T projects onto the tangent plane and h
+//   is a curvature term from the 2-ring: minus the mean, over the ring vertices r_i, of the normal component of
+//   r_i's umbrella vector (centroid of r_i's own ring without u, minus r_i) — on a sphere the ring's centroid
+//   sits below the surface by about what the neighbours' umbrellas point inwards (the 2-ring correction of
+//   butterfly-style schemes, Dyn, Levin & Gregory 1990, reduced to one fitted weight). alpha and beta are fitted
+//   backwards: least squares over the vertices already coded (each sample scaled by its ring's size, clipped), so
+//   encoder and decoder hold the same weights without side information — the single-rate coder's per-mesh blend
+//   (prediction.cpp), adapted sample by sample;
+// - the residual q - round(p) rotated so that n maps onto slot 0 (two plane rotations of three integer lifting
+//   shears each, Daubechies & Sweldens 1998, so the decoder inverts it exactly), slot 0 coded with the normal
+//   models, slots 1-2 with the tangential ones;
+// - contexts: the bit length of the ring's mean distance to c (edges shrink from batch to batch) × the ring
+//   vertices' own residual sizes relative to it (none coded, smaller, similar, larger).
 struct RingFrame {
   double c[3] = {0, 0, 0};
-  double n[3] = {0, 0, 0};
-  int axis = 2;  // dominant axis of n
+  double n[3] = {0, 0, 0};  // unit normal (0 when degenerate)
+  double t[3] = {0, 0, 0};  // tangential part of heavy - c (0 without a heavy vertex)
+  double h = 0;             // 2-ring curvature term
+  double scale = 1;         // ring's mean distance to c (>= 1)
+  std::uint32_t self = kNoVertex;  // the new vertex (the last one of the mesh)
+  std::uint32_t k = 0;
+  std::uint32_t ring[kMaxRing];
 };
 
 inline RingFrame ring_frame(const Topo& m, const Ring& ru, std::uint32_t heavy = kNoVertex, double extra = 0) {
   RingFrame fr;
-  for (std::uint32_t i = 0; i < ru.k; ++i)
+  fr.self = static_cast<std::uint32_t>(m.q.size() - 1);
+  fr.k = ru.k;
+  for (std::uint32_t i = 0; i < ru.k; ++i) {
+    fr.ring[i] = ru.v[i];
     for (int c = 0; c < 3; ++c) fr.c[c] += m.q[ru.v[i]][c];
+  }
   double wsum = ru.k;
   if (heavy != kNoVertex) {
     for (int c = 0; c < 3; ++c) fr.c[c] += extra * m.q[heavy][c];
     wsum += extra;
   }
   for (double& x : fr.c) x /= wsum;
+  double nn[3] = {0, 0, 0}, s = 0;
   for (std::uint32_t i = 0; i < ru.k; ++i) {
     const auto& p = m.q[ru.v[i]];
-    const auto& s = m.q[ru.v[(i + 1) % ru.k]];
+    const auto& q = m.q[ru.v[(i + 1) % ru.k]];
     const double ax = p[0] - fr.c[0], ay = p[1] - fr.c[1], az = p[2] - fr.c[2];
-    const double bx = s[0] - fr.c[0], by = s[1] - fr.c[1], bz = s[2] - fr.c[2];
-    fr.n[0] += ay * bz - az * by;
-    fr.n[1] += az * bx - ax * bz;
-    fr.n[2] += ax * by - ay * bx;
+    const double bx = q[0] - fr.c[0], by = q[1] - fr.c[1], bz = q[2] - fr.c[2];
+    nn[0] += ay * bz - az * by;
+    nn[1] += az * bx - ax * bz;
+    nn[2] += ax * by - ay * bx;
+    s += std::sqrt(ax * ax + ay * ay + az * az);
   }
-  const double a0 = std::fabs(fr.n[0]), a1 = std::fabs(fr.n[1]), a2 = std::fabs(fr.n[2]);
-  fr.axis = a0 >= a1 && a0 >= a2 ? 0 : (a1 >= a2 ? 1 : 2);
+  fr.scale = std::max(1.0, s / ru.k);
+  const double len = std::sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
+  if (!(len > 0)) return fr;
+  for (int c = 0; c < 3; ++c) fr.n[c] = nn[c] / len;
+  if (heavy != kNoVertex) {
+    double d[3], dn = 0;
+    for (int c = 0; c < 3; ++c) d[c] = m.q[heavy][c] - fr.c[c], dn += d[c] * fr.n[c];
+    for (int c = 0; c < 3; ++c) fr.t[c] = d[c] - dn * fr.n[c];
+  }
+  // 2-ring: the umbrella vectors of the ring vertices whose rings are clean, without the new vertex.
+  Ring rr;
+  double hs = 0;
+  int hn = 0;
+  for (std::uint32_t i = 0; i < ru.k; ++i) {
+    const std::uint32_t w = ru.v[i];
+    if (!ring_of(m, w, rr)) continue;
+    double u[3] = {0, 0, 0};
+    std::uint32_t cnt = 0;
+    for (std::uint32_t j = 0; j < rr.k; ++j) {
+      if (rr.v[j] == fr.self) continue;
+      for (int c = 0; c < 3; ++c) u[c] += m.q[rr.v[j]][c];
+      ++cnt;
+    }
+    if (cnt < 2) continue;
+    double dot = 0;
+    for (int c = 0; c < 3; ++c) dot += (u[c] / cnt - m.q[w][c]) * fr.n[c];
+    hs += dot;
+    ++hn;
+  }
+  if (hn > 0) fr.h = -hs / hn;
   return fr;
 }
 
@@ -208,59 +259,134 @@ inline std::int32_t round_to_grid(double x, std::int32_t max_code) {
   return static_cast<std::int32_t>(std::floor(x + 0.5));
 }
 
-// Prediction of the tangent coordinate `axis` (!= fr.axis): the centroid.
-inline std::int32_t predict_tangent(const RingFrame& fr, int axis, std::int32_t max_code) {
-  return round_to_grid(fr.c[axis], max_code);
-}
-
-// Prediction of the dominant coordinate from the plane, given the two decoded tangent coordinates in q.
-inline std::int32_t predict_normal(const RingFrame& fr, const IVec3& q, std::int32_t max_code) {
-  const int d = fr.axis, a = (d + 1) % 3, b = (d + 2) % 3;
-  if (fr.n[d] == 0) return round_to_grid(fr.c[d], max_code);
-  const double x = fr.c[d] - (fr.n[a] * (q[a] - fr.c[a]) + fr.n[b] * (q[b] - fr.c[b])) / fr.n[d];
-  return round_to_grid(x, max_code);
-}
-
-// Context of a new vertex's residuals: the bit length of the ring's mean distance to its centroid (the
-// residual scales with the local edge length, which shrinks from batch to batch).
-inline int residual_context(const Topo& m, const Ring& ru, const RingFrame& fr) {
-  double s = 0;
-  for (std::uint32_t i = 0; i < ru.k; ++i) {
-    const double dx = m.q[ru.v[i]][0] - fr.c[0], dy = m.q[ru.v[i]][1] - fr.c[1], dz = m.q[ru.v[i]][2] - fr.c[2];
-    s += std::sqrt(dx * dx + dy * dy + dz * dz);
+// Exact integer rotation of a residual onto the frame whose slot 0 is the unit normal n.
+struct LiftRotation {
+  static constexpr int kFrac = 14;
+  bool flip = false;
+  std::int64_t t1 = 0, s1 = 0, t2 = 0, s2 = 0;
+  static std::int64_t fixed(double x) { return std::llround(x * (1 << kFrac)); }
+  static std::int64_t shear(std::int64_t t, std::int64_t y) { return (t * y + (1 << (kFrac - 1))) >> kFrac; }
+  explicit LiftRotation(const double n[3]) {
+    double x = n[0], y = n[1];
+    const double z = n[2];
+    if (x < 0) flip = true, x = -x, y = -y;
+    const double rho = std::sqrt(x * x + y * y);
+    if (rho > 0) {
+      const double c = x / rho, s = y / rho;  // rotate by -theta1, theta1 in [-90, 90] degrees
+      t1 = fixed(s / (1 + c));
+      s1 = fixed(s);
+    }
+    const double r2 = std::sqrt(rho * rho + z * z);
+    if (r2 > 0) {
+      const double c = rho / r2, s = z / r2;
+      t2 = fixed(s / (1 + c));
+      s2 = fixed(s);
+    }
   }
-  const auto mean = static_cast<std::uint32_t>(std::min(s / ru.k, 1e9));
-  return std::min(entropy::bit_length(mean), 15);
+  std::array<std::int64_t, 3> forward(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    if (flip) x = -x, y = -y;
+    x += shear(t1, y);
+    y -= shear(s1, x);
+    x += shear(t1, y);
+    x += shear(t2, z);
+    z -= shear(s2, x);
+    x += shear(t2, z);
+    return {x, y, z};
+  }
+  std::array<std::int64_t, 3> inverse(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    x -= shear(t2, z);
+    z += shear(s2, x);
+    x -= shear(t2, z);
+    x -= shear(t1, y);
+    y += shear(s1, x);
+    x -= shear(t1, y);
+    if (flip) x = -x, y = -y;
+    return {x, y, z};
+  }
+};
+
+// Context of a new vertex's residuals: the bit length of the ring's mean distance to its centroid.
+inline int residual_context(const Topo&, const Ring&, const RingFrame& fr) {
+  return std::min(entropy::bit_length(static_cast<std::uint32_t>(std::min(fr.scale, 1e9))), 15);
 }
 
-// A new vertex's position against its ring frame, shared by the collapse and removal methods: the two tangent
-// axes (predicted by the ring centroid), then the normal axis (predicted by the tangent plane at the decoded
-// tangent coordinates), each residual with res[0 tangent | 1 normal][ctx]. `res` is an SIntModel[2][N] array.
-template <class Res>
-inline void encode_ring_position(Res& res, entropy::RangeEncoder& enc, const RingFrame& fr, int ctx, const IVec3& q,
-                                 std::int32_t max_code) {
-  for (int k = 1; k <= 2; ++k) {
-    const int ax = (fr.axis + k) % 3;
-    res[0][ctx].encode(enc, q[ax] - predict_tangent(fr, ax, max_code));
+// Models and backward-fitted state of the ring-position coder (both methods; persists from batch to batch).
+struct PositionModels {
+  static constexpr int kAct = 4;
+  entropy::SIntModel<26, 3> res[2][16][kAct];  // [normal, tangent] x residual_context x neighbour activity
+  std::vector<std::uint8_t> act;                // per vertex: residual bit length + 1 (0: not coded here)
+  double st_xy = 0, st_xx = 1e-3, sn_xy = 0, sn_xx = 1e-3;  // least-squares sums of the two blend weights
+
+  double alpha() const { return std::clamp(st_xy / st_xx, -0.5, 1.0); }
+  double beta() const { return std::clamp(sn_xy / sn_xx, -0.5, 2.0); }
+  void predict(const RingFrame& fr, std::int32_t max_code, IVec3& pred) const {
+    const double a = alpha(), b = beta();
+    for (int c = 0; c < 3; ++c) pred[c] = round_to_grid(fr.c[c] + a * fr.t[c] + b * fr.h * fr.n[c], max_code);
   }
-  res[1][ctx].encode(enc, q[fr.axis] - predict_normal(fr, q, max_code));
+  int act_context(const RingFrame& fr, int sctx) {
+    int sum = 0, cnt = 0;
+    for (std::uint32_t i = 0; i < fr.k; ++i) {
+      const std::uint32_t w = fr.ring[i];
+      if (w < act.size() && act[w]) sum += act[w] - 1, ++cnt;
+    }
+    if (cnt == 0) return 0;
+    const int rel = 2 * sum - cnt * (2 * sctx - 5);  // mean activity vs scale bits - 2.5
+    return rel < 0 ? 1 : rel < 2 * cnt * 2 ? 2 : 3;
+  }
+  // After coding q: the fit and the vertex's activity.
+  void update(const RingFrame& fr, const IVec3& q, std::int64_t mag) {
+    if (fr.self >= act.size()) act.resize(static_cast<std::size_t>(fr.self) + 1, 0);
+    act[fr.self] = static_cast<std::uint8_t>(1 + std::min(entropy::bit_length(static_cast<std::uint32_t>(std::min<std::int64_t>(mag, 1 << 30))), 30));
+    const double inv = 1.0 / fr.scale;
+    double e[3], en = 0;
+    for (int c = 0; c < 3; ++c) e[c] = (q[c] - fr.c[c]) * inv, en += e[c] * fr.n[c];
+    double txy = 0, txx = 0;
+    for (int c = 0; c < 3; ++c) {
+      const double f = fr.t[c] * inv;
+      txy += (e[c] - en * fr.n[c]) * f;
+      txx += f * f;
+    }
+    st_xy += std::clamp(txy, -4.0, 4.0);
+    st_xx += txx;
+    const double hf = fr.h * inv;
+    sn_xy += std::clamp(en, -1.0, 1.0) * hf;
+    sn_xx += hf * hf;
+  }
+};
+
+// A new vertex's position against its ring frame: the residual to the prediction, rotated into the ring frame.
+inline void encode_ring_position(PositionModels& pm, entropy::RangeEncoder& enc, const RingFrame& fr, int ctx,
+                                 const IVec3& q, std::int32_t max_code) {
+  IVec3 pred;
+  pm.predict(fr, max_code, pred);
+  const LiftRotation rot(fr.n);
+  const auto s = rot.forward(q[0] - pred[0], q[1] - pred[1], q[2] - pred[2]);
+  const int actx = pm.act_context(fr, ctx);
+  for (int j = 0; j < 3; ++j) pm.res[j == 0 ? 0 : 1][ctx][actx].encode(enc, static_cast<std::int32_t>(s[j]));
+  const auto ab = [](std::int64_t x) { return x < 0 ? -x : x; };
+  pm.update(fr, q, ab(s[0]) + ab(s[1]) + ab(s[2]));
 }
 // Decodes what encode_ring_position wrote into q; false (with `bad` the offending value) when a coordinate
 // leaves the grid [0, max_code].
-template <class Res>
-inline bool decode_ring_position(Res& res, entropy::RangeDecoder& dec, const RingFrame& fr, int ctx,
+inline bool decode_ring_position(PositionModels& pm, entropy::RangeDecoder& dec, const RingFrame& fr, int ctx,
                                  std::int32_t max_code, IVec3& q, std::int64_t& bad) {
-  q = {0, 0, 0};
-  for (int k = 1; k <= 3; ++k) {
-    const int ax = k == 3 ? fr.axis : (fr.axis + k) % 3;
-    const std::int32_t pred = k == 3 ? predict_normal(fr, q, max_code) : predict_tangent(fr, ax, max_code);
-    const std::int64_t x = static_cast<std::int64_t>(pred) + res[k == 3 ? 1 : 0][ctx].decode(dec);
+  IVec3 pred;
+  pm.predict(fr, max_code, pred);
+  const LiftRotation rot(fr.n);
+  const int actx = pm.act_context(fr, ctx);
+  std::int64_t s[3];
+  for (int j = 0; j < 3; ++j) s[j] = pm.res[j == 0 ? 0 : 1][ctx][actx].decode(dec);
+  const auto d = rot.inverse(s[0], s[1], s[2]);
+  for (int c = 0; c < 3; ++c) {
+    const std::int64_t x = static_cast<std::int64_t>(pred[c]) + d[c];
     if (x < 0 || x > max_code) {
       bad = x;
       return false;
     }
-    q[ax] = static_cast<std::int32_t>(x);
+    q[c] = static_cast<std::int32_t>(x);
   }
+  const auto ab = [](std::int64_t x) { return x < 0 ? -x : x; };
+  pm.update(fr, q, ab(s[0]) + ab(s[1]) + ab(s[2]));
   return true;
 }
 
@@ -290,7 +416,7 @@ struct Models {
   entropy::BitModel sel[32];
   entropy::SymbolModel<5> start[12];  // by min(span, 11)
   entropy::SymbolModel<5> span[kMaxRing + 1];
-  entropy::SIntModel<26, 3> res[2][16];  // [tangent, normal] x residual_context
+  PositionModels res;  // ring-position coder
 };
 
 inline Mesh to_mesh(const Topo& m, const Quantizer& quant) {
@@ -321,7 +447,8 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
 Topo quantized_topo(const Mesh& mesh, const Quantizer& quant);
 
 // Step (5) of both encoders: the LOD table, each LOD measured against the full mesh `reference` with the metric
-// module (`samples` per direction, exact, one thread; no measure when samples == 0 or the reference is empty).
+// module (`samples` per direction, exact, one thread; no measure when samples == 0 or the reference is empty);
+// the reference's BVH is built once, at the first measure.
 class LodMeter {
  public:
   LodMeter(const Mesh& reference, const Quantizer& quant, int samples)
@@ -336,6 +463,8 @@ class LodMeter {
   const Quantizer& quant_;
   bool measure_;
   int samples_;
+  bool have_tree_ = false;
+  metric::TriangleBvh reference_tree_;  // built at the first measure, reused by every LOD
   std::vector<LodInfo> lods_;
   double seconds_ = 0;
 };

@@ -248,7 +248,11 @@ Status LodMeter::add(const Topo& t, bool measured) {
       mo.samples = samples_;
       mo.tolerance = 0;
       mo.threads = 1;
-      auto rep = metric::measure_distance(reference_, lod, mo);
+      if (!have_tree_) {
+        reference_tree_ = metric::target_bvh(reference_);
+        have_tree_ = true;
+      }
+      auto rep = metric::measure_distance(reference_, reference_tree_, lod, mo);
       seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - m0).count();
       if (!rep.ok()) return rep.take_error();
       l.hausdorff = static_cast<float>(rep->hausdorff);

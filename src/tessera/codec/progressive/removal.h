@@ -24,7 +24,7 @@ constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of
 struct RemovalModels {
   entropy::BitModel select[16];                 // selection bit of a coarse triangle, by select_context
   entropy::BitModel swap[kRemovalMaxDegree + 1][3][6];  // swap bit by v's degree, queue position, swap_shape
-  entropy::SIntModel<26, 3> res[2][16];         // [tangent, normal] x residual_context, as the collapse method
+  PositionModels res;                           // ring-position coder, as the collapse method
 };
 
 // Context of a coarse triangle's selection bit: its perimeter against the mean perimeter of its edge neighbours
