@@ -182,8 +182,9 @@ inline std::uint32_t predict_start(const Topo& m, std::uint32_t v, const Ring& r
 // - the residual q - round(p) rotated so that n maps onto slot 0 (two plane rotations of three integer lifting
 //   shears each, Daubechies & Sweldens 1998, so the decoder inverts it exactly), slot 0 coded with the normal
 //   models, slots 1-2 with the tangential ones;
-// - contexts: the bit length of the ring's mean distance to c (edges shrink from batch to batch) × the ring
-//   vertices' own residual sizes relative to it (none coded, smaller, similar, larger).
+// - context: the bit length of the ring's mean distance to c (edges shrink from batch to batch); warm-up bit
+//   models (entropy::WarmBitModel, as the single-rate coder). Contexts from the ring vertices' own residual
+//   sizes (+0.4 %) or from |h| (+0.1 %) measured larger on the dev corpus.
 struct RingFrame {
   double c[3] = {0, 0, 0};
   double n[3] = {0, 0, 0};  // unit normal (0 when degenerate)
@@ -191,16 +192,12 @@ struct RingFrame {
   double h = 0;             // 2-ring curvature term
   double scale = 1;         // ring's mean distance to c (>= 1)
   std::uint32_t self = kNoVertex;  // the new vertex (the last one of the mesh)
-  std::uint32_t k = 0;
-  std::uint32_t ring[kMaxRing];
 };
 
 inline RingFrame ring_frame(const Topo& m, const Ring& ru, std::uint32_t heavy = kNoVertex, double extra = 0) {
   RingFrame fr;
   fr.self = static_cast<std::uint32_t>(m.q.size() - 1);
-  fr.k = ru.k;
   for (std::uint32_t i = 0; i < ru.k; ++i) {
-    fr.ring[i] = ru.v[i];
     for (int c = 0; c < 3; ++c) fr.c[c] += m.q[ru.v[i]][c];
   }
   double wsum = ru.k;
@@ -312,9 +309,7 @@ inline int residual_context(const Topo&, const Ring&, const RingFrame& fr) {
 
 // Models and backward-fitted state of the ring-position coder (both methods; persists from batch to batch).
 struct PositionModels {
-  static constexpr int kAct = 4;
-  entropy::SIntModel<26, 3> res[2][16][kAct];  // [normal, tangent] x residual_context x neighbour activity
-  std::vector<std::uint8_t> act;                // per vertex: residual bit length + 1 (0: not coded here)
+  entropy::SIntModel<26, 3, entropy::WarmBitModel> res[2][16];  // [normal, tangent] x residual_context
   double st_xy = 0, st_xx = 1e-3, sn_xy = 0, sn_xx = 1e-3;  // least-squares sums of the two blend weights
 
   double alpha() const { return std::clamp(st_xy / st_xx, -0.5, 1.0); }
@@ -323,20 +318,8 @@ struct PositionModels {
     const double a = alpha(), b = beta();
     for (int c = 0; c < 3; ++c) pred[c] = round_to_grid(fr.c[c] + a * fr.t[c] + b * fr.h * fr.n[c], max_code);
   }
-  int act_context(const RingFrame& fr, int sctx) {
-    int sum = 0, cnt = 0;
-    for (std::uint32_t i = 0; i < fr.k; ++i) {
-      const std::uint32_t w = fr.ring[i];
-      if (w < act.size() && act[w]) sum += act[w] - 1, ++cnt;
-    }
-    if (cnt == 0) return 0;
-    const int rel = 2 * sum - cnt * (2 * sctx - 5);  // mean activity vs scale bits - 2.5
-    return rel < 0 ? 1 : rel < 2 * cnt * 2 ? 2 : 3;
-  }
-  // After coding q: the fit and the vertex's activity.
-  void update(const RingFrame& fr, const IVec3& q, std::int64_t mag) {
-    if (fr.self >= act.size()) act.resize(static_cast<std::size_t>(fr.self) + 1, 0);
-    act[fr.self] = static_cast<std::uint8_t>(1 + std::min(entropy::bit_length(static_cast<std::uint32_t>(std::min<std::int64_t>(mag, 1 << 30))), 30));
+  // After coding q: the fit.
+  void update(const RingFrame& fr, const IVec3& q) {
     const double inv = 1.0 / fr.scale;
     double e[3], en = 0;
     for (int c = 0; c < 3; ++c) e[c] = (q[c] - fr.c[c]) * inv, en += e[c] * fr.n[c];
@@ -361,10 +344,8 @@ inline void encode_ring_position(PositionModels& pm, entropy::RangeEncoder& enc,
   pm.predict(fr, max_code, pred);
   const LiftRotation rot(fr.n);
   const auto s = rot.forward(q[0] - pred[0], q[1] - pred[1], q[2] - pred[2]);
-  const int actx = pm.act_context(fr, ctx);
-  for (int j = 0; j < 3; ++j) pm.res[j == 0 ? 0 : 1][ctx][actx].encode(enc, static_cast<std::int32_t>(s[j]));
-  const auto ab = [](std::int64_t x) { return x < 0 ? -x : x; };
-  pm.update(fr, q, ab(s[0]) + ab(s[1]) + ab(s[2]));
+  for (int j = 0; j < 3; ++j) pm.res[j == 0 ? 0 : 1][ctx].encode(enc, static_cast<std::int32_t>(s[j]));
+  pm.update(fr, q);
 }
 // Decodes what encode_ring_position wrote into q; false (with `bad` the offending value) when a coordinate
 // leaves the grid [0, max_code].
@@ -373,9 +354,8 @@ inline bool decode_ring_position(PositionModels& pm, entropy::RangeDecoder& dec,
   IVec3 pred;
   pm.predict(fr, max_code, pred);
   const LiftRotation rot(fr.n);
-  const int actx = pm.act_context(fr, ctx);
   std::int64_t s[3];
-  for (int j = 0; j < 3; ++j) s[j] = pm.res[j == 0 ? 0 : 1][ctx][actx].decode(dec);
+  for (int j = 0; j < 3; ++j) s[j] = pm.res[j == 0 ? 0 : 1][ctx].decode(dec);
   const auto d = rot.inverse(s[0], s[1], s[2]);
   for (int c = 0; c < 3; ++c) {
     const std::int64_t x = static_cast<std::int64_t>(pred[c]) + d[c];
@@ -385,8 +365,7 @@ inline bool decode_ring_position(PositionModels& pm, entropy::RangeDecoder& dec,
     }
     q[c] = static_cast<std::int32_t>(x);
   }
-  const auto ab = [](std::int64_t x) { return x < 0 ? -x : x; };
-  pm.update(fr, q, ab(s[0]) + ab(s[1]) + ab(s[2]));
+  pm.update(fr, q);
   return true;
 }
 
