@@ -22,14 +22,16 @@ namespace tessera::codec::prog {
 constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of degree <= b are removed
 
 struct RemovalModels {
-  entropy::BitModel select[16];                 // selection bit of a coarse triangle, by select_context
+  entropy::BitModel select[48];                 // selection bit of a coarse triangle, by select_context
   entropy::BitModel swap[kRemovalMaxDegree + 1][3][6];  // swap bit by v's degree, queue position, swap_shape
   entropy::SIntModel<26, 3> res[2][16];         // [tangent, normal] x residual_context, as the collapse method
 };
 
 // Context of a coarse triangle's selection bit: its perimeter against the mean perimeter of its edge neighbours
-// (a retriangulated hole has longer edges than the surface around it; 4 classes) and how many of those
-// neighbours an earlier re-insertion of this batch already consumed (0, 1, 2+).
+// (a retriangulated hole has longer edges than the surface around it; 4 classes), how many of those
+// neighbours an earlier re-insertion of this batch already consumed (0, 1, 2+) and how many are "open": not
+// consumed and of higher id (0..3). A selected face is the lowest-id face of its hole and every face of the hole
+// is edge-connected to it, so a hole of k >= 4 needs an open neighbour (0 open: only a degree-3 vertex).
 std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<std::uint32_t>& consumed,
                              std::uint32_t stamp);
 
@@ -80,7 +82,8 @@ inline std::uint32_t swap_shape(const Topo& m, const std::uint32_t* nb, std::uin
 
 // Re-inserts vertex v (already allocated in q/vf, no faces) into face t: t becomes (v,a,b), faces (v,b,c) and
 // (v,c,a) are appended, then the star edges are visited first in, first out; an edge (p, q) opposite v whose
-// across face g = (q, p, w) exists, is not consumed, w is not yet a neighbour of v and v has fewer than
+// across face g = (q, p, w) exists, has a higher id than t (t is the lowest-id face of v's hole, so a lower
+// face is outside it: no bit), is not consumed, w is not yet a neighbour of v and v has fewer than
 // kRemovalMaxDegree neighbours is "swappable": bit(context, g) decides whether it is swapped (faces (v,p,q),
 // (q,p,w) -> (v,p,w), (v,w,q)). Every face touched is marked consumed[f] = stamp. Returns false if t is
 // degenerate (a repeated vertex); never leaves the mesh invalid (every swap keeps each edge's face count).
@@ -112,7 +115,7 @@ bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::u
     const std::uint32_t p = m.tri[x][1], q = m.tri[x][2];  // star faces are stored as (v, p, q)
     if (deg >= kRemovalMaxDegree) continue;
     const std::uint32_t g = face_across(m, p, q);
-    if (g == kNoVertex || consumed[g] == stamp) continue;
+    if (g == kNoVertex || g < t || consumed[g] == stamp) continue;
     const auto& gt = m.tri[g];
     std::uint32_t w = kNoVertex;
     for (int j = 0; j < 3; ++j)

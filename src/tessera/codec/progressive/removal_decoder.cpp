@@ -51,11 +51,12 @@ std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<s
                              std::uint32_t stamp) {
   const auto& t = m.tri[f];
   double sum = 0;
-  std::uint32_t n = 0, used = 0;
+  std::uint32_t n = 0, used = 0, open = 0;
   for (int j = 0; j < 3; ++j) {
     const std::uint32_t g = face_across(m, t[j], t[(j + 1) % 3]);
     if (g == kNoVertex) continue;
     if (g < consumed.size() && consumed[g] == stamp) ++used;
+    else if (g > f) ++open;
     sum += perimeter(m, g);
     ++n;
   }
@@ -64,7 +65,7 @@ std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<s
     const double ratio = perimeter(m, f) * n / sum;
     size = ratio < 0.92 ? 0 : ratio < 1.08 ? 1 : ratio < 1.3 ? 2 : 3;
   }
-  return size * 3 + std::min<std::uint32_t>(used, 2);
+  return (open * 4 + size) * 3 + std::min<std::uint32_t>(used, 2);
 }
 
 Status removal_decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quant,
