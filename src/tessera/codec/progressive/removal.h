@@ -22,8 +22,8 @@ namespace tessera::codec::prog {
 constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of degree <= b are removed
 
 struct RemovalModels {
-  entropy::BitModel select[48];                 // selection bit of a coarse triangle, by select_context
-  entropy::BitModel swap[kRemovalMaxDegree + 1][3][6];  // swap bit by v's degree, queue position, swap_shape
+  entropy::BitModel select[72];                 // selection bit of a coarse triangle, by select_context
+  entropy::BitModel swap[kRemovalMaxDegree + 1][3][12];  // swap bit by v's degree, queue position, swap_shape x big_face
   entropy::SIntModel<26, 3> res[2][16];         // [tangent, normal] x residual_context, as the collapse method
 };
 
@@ -34,6 +34,11 @@ struct RemovalModels {
 // is edge-connected to it, so a hole of k >= 4 needs an open neighbour (0 open: only a degree-3 vertex).
 std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<std::uint32_t>& consumed,
                              std::uint32_t stamp);
+
+// 1 when face f's perimeter is at least 1.08 times the mean of its edge neighbours' (a hole face is larger than
+// the surface around it), else 0. Neighbours holding vertex `skip` are left out (the vertex being inserted, whose
+// position the decoder does not know yet).
+std::uint32_t big_face(const Topo& m, std::uint32_t f, std::uint32_t skip);
 
 // The face g != f holding the directed edge q -> p (the neighbour of a face holding p -> q), when exactly one
 // face does; kNoVertex otherwise.
@@ -126,7 +131,7 @@ bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::u
     if (known) continue;
     const std::uint32_t pending = tail - head;  // open edges still queued after this one
     const std::uint32_t pos_class = pending == 0 ? 0 : pending <= 2 ? 1 : 2;
-    if (!bit(deg, pos_class, swap_shape(m, nb, deg, p, q, w), g)) continue;
+    if (!bit(deg, pos_class, swap_shape(m, nb, deg, p, q, w) * 2 + big_face(m, g, v), g)) continue;
     m.tri[x] = {v, p, w};
     m.tri[g] = {v, w, q};
     remove_face_from(m.vf[p], g);

@@ -47,16 +47,31 @@ double perimeter(const Topo& m, std::uint32_t f) {
 }
 }  // namespace
 
+std::uint32_t big_face(const Topo& m, std::uint32_t f, std::uint32_t skip) {
+  const auto& t = m.tri[f];
+  double sum = 0;
+  std::uint32_t n = 0;
+  for (int j = 0; j < 3; ++j) {
+    const std::uint32_t g = face_across(m, t[j], t[(j + 1) % 3]);
+    if (g == kNoVertex) continue;
+    const auto& gt = m.tri[g];
+    if (gt[0] == skip || gt[1] == skip || gt[2] == skip) continue;
+    sum += perimeter(m, g);
+    ++n;
+  }
+  return n > 0 && sum > 0 && perimeter(m, f) * n >= 1.08 * sum ? 1 : 0;
+}
+
 std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<std::uint32_t>& consumed,
                              std::uint32_t stamp) {
   const auto& t = m.tri[f];
   double sum = 0;
-  std::uint32_t n = 0, used = 0, open = 0;
+  std::uint32_t n = 0, used = 0, open_big = 0, open_small = 0;
   for (int j = 0; j < 3; ++j) {
     const std::uint32_t g = face_across(m, t[j], t[(j + 1) % 3]);
     if (g == kNoVertex) continue;
     if (g < consumed.size() && consumed[g] == stamp) ++used;
-    else if (g > f) ++open;
+    else if (g > f) ++(big_face(m, g, kNoVertex) ? open_big : open_small);
     sum += perimeter(m, g);
     ++n;
   }
@@ -65,6 +80,7 @@ std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<s
     const double ratio = perimeter(m, f) * n / sum;
     size = ratio < 0.92 ? 0 : ratio < 1.08 ? 1 : ratio < 1.3 ? 2 : 3;
   }
+  const std::uint32_t open = std::min<std::uint32_t>(open_big, 2) * 2 + std::min<std::uint32_t>(open_small, 1);
   return (open * 4 + size) * 3 + std::min<std::uint32_t>(used, 2);
 }
 
