@@ -9,11 +9,10 @@
 // the new patch, among triangulations whose new edges do not exist yet in the mesh, so the topology is kept, and
 // whose triangles face the ring's normal with some quality) and prices it by v's error quadric (Garland &
 // Heckbert 1997, planes of the input faces; a removed vertex hands its quadric to its ring in equal shares) at
-// v's projection on the new patch; the pass ranks the vertices of degree <= kRemovalPreferredDegree (6) before
-// the others (Alliez & Desbrun 2001's valence-driven order: small holes need few swap bits, keep the valences near
-// 6 and are predicted better by their ring), each group cheapest first, and removes, in that order and up to the
-// rank of its removal_cost_quantile (0.75), every vertex not adjacent to one removed earlier in the pass (an
-// independent set); (3) the remaining mesh is
+// v's projection on the new patch; the pass keeps the vertices priced below its removal_cost_quantile (0.75) and
+// removes, those of degree <= kRemovalPreferredDegree (6) first (Alliez & Desbrun 2001's preference for small
+// valences: small holes need few swap bits and leave the ring valences near 6), each group cheapest first, every
+// vertex not adjacent to one removed earlier in the pass (an independent set); (3) the remaining mesh is
 // the base, coded with the Edgebreaker encoder (codec/edgebreaker); (4) the encoder decodes the base as the
 // decoder will and replays the passes in reverse with insert_vertex (removal.h), coding each batch against that
 // replica: per coarse triangle in id order a selection bit (1 for the lowest-id triangle of each hole), per
@@ -84,7 +83,7 @@ class Remover {
   std::vector<std::vector<Removal>> run() {
     std::vector<std::vector<Removal>> batches;
     struct Cand {
-      bool high;  // degree above kRemovalPreferredDegree: ranked after every vertex of lower degree
+      bool high;  // degree above kRemovalPreferredDegree: removed after every candidate of lower degree
       double cost;
       std::uint32_t v;
     };
@@ -104,13 +103,15 @@ class Remover {
         if (triangulate(v, r, tmp, c)) cand.push_back({r.k > kRemovalPreferredDegree, c, v});
       }
       if (cand.empty()) break;
-      std::sort(cand.begin(), cand.end(), before);
+      std::sort(cand.begin(), cand.end(),
+                [](const Cand& a, const Cand& b) { return a.cost != b.cost ? a.cost < b.cost : a.v < b.v; });
       const double q = std::clamp(opt_.removal_cost_quantile, 0.0, 1.0);
-      const Cand cut =
-          cand[std::min(cand.size() - 1, static_cast<std::size_t>(q * static_cast<double>(cand.size())))];
+      const double cut =
+          cand[std::min(cand.size() - 1, static_cast<std::size_t>(q * static_cast<double>(cand.size())))].cost;
+      cand.erase(std::find_if(cand.begin(), cand.end(), [&](const Cand& c) { return c.cost > cut; }), cand.end());
+      std::stable_sort(cand.begin(), cand.end(), before);
       std::vector<Removal> done;
       for (const Cand& c : cand) {
-        if (c.high != cut.high ? c.high : c.cost > cut.cost) break;
         if (lock_[c.v] == pass) continue;  // a neighbour of a vertex removed in this pass: independence
         if (2 * (done.size() + 1) > alive_) break;  // the decoder allows a batch at most doubling the mesh
         Removal rec;
