@@ -20,18 +20,28 @@
 namespace tessera::codec::prog {
 
 constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of degree <= b are removed
+// Among a pass's candidates (priced below its cost quantile), those of degree <= 6 are removed before those of
+// degree 7 and 8 (removal_encoder.cpp).
+constexpr std::uint32_t kRemovalPreferredDegree = 6;
 
 struct RemovalModels {
-  entropy::BitModel select[16];                 // selection bit of a coarse triangle, by select_context
-  entropy::BitModel swap[kRemovalMaxDegree + 1][3][6];  // swap bit by v's degree, queue position, swap_shape
+  entropy::BitModel select[72];                 // selection bit of a coarse triangle, by select_context
+  entropy::BitModel swap[kRemovalMaxDegree + 1][3][12];  // swap bit by v's degree, queue position, swap_shape x big_face
   PositionModels res;                           // ring-position coder, as the collapse method
 };
 
 // Context of a coarse triangle's selection bit: its perimeter against the mean perimeter of its edge neighbours
-// (a retriangulated hole has longer edges than the surface around it; 4 classes) and how many of those
-// neighbours an earlier re-insertion of this batch already consumed (0, 1, 2+).
+// (a retriangulated hole has longer edges than the surface around it; 4 classes), how many of those
+// neighbours an earlier re-insertion of this batch already consumed (0, 1, 2+) and how many are "open": not
+// consumed and of higher id (0..3). A selected face is the lowest-id face of its hole and every face of the hole
+// is edge-connected to it, so a hole of k >= 4 needs an open neighbour (0 open: only a degree-3 vertex).
 std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<std::uint32_t>& consumed,
                              std::uint32_t stamp);
+
+// 1 when face f's perimeter is at least 1.08 times the mean of its edge neighbours' (a hole face is larger than
+// the surface around it), else 0. Neighbours holding vertex `skip` are left out (the vertex being inserted, whose
+// position the decoder does not know yet).
+std::uint32_t big_face(const Topo& m, std::uint32_t f, std::uint32_t skip);
 
 // The face g != f holding the directed edge q -> p (the neighbour of a face holding p -> q), when exactly one
 // face does; kNoVertex otherwise.
@@ -80,7 +90,8 @@ inline std::uint32_t swap_shape(const Topo& m, const std::uint32_t* nb, std::uin
 
 // Re-inserts vertex v (already allocated in q/vf, no faces) into face t: t becomes (v,a,b), faces (v,b,c) and
 // (v,c,a) are appended, then the star edges are visited first in, first out; an edge (p, q) opposite v whose
-// across face g = (q, p, w) exists, is not consumed, w is not yet a neighbour of v and v has fewer than
+// across face g = (q, p, w) exists, has a higher id than t (t is the lowest-id face of v's hole, so a lower
+// face is outside it: no bit), is not consumed, w is not yet a neighbour of v and v has fewer than
 // kRemovalMaxDegree neighbours is "swappable": bit(context, g) decides whether it is swapped (faces (v,p,q),
 // (q,p,w) -> (v,p,w), (v,w,q)). Every face touched is marked consumed[f] = stamp. Returns false if t is
 // degenerate (a repeated vertex); never leaves the mesh invalid (every swap keeps each edge's face count).
@@ -112,7 +123,7 @@ bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::u
     const std::uint32_t p = m.tri[x][1], q = m.tri[x][2];  // star faces are stored as (v, p, q)
     if (deg >= kRemovalMaxDegree) continue;
     const std::uint32_t g = face_across(m, p, q);
-    if (g == kNoVertex || consumed[g] == stamp) continue;
+    if (g == kNoVertex || g < t || consumed[g] == stamp) continue;
     const auto& gt = m.tri[g];
     std::uint32_t w = kNoVertex;
     for (int j = 0; j < 3; ++j)
@@ -123,7 +134,7 @@ bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::u
     if (known) continue;
     const std::uint32_t pending = tail - head;  // open edges still queued after this one
     const std::uint32_t pos_class = pending == 0 ? 0 : pending <= 2 ? 1 : 2;
-    if (!bit(deg, pos_class, swap_shape(m, nb, deg, p, q, w), g)) continue;
+    if (!bit(deg, pos_class, swap_shape(m, nb, deg, p, q, w) * 2 + big_face(m, g, v), g)) continue;
     m.tri[x] = {v, p, w};
     m.tri[g] = {v, w, q};
     remove_face_from(m.vf[p], g);
