@@ -82,7 +82,24 @@ inline void wrap_add(std::int64_t& acc, std::int64_t x) {
 }
 
 constexpr int kSnapNbr = 8;
-constexpr int kSignVote[4] = {0, 1, -1, 0};  // stored sign code (0 zero, 1 positive, 2 negative) -> vote  // world frame: coded 1-ring neighbours recorded as snap candidates
+// Sign context: 4 x the mean vote sv / na (|sv| <= na), rounded half away from zero, + 4: 0..8; 4 when na = 0.
+constexpr int sign_class_div(int sv, int na) {
+  const int t = 4 * sv;
+  return na ? (t >= 0 ? (t + na / 2) / na : -((-t + na / 2) / na)) + 4 : 4;
+}
+constexpr int kSignTab = 32;  // the same from a table for na <= kSignTab (no division in the common case)
+constexpr std::array<std::uint8_t, (kSignTab + 1) * (2 * kSignTab + 1)> kSignClass = [] {
+  std::array<std::uint8_t, (kSignTab + 1) * (2 * kSignTab + 1)> t{};
+  for (int na = 0; na <= kSignTab; ++na)
+    for (int sv = -kSignTab; sv <= kSignTab; ++sv)
+      t[static_cast<std::size_t>(na * (2 * kSignTab + 1) + sv + kSignTab)] =
+          static_cast<std::uint8_t>((sv < 0 ? -sv : sv) <= na ? sign_class_div(sv, na) : 4);
+  return t;
+}();
+inline int sign_class(int sv, int na) {
+  if (na <= kSignTab) return kSignClass[static_cast<std::size_t>(na * (2 * kSignTab + 1) + sv + kSignTab)];
+  return sign_class_div(sv, na);
+}  // world frame: coded 1-ring neighbours recorded as snap candidates
 
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
@@ -100,7 +117,7 @@ using Act = std::array<std::uint8_t, 3>;
 inline Act activity_of(const IVec3& r) {
   Act a;
   for (int k = 0; k < 3; ++k)
-    a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1) | (r[k] > 0 ? 8 : r[k] < 0 ? 16 : 0));
+    a[k] = static_cast<std::uint8_t>(std::min(entropy::bit_length(mag(r[k])), kActivity - 1) | (r[k] > 0 ? 16 : r[k] < 0 ? 0 : 8));
   return a;
 }
 
@@ -523,7 +540,7 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
         ++nm;
         for (int k = 0; k < 3; ++k) actsum[k] += st.act(x, k) + st.act(y, k);
-        for (int k = 0; k < 3; ++k) sgnsum[k] += kSignVote[st.sgn(x, k)] + kSignVote[st.sgn(y, k)];
+        for (int k = 0; k < 3; ++k) sgnsum[k] += st.sgn(x, k) + st.sgn(y, k);
         nact += 2;
       } else if (kx) {
         nb = x;
@@ -570,10 +587,9 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
     const int dom = (a0 >= a1 && a0 >= a2) ? 0 : (a1 >= a2 ? 1 : 2);
     p.axis = {dom, (dom + 1) % 3, (dom + 2) % 3};
     for (int j = 0; j < 3; ++j) {
-      const int sv = sgnsum[rotate ? j : p.axis[j]];
-      // 4 x the mean vote, rounded half away from zero: classes 0..8.
-      const int t = 4 * sv, na = static_cast<int>(nact);
-      p.sctx[j] = na ? (t >= 0 ? (t + na / 2) / na : -((-t + na / 2) / na)) + 4 : 4;
+      // Sign codes are sign + 1, so the vote sum is the code sum minus the neighbours used (2 per face).
+      const int na = static_cast<int>(2 * nm);
+      p.sctx[j] = sign_class(sgnsum[rotate ? j : p.axis[j]] - na, na);
     }
     // Activities are stored per world axis without rotation, per coded slot with it.
     p.world_act = !rotate;
