@@ -3,14 +3,14 @@
 // The boundary of the decoded region is a pool of loop nodes (vertex occurrence: final and traversal id, next,
 // prev, the corner opposite the node's outgoing edge); per traversal vertex the decoded valence, conquered
 // triangles and loop occurrences drive the symbol contexts and the ear rule (edgebreaker.h); C/L/R/E are O(1)
-// pointer updates, S/M walk the coded offset, bounded by the loop's tracked size. Gluing a new triangle to the
-// loop also fills the opposite-corner table that the geometry pass (prediction.cpp) walks. Vertex ids are final
-// ids from the start (dummy vertices of holes and glued copies of non-manifold vertices are resolved on the fly
-// from the meta section), so faces go straight into the output mesh. Safety: every count is checked against what
-// the section sizes can justify (a binary decision costs at least ~1/640 bit with this coder's probability
-// bounds), every offset against the loop size, every id against the ids decoded so far; reading past a section's
-// end is kTruncated. Any decoded valences only change contexts, forced symbols and the gate, all of which the
-// checks above cover.
+// pointer updates, S/M walk the loop to the coded split candidate, at most the loop's tracked size. Gluing a new
+// triangle to the loop also fills the opposite-corner table that the geometry pass (prediction.cpp) walks. Vertex
+// ids are final ids from the start (dummy vertices of holes from their flag at the C, up to the meta section's
+// count; glued copies of non-manifold vertices from the meta section), so faces go straight into the output mesh.
+// Safety: every count is checked against what the section sizes can justify (a binary decision costs at least
+// ~1/640 bit with this coder's probability bounds), every offset walk against the loop size, every id against the
+// ids decoded so far; reading past a section's end is kTruncated. Any decoded valences only change contexts,
+// forced symbols, the gate and which loop nodes count as split candidates, all of which the checks above cover.
 #include <algorithm>
 #include <bit>
 
