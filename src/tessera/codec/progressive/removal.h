@@ -26,22 +26,23 @@ constexpr std::uint32_t kRemovalPreferredDegree = 6;
 
 struct RemovalModels {
   entropy::BitModel select[72];                 // selection bit of a coarse triangle, by select_context
-  entropy::BitModel swap[kRemovalMaxDegree + 1][3][12];  // swap bit by v's degree, queue position, swap_shape x big_face
+  entropy::BitModel swap[kRemovalMaxDegree + 1][3][12];  // swap bit by v's degree, queue position, swap_shape x big
   entropy::SIntModel<26, 3> res[2][16];         // [tangent, normal] x residual_context, as the collapse method
 };
 
 // Context of a coarse triangle's selection bit: its perimeter against the mean perimeter of its edge neighbours
 // (a retriangulated hole has longer edges than the surface around it; 4 classes), how many of those
-// neighbours an earlier re-insertion of this batch already consumed (0, 1, 2+) and how many are "open": not
-// consumed and of higher id (0..3). A selected face is the lowest-id face of its hole and every face of the hole
-// is edge-connected to it, so a hole of k >= 4 needs an open neighbour (0 open: only a degree-3 vertex).
+// neighbours an earlier re-insertion of this batch already consumed (0, 1, 2+) and its "open" neighbours: not
+// consumed and of higher id, counted as big (0, 1, 2+) and small (0, 1+) by big_faces at the batch's start. A
+// selected face is the lowest-id face of its hole and every face of the hole is edge-connected to it, so a hole
+// of k >= 4 needs an open neighbour (0 open: only a degree-3 vertex).
+// `big` = big_faces of the mesh at the start of the batch.
 std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<std::uint32_t>& consumed,
-                             std::uint32_t stamp);
+                             std::uint32_t stamp, const std::vector<std::uint8_t>& big);
 
-// 1 when face f's perimeter is at least 1.08 times the mean of its edge neighbours' (a hole face is larger than
-// the surface around it), else 0. Neighbours holding vertex `skip` are left out (the vertex being inserted, whose
-// position the decoder does not know yet).
-std::uint32_t big_face(const Topo& m, std::uint32_t f, std::uint32_t skip);
+// out[f] = 1 when face f's perimeter is at least 1.08 times the mean of its edge neighbours' (a hole face is
+// larger than the surface around it), else 0; for every face of m (run at the start of a batch).
+void big_faces(const Topo& m, std::vector<std::uint8_t>& out);
 
 // The face g != f holding the directed edge q -> p (the neighbour of a face holding p -> q), when exactly one
 // face does; kNoVertex otherwise.
@@ -95,9 +96,10 @@ inline std::uint32_t swap_shape(const Topo& m, const std::uint32_t* nb, std::uin
 // kRemovalMaxDegree neighbours is "swappable": bit(context, g) decides whether it is swapped (faces (v,p,q),
 // (q,p,w) -> (v,p,w), (v,w,q)). Every face touched is marked consumed[f] = stamp. Returns false if t is
 // degenerate (a repeated vertex); never leaves the mesh invalid (every swap keeps each edge's face count).
+// The context passed to bit is swap_shape * 2 + big[g] (big = big_faces at the batch's start).
 template <class BitFn>
 bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::uint32_t>& consumed,
-                   std::uint32_t stamp, BitFn&& bit) {
+                   std::uint32_t stamp, const std::vector<std::uint8_t>& big, BitFn&& bit) {
   const auto tv = m.tri[t];
   const std::uint32_t a = tv[0], b = tv[1], c = tv[2];
   if (a == b || b == c || a == c || a == v || b == v || c == v) return false;
@@ -134,7 +136,7 @@ bool insert_vertex(Topo& m, std::uint32_t t, std::uint32_t v, std::vector<std::u
     if (known) continue;
     const std::uint32_t pending = tail - head;  // open edges still queued after this one
     const std::uint32_t pos_class = pending == 0 ? 0 : pending <= 2 ? 1 : 2;
-    if (!bit(deg, pos_class, swap_shape(m, nb, deg, p, q, w) * 2 + big_face(m, g, v), g)) continue;
+    if (!bit(deg, pos_class, swap_shape(m, nb, deg, p, q, w) * 2 + (g < big.size() ? big[g] : 0u), g)) continue;
     m.tri[x] = {v, p, w};
     m.tri[g] = {v, w, q};
     remove_face_from(m.vf[p], g);

@@ -47,23 +47,24 @@ double perimeter(const Topo& m, std::uint32_t f) {
 }
 }  // namespace
 
-std::uint32_t big_face(const Topo& m, std::uint32_t f, std::uint32_t skip) {
-  const auto& t = m.tri[f];
-  double sum = 0;
-  std::uint32_t n = 0;
-  for (int j = 0; j < 3; ++j) {
-    const std::uint32_t g = face_across(m, t[j], t[(j + 1) % 3]);
-    if (g == kNoVertex) continue;
-    const auto& gt = m.tri[g];
-    if (gt[0] == skip || gt[1] == skip || gt[2] == skip) continue;
-    sum += perimeter(m, g);
-    ++n;
+void big_faces(const Topo& m, std::vector<std::uint8_t>& out) {
+  out.assign(m.tri.size(), 0);
+  for (std::uint32_t f = 0; f < m.tri.size(); ++f) {
+    const auto& t = m.tri[f];
+    double sum = 0;
+    std::uint32_t n = 0;
+    for (int j = 0; j < 3; ++j) {
+      const std::uint32_t g = face_across(m, t[j], t[(j + 1) % 3]);
+      if (g == kNoVertex) continue;
+      sum += perimeter(m, g);
+      ++n;
+    }
+    out[f] = n > 0 && sum > 0 && perimeter(m, f) * n >= 1.08 * sum ? 1 : 0;
   }
-  return n > 0 && sum > 0 && perimeter(m, f) * n >= 1.08 * sum ? 1 : 0;
 }
 
 std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<std::uint32_t>& consumed,
-                             std::uint32_t stamp) {
+                             std::uint32_t stamp, const std::vector<std::uint8_t>& big) {
   const auto& t = m.tri[f];
   double sum = 0;
   std::uint32_t n = 0, used = 0, open_big = 0, open_small = 0;
@@ -71,7 +72,7 @@ std::uint32_t select_context(const Topo& m, std::uint32_t f, const std::vector<s
     const std::uint32_t g = face_across(m, t[j], t[(j + 1) % 3]);
     if (g == kNoVertex) continue;
     if (g < consumed.size() && consumed[g] == stamp) ++used;
-    else if (g > f) ++(big_face(m, g, kNoVertex) ? open_big : open_small);
+    else if (g > f) ++(g < big.size() && big[g] ? open_big : open_small);
     sum += perimeter(m, g);
     ++n;
   }
@@ -93,6 +94,8 @@ Status removal_decode_batch(std::span<const std::uint8_t> payload, const Quantiz
   m.vf.reserve(m.vf.size() + new_vertices);
   m.tri.reserve(m.tri.size() + 2 * static_cast<std::size_t>(new_vertices));
   consumed.reserve(m.tri.capacity());
+  std::vector<std::uint8_t> big;
+  big_faces(m, big);
   const auto max_code = static_cast<std::int32_t>(quant.max_code());
   std::uint32_t inserted = 0;
   Ring ru;
@@ -100,13 +103,13 @@ Status removal_decode_batch(std::span<const std::uint8_t> payload, const Quantiz
     if (consumed[f] == 1) continue;
     const auto& t = m.tri[f];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
-    if (!cd.decode(models.select[select_context(m, f, consumed, 1)])) continue;
+    if (!cd.decode(models.select[select_context(m, f, consumed, 1, big)])) continue;
     if (inserted == new_vertices)
       return make_error(ErrorCode::kCorrupt, "batch: more vertex insertions than the LOD table announces");
     const auto v = static_cast<std::uint32_t>(m.q.size());
     m.q.push_back({0, 0, 0});
     m.vf.emplace_back();
-    const bool ok = insert_vertex(m, f, v, consumed, 1, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t shape, std::uint32_t) {
+    const bool ok = insert_vertex(m, f, v, consumed, 1, big, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t shape, std::uint32_t) {
       return cd.decode(models.swap[deg][pc][shape]) != 0;
     });
     if (!ok || !ring_of(m, v, ru))

@@ -320,12 +320,14 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
   std::uint32_t max_degree = 0;
   const auto max_code = static_cast<std::int32_t>(quant.max_code());
   std::vector<std::uint32_t> canon_rec, hole_rec, consumed;
+  std::vector<std::uint8_t> big;
   for (std::size_t bi = batches.size(); bi-- > 0;) {
     const std::vector<Removal>& recs = batches[bi];
     const auto nf0 = static_cast<std::uint32_t>(mirror.tri.size());
     canon_rec.assign(nf0, kNoVertex);
     hole_rec.assign(nf0, kNoVertex);
     consumed.assign(nf0, 0);
+    big_faces(mirror, big);
     for (std::uint32_t j = 0; j < recs.size(); ++j) {
       std::uint32_t canon = kNoVertex;
       for (std::uint32_t i = 0; i + 2 < recs[j].k; ++i) {
@@ -347,7 +349,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
       if (consumed[f] == 1) continue;
       const auto& t = mirror.tri[f];
       if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
-      const std::uint32_t sctx = select_context(mirror, f, consumed, 1);
+      const std::uint32_t sctx = select_context(mirror, f, consumed, 1, big);
       const std::uint32_t j = canon_rec[f];
       ce.encode(models.select[sctx], j != kNoVertex);
       side_se.encode(side_models.select[sctx], j != kNoVertex);
@@ -356,7 +358,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
       const auto v = static_cast<std::uint32_t>(mirror.q.size());
       mirror.q.push_back(q_in[rec.v]);
       mirror.vf.emplace_back();
-      const bool ok = insert_vertex(mirror, f, v, consumed, 1, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t shape, std::uint32_t g) {
+      const bool ok = insert_vertex(mirror, f, v, consumed, 1, big, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t shape, std::uint32_t g) {
         const bool b = g < nf0 && hole_rec[g] == j;
         ce.encode(models.swap[deg][pc][shape], b);
         side_we.encode(side_models.swap[deg][pc][shape], b);
