@@ -20,8 +20,8 @@
 namespace tessera::codec::prog {
 
 constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of degree <= b are removed
-// Among a pass's candidates (priced below its cost quantile), those of degree <= 6 are removed before those of
-// degree 7 and 8 (removal_encoder.cpp).
+// Among a pass's candidates (priced below its cost quantile), those of degree < 6 are removed first, then those
+// of degree 6, then 7 and 8 (removal_encoder.cpp).
 constexpr std::uint32_t kRemovalPreferredDegree = 6;
 
 struct RemovalModels {

@@ -10,9 +10,9 @@
 // whose triangles face the ring's normal with some quality) and prices it by v's error quadric (Garland &
 // Heckbert 1997, planes of the input faces; a removed vertex hands its quadric to its ring in equal shares) at
 // v's projection on the new patch; the pass keeps the vertices priced below its removal_cost_quantile (0.75) and
-// removes, those of degree <= kRemovalPreferredDegree (6) first (Alliez & Desbrun 2001's preference for small
-// valences: small holes need few swap bits and leave the ring valences near 6), each group cheapest first, every
-// vertex not adjacent to one removed earlier in the pass (an independent set); (3) the remaining mesh is
+// removes, those of degree < kRemovalPreferredDegree (6) first, then degree 6, then 7 and 8 (Alliez & Desbrun
+// 2001's preference for small valences: small holes need few swap bits and leave the ring valences near 6), each
+// group cheapest first, every vertex not adjacent to one removed earlier in the pass (an independent set); (3) the remaining mesh is
 // the base, coded with the Edgebreaker encoder (codec/edgebreaker); (4) the encoder decodes the base as the
 // decoder will and replays the passes in reverse with insert_vertex (removal.h), coding each batch against that
 // replica: per coarse triangle in id order a selection bit (1 for the lowest-id triangle of each hole), per
@@ -83,12 +83,12 @@ class Remover {
   std::vector<std::vector<Removal>> run() {
     std::vector<std::vector<Removal>> batches;
     struct Cand {
-      bool high;  // degree above kRemovalPreferredDegree: removed after every candidate of lower degree
+      std::uint32_t rank;  // 0: degree < kRemovalPreferredDegree, 1: equal, 2: above; lower ranks are removed first
       double cost;
       std::uint32_t v;
     };
     auto before = [](const Cand& a, const Cand& b) {
-      if (a.high != b.high) return b.high;
+      if (a.rank != b.rank) return a.rank < b.rank;
       return a.cost != b.cost ? a.cost < b.cost : a.v < b.v;
     };
     std::vector<Cand> cand;
@@ -100,7 +100,7 @@ class Remover {
         if (dead_[v] || !ring_of(m_, v, r) || r.k > kB) continue;
         Removal tmp;
         double c = 0;
-        if (triangulate(v, r, tmp, c)) cand.push_back({r.k > kRemovalPreferredDegree, c, v});
+        if (triangulate(v, r, tmp, c)) cand.push_back({(r.k >= kRemovalPreferredDegree ? 1u : 0u) + (r.k > kRemovalPreferredDegree ? 1u : 0u), c, v});
       }
       if (cand.empty()) break;
       std::sort(cand.begin(), cand.end(),
