@@ -10,9 +10,9 @@
 // whose triangles face the ring's normal with some quality) and prices it by v's error quadric (Garland &
 // Heckbert 1997, planes of the input faces; a removed vertex hands its quadric to its ring in equal shares) at
 // v's projection on the new patch; the pass keeps the vertices priced below its removal_cost_quantile (0.75) and
-// removes, those of degree <= kRemovalPreferredDegree (6) first (Alliez & Desbrun 2001's preference for small
-// valences: small holes need few swap bits and leave the ring valences near 6), each group cheapest first, every
-// vertex not adjacent to one removed earlier in the pass (an independent set); (3) the remaining mesh is
+// removes, those of degree < kRemovalPreferredDegree (6) first, then degree 6, then 7 and 8 (Alliez & Desbrun
+// 2001's preference for small valences: small holes need few swap bits and leave the ring valences near 6), each
+// group cheapest first, every vertex not adjacent to one removed earlier in the pass (an independent set); (3) the remaining mesh is
 // the base, coded with the Edgebreaker encoder (codec/edgebreaker); (4) the encoder decodes the base as the
 // decoder will and replays the passes in reverse with insert_vertex (removal.h), coding each batch against that
 // replica: per coarse triangle in id order a selection bit (1 for the lowest-id triangle of each hole), per
@@ -83,12 +83,12 @@ class Remover {
   std::vector<std::vector<Removal>> run() {
     std::vector<std::vector<Removal>> batches;
     struct Cand {
-      bool high;  // degree above kRemovalPreferredDegree: removed after every candidate of lower degree
+      std::uint32_t rank;  // 0: degree < kRemovalPreferredDegree, 1: equal, 2: above; lower ranks are removed first
       double cost;
       std::uint32_t v;
     };
     auto before = [](const Cand& a, const Cand& b) {
-      if (a.high != b.high) return b.high;
+      if (a.rank != b.rank) return a.rank < b.rank;
       return a.cost != b.cost ? a.cost < b.cost : a.v < b.v;
     };
     std::vector<Cand> cand;
@@ -100,7 +100,7 @@ class Remover {
         if (dead_[v] || !ring_of(m_, v, r) || r.k > kB) continue;
         Removal tmp;
         double c = 0;
-        if (triangulate(v, r, tmp, c)) cand.push_back({r.k > kRemovalPreferredDegree, c, v});
+        if (triangulate(v, r, tmp, c)) cand.push_back({(r.k >= kRemovalPreferredDegree ? 1u : 0u) + (r.k > kRemovalPreferredDegree ? 1u : 0u), c, v});
       }
       if (cand.empty()) break;
       std::sort(cand.begin(), cand.end(),
@@ -320,12 +320,14 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
   std::uint32_t max_degree = 0;
   const auto max_code = static_cast<std::int32_t>(quant.max_code());
   std::vector<std::uint32_t> canon_rec, hole_rec, consumed;
+  std::vector<std::uint8_t> big;
   for (std::size_t bi = batches.size(); bi-- > 0;) {
     const std::vector<Removal>& recs = batches[bi];
     const auto nf0 = static_cast<std::uint32_t>(mirror.tri.size());
     canon_rec.assign(nf0, kNoVertex);
     hole_rec.assign(nf0, kNoVertex);
     consumed.assign(nf0, 0);
+    big_faces(mirror, big);
     for (std::uint32_t j = 0; j < recs.size(); ++j) {
       std::uint32_t canon = kNoVertex;
       for (std::uint32_t i = 0; i + 2 < recs[j].k; ++i) {
@@ -347,7 +349,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
       if (consumed[f] == 1) continue;
       const auto& t = mirror.tri[f];
       if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
-      const std::uint32_t sctx = select_context(mirror, f, consumed, 1);
+      const std::uint32_t sctx = select_context(mirror, f, consumed, 1, big);
       const std::uint32_t j = canon_rec[f];
       ce.encode(models.select[sctx], j != kNoVertex);
       side_se.encode(side_models.select[sctx], j != kNoVertex);
@@ -356,7 +358,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
       const auto v = static_cast<std::uint32_t>(mirror.q.size());
       mirror.q.push_back(q_in[rec.v]);
       mirror.vf.emplace_back();
-      const bool ok = insert_vertex(mirror, f, v, consumed, 1, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t shape, std::uint32_t g) {
+      const bool ok = insert_vertex(mirror, f, v, consumed, 1, big, [&](std::uint32_t deg, std::uint32_t pc, std::uint32_t shape, std::uint32_t g) {
         const bool b = g < nf0 && hole_rec[g] == j;
         ce.encode(models.swap[deg][pc][shape], b);
         side_we.encode(side_models.swap[deg][pc][shape], b);
