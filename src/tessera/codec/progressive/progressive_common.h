@@ -178,7 +178,8 @@ inline std::uint32_t predict_start(const Topo& m, std::uint32_t v, const Ring& r
 //   butterfly-style schemes, Dyn, Levin & Gregory 1990, reduced to one fitted weight). alpha and beta are fitted
 //   backwards: least squares over the vertices already coded (each sample scaled by its ring's size, clipped), so
 //   encoder and decoder hold the same weights without side information — the single-rate coder's per-mesh blend
-//   (prediction.cpp), adapted sample by sample;
+//   (prediction.cpp), adapted sample by sample; the beta term is gated off per class of |h| where it has been
+//   costing more than it saves (PositionModels);
 // - the residual q - round(p) rotated so that n maps onto slot 0 (two plane rotations of three integer lifting
 //   shears each, Daubechies & Sweldens 1998, so the decoder inverts it exactly), slot 0 coded with the normal
 //   models, slots 1-2 with the tangential ones;
@@ -311,14 +312,23 @@ inline int residual_context(const Topo&, const Ring&, const RingFrame& fr) {
 struct PositionModels {
   entropy::SIntModel<26, 3, entropy::WarmBitModel> res[2][16];  // [normal, tangent] x residual_context
   double st_xy = 0, st_xx = 1e-3, sn_xy = 0, sn_xx = 1e-3;  // least-squares sums of the two blend weights
+  // Per class of |h| / scale: decayed sums of log2(1 + |normal residual|) with and without the beta term; the
+  // term is dropped in a class where it has been costing more (creases, where h says nothing: fandisk).
+  double cost_on[4] = {0, 0, 0, 0}, cost_off[4] = {0, 0, 0, 0};
+  static constexpr double kGateDecay = 0.995;
 
+  static int h_class(const RingFrame& fr) {
+    const double r = std::fabs(fr.h) / fr.scale;
+    return r < 0.02 ? 0 : r < 0.06 ? 1 : r < 0.15 ? 2 : 3;
+  }
   double alpha() const { return std::clamp(st_xy / st_xx, -0.5, 1.0); }
   double beta() const { return std::clamp(sn_xy / sn_xx, -0.5, 2.0); }
   void predict(const RingFrame& fr, std::int32_t max_code, IVec3& pred) const {
-    const double a = alpha(), b = beta();
+    const int g = h_class(fr);
+    const double a = alpha(), b = cost_off[g] < cost_on[g] ? 0.0 : beta();
     for (int c = 0; c < 3; ++c) pred[c] = round_to_grid(fr.c[c] + a * fr.t[c] + b * fr.h * fr.n[c], max_code);
   }
-  // After coding q: the fit.
+  // After coding q: the fit and the gate.
   void update(const RingFrame& fr, const IVec3& q) {
     const double inv = 1.0 / fr.scale;
     double e[3], en = 0;
@@ -332,6 +342,9 @@ struct PositionModels {
     st_xy += std::clamp(txy, -4.0, 4.0);
     st_xx += txx;
     const double hf = fr.h * inv;
+    const int g = h_class(fr);
+    cost_on[g] = kGateDecay * cost_on[g] + std::log2(1 + std::fabs(en - beta() * hf) * fr.scale);
+    cost_off[g] = kGateDecay * cost_off[g] + std::log2(1 + std::fabs(en) * fr.scale);
     sn_xy += std::clamp(en, -1.0, 1.0) * hf;
     sn_xx += hf * hf;
   }
