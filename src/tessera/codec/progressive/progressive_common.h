@@ -23,9 +23,11 @@ namespace tessera::codec::prog {
 
 constexpr std::uint32_t kMaxRing = 32;  // a vertex with more faces is never split or collapsed
 constexpr std::uint32_t kNoVertex = 0xFFFFFFFFu;
-// Collapse method: in the centroid of a new vertex's ring the split vertex v counts 1.5 times (u was collapsed
-// onto v because the edge was cheap, so u tends to lie near v); dev corpus 266851 B against 268385 B at weight 1.
-constexpr double kSplitVertexExtraWeight = 0.5;
+// Collapse method: in the centroid of a new vertex's ring the split vertex v counts 4 times (u was collapsed
+// onto v because the edge was cheap, so u tends to lie near v); dev corpus 266851 B against 268385 B at weight 1
+// with the plain centroid prediction; with the fitted blend of ring_frame: extra 0.5 / 1 / 2 / 3 / 4 / 7 ->
+// 255970 / 255345 / 254536 / 254029 / 254407 / 260667 B.
+constexpr double kSplitVertexExtraWeight = 3.0;
 constexpr std::size_t kFixedHeader = 40;
 constexpr std::size_t kTableHead = 8;  // u32 number of LODs, f32 diagonal
 constexpr std::uint32_t kMaxLods = 4096;
