@@ -205,6 +205,37 @@ TEST(GuidedCli, JsonKeysAndModes) {
   std::filesystem::remove_all(tmp);
 }
 
+// A 98-byte stream (found by fuzz_decode) announcing 33,021 faces on 1,072 vertices that all decode to one
+// point: every gate then scores the whole front. Before the ranking budget it took 1.9 s (20 s under ASan)
+// to reach the end of its bytes; now it is rejected once the work exceeds what its counts allow.
+TEST(GuidedSafety, ClusteredStreamIsRejected) {
+  const std::vector<std::uint8_t> bytes = {
+      0x54, 0x45, 0x53, 0x53, 0x01, 0x06, 0x00, 0x00, 0x30, 0x04, 0x00, 0x00, 0xfd, 0x80, 0x00, 0x00, 0x0a,
+      0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+      0x80, 0x3f, 0xf9, 0x82, 0xd6, 0x09, 0x02, 0x00, 0x00, 0x00, 0x0c, 0x00, 0x00, 0x00, 0x03, 0x00, 0x00,
+      0x00, 0x1e, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+      0x00, 0x00, 0x00, 0x80, 0x3f, 0xf9, 0x82, 0xd6, 0x09, 0x02, 0x00, 0x00, 0x00, 0x0c, 0x00, 0x00, 0x00,
+      0x03, 0x00, 0x00, 0x00, 0x1e, 0x31, 0xeb, 0x72, 0x5a, 0x1f, 0xc5, 0x2c, 0x00};
+  DecodeOptions o;
+  o.verify_checksum = false;
+  const auto m = decode_mesh(bytes, o);
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.error().code, ErrorCode::kCorrupt) << m.error().message;
+}
+
+// All vertices of a 200 x 200 grid on one point: the ranking would be quadratic, so the guided encoder refuses
+// (kLimit) instead of running for minutes; the default codec still round-trips the mesh.
+TEST(GuidedSafety, CoincidentVerticesAreRefused) {
+  Mesh m = gen::grid(200, 200);
+  for (auto& p : m.mutable_positions()) p = {0.25f, 0.5f, 0.75f};
+  m.add_vertex({1.0f, 1.0f, 1.0f});  // a non-degenerate bounding box
+  EncodeOptions opt = tessera::testing::codec_options(CodecId::kGuided, 12);
+  const auto enc = encode_mesh(m, opt);
+  ASSERT_FALSE(enc.ok());
+  EXPECT_EQ(enc.error().code, ErrorCode::kLimit) << enc.error().message;
+  tessera::testing::round_trip_with(m, tessera::testing::codec_options(CodecId::kEdgebreaker, 12));
+}
+
 INSTANTIATE_TEST_SUITE_P(Modes, Guided, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "positions_first" : "interleaved"; });
 

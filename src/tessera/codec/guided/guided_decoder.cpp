@@ -86,6 +86,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes, std::span<const st
   Front front;
   front.init(q.data(), static_cast<int>(shift));
   Ranker ranker(front, pf ? &pts : nullptr, max_code, false);
+  const std::uint64_t budget = ranking_budget(mf, num_vertices, conn_bytes.size() + geom_bytes.size());
   auto codes = std::make_unique<CodeModel>();
   auto res = std::make_unique<ResidualModel>();
   SideModel side;
@@ -147,6 +148,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes, std::span<const st
       if (++steps > max_steps) return corrupt("connectivity", "more steps than the faces allow");
       const std::uint32_t n = gate, m = front.next[n], p = front.prev[n];
       ranker.begin(n);
+      if (ranker.begin_scored > budget) return corrupt("connectivity", "ranking work exceeds what the counts allow");
       const auto& near = ranker.near();
       CodeContext ctx;
       ctx.cos_class = cos_class(ranker.best_context_cos());
@@ -204,6 +206,8 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn_bytes, std::span<const st
       }
       Cand c;
       if (!ranker.at_position(k, c)) return corrupt("connectivity", fmt::format("rank {} but fewer candidates", k));
+      if (ranker.scored > kDecodeWorkFactor * budget)
+        return corrupt("connectivity", "ranking work exceeds what the counts allow");
       if (c.node == kNone) {  // positions-first: an unvisited vertex
         pts.kill(c.fid);
         mesh.add_triangle(b, a, c.fid);

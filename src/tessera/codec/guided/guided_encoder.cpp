@@ -121,6 +121,10 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
   Front front;
   front.init(qs.data(), shift);
   Ranker ranker(front, pf ? &pts : nullptr, max_code, opt.brute_force_ranking);
+  const std::uint64_t size_budget = ranking_budget_for_size(nf, nv0);
+  const char* const too_much_work =
+      "guided codec: too many clustered or coincident vertices for the geometric ranking (quadratic work); use "
+      "another --codec";
 
   entropy::RangeEncoder conn(out.connectivity), geom(out.geometry);
   auto codes = std::make_unique<CodeModel>();
@@ -207,6 +211,9 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
       if (gate == kNone) break;
       const std::uint32_t n = gate, m = front.next[n], p = front.prev[n];
       ranker.begin(n);
+      if (!opt.brute_force_ranking &&
+          (ranker.begin_scored > size_budget || ranker.scored > kEncodeWorkFactor * size_budget))
+        return make_error(ErrorCode::kLimit, too_much_work);
       const auto& near = ranker.near();
       CodeContext ctx;
       ctx.cos_class = cos_class(ranker.best_context_cos());
@@ -334,7 +341,10 @@ Result<Streams> encode(const Mesh& mesh, const Quantizer& quant, const Options& 
     for (int k = 0; k < 3; ++k) header.encode(conn, final_of_original[d[k]]);
   conn.finish();
   geom.finish();
-
+  // The decoder's cap also depends on the stream's size, known only now.
+  const std::uint64_t budget = ranking_budget(nf, nv0, out.connectivity.size() + out.geometry.size());
+  if (!opt.brute_force_ranking && (ranker.begin_scored > budget || ranker.scored > kEncodeWorkFactor * budget))
+    return make_error(ErrorCode::kLimit, too_much_work);
   return out;
 }
 

@@ -236,7 +236,9 @@ void Ranker::begin(std::uint32_t n) {
   fr_.init(f_.pos[f_.vtx[n]], f_.pos[f_.vtx[m]], f_.pos[f_.third[n]]);
   near_.clear();
   buf_.clear();
+  const std::uint64_t before = scored;
   gather(kContextCos, buf_);
+  begin_scored += scored - before;
   best_ctx_cos_ = 2.0;
   for (const Cand& x : buf_) {
     if (x.key <= kInsertCos) near_.push_back(x);

@@ -75,6 +75,25 @@ struct Frame {
   double radius_for_cos(double c) const;
 };
 
+// Work bound of one traversal, shared by the encoder and the decoder. The ranking is O(1) per gate only while
+// the local sampling density is bounded; on clustered or coincident vertices every gate scores much of the front
+// and the traversal turns quadratic, and a stream of a hundred bytes can announce such a mesh (a saturated
+// model codes a face in ~1/9400 byte). So the candidates scored by begin() — the same on both sides, as the
+// traversal is — are capped by both the mesh's size and the stream's size: the encoder refuses a mesh over the
+// cap (kLimit: use another codec), the decoder rejects a stream over it (kCorrupt). On the corpus, the total
+// work is 11-163 candidates per face and vertex (interleaved) and up to 1,240 (positions-first, cheese), and at
+// most 1,300 per stream byte. The decoder also caps all its scoring (rank lookups included) at
+// kDecodeWorkFactor budgets; the encoder refuses above kEncodeWorkFactor so that every stream it writes stays
+// inside the decoder's cap (the decoder's total was at most 1.42x the encoder's on the corpus).
+inline std::uint64_t ranking_budget_for_size(std::uint64_t faces, std::uint64_t vertices) {
+  return (std::uint64_t{1} << 20) + 2048 * (faces + vertices);
+}
+inline std::uint64_t ranking_budget(std::uint64_t faces, std::uint64_t vertices, std::uint64_t stream_bytes) {
+  const std::uint64_t by_bytes = (std::uint64_t{1} << 20) + 8192 * stream_bytes;
+  return by_bytes < ranking_budget_for_size(faces, vertices) ? by_bytes : ranking_budget_for_size(faces, vertices);
+}
+constexpr std::uint64_t kEncodeWorkFactor = 2, kDecodeWorkFactor = 4;
+
 class Ranker {
  public:
   Ranker(const Front& front, const PointGrid* points, std::int32_t max_code, bool brute_force)
@@ -98,6 +117,7 @@ class Ranker {
   std::uint64_t position_of(const Cand& d);
   bool at_position(std::uint64_t k, Cand& out);
   std::uint64_t scored = 0, brute_queries = 0;  // work counters (tests, docs)
+  std::uint64_t begin_scored = 0;  // the part of `scored` spent in begin(): the same in encoder and decoder
 
  private:
   // Appends every candidate with key <= c (exactly the global set), by grid or exhaustively.
