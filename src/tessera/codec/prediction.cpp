@@ -47,6 +47,8 @@
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
+#include "tessera/codec/lifting.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -66,8 +68,7 @@ constexpr double kSelBias = 1.0;  // the encoder keeps "all" unless a subset sav
 
 using Bit = entropy::WarmBitModel;
 
-constexpr int kFrac = 14;  // fixed-point bits of the lifting coefficients
-inline std::int64_t shear(std::int32_t t, std::int64_t y) { return (static_cast<std::int64_t>(t) * y + (1 << (kFrac - 1))) >> kFrac; }
+constexpr int kFrac = kLiftFrac;  // fixed-point bits of the lifting coefficients (lifting.h)
 // round(x * 2^kFrac) for |x| <= 1 (truncation of a positive value: no libm call).
 inline std::int32_t fixed(double x) {
   return static_cast<std::int32_t>(x * (1 << kFrac) + ((1 << kFrac) + 0.5)) - (1 << kFrac);
@@ -184,8 +185,7 @@ struct Prediction {
   std::array<int, 3> axis;         // identity frame: coding order of the axes, normal-most axis first
   bool rot = false;                // residual coded in the rotated frame (normal first)
   bool world_act = true;           // activities stored per world axis (else per coded slot)
-  bool flip = false;               // negate x and y before the rotations
-  std::int32_t t1 = 0, s1 = 0, t2 = 0, s2 = 0;  // lifting coefficients of the two plane rotations
+  LiftingRotation lift;            // rotated frame: the normal onto slot 0 (lifting.h)
   // The activity to store for slot residuals r.
   Act stored_act(const IVec3& r) const {
     const Act a = activity_of(r);
@@ -198,15 +198,7 @@ struct Prediction {
   template <class V>
   std::array<std::int64_t, 3> to_slots64(const V& d) const {
     if (!rot) return {d[axis[0]], d[axis[1]], d[axis[2]]};
-    std::int64_t x = d[0], y = d[1], z = d[2];
-    if (flip) x = -x, y = -y;
-    x += shear(t1, y);
-    y -= shear(s1, x);
-    x += shear(t1, y);
-    x += shear(t2, z);
-    z -= shear(s2, x);
-    x += shear(t2, z);
-    return {x, y, z};
+    return lift.forward(d[0], d[1], d[2]);
   }
   IVec3 to_slots(const IVec3& d) const {
     const auto s = to_slots64(d);
@@ -219,15 +211,7 @@ struct Prediction {
       for (int j = 0; j < 3; ++j) d[axis[j]] = r[j];
       return d;
     }
-    std::int64_t x = r[0], y = r[1], z = r[2];
-    x -= shear(t2, z);
-    z += shear(s2, x);
-    x -= shear(t2, z);
-    x -= shear(t1, y);
-    y += shear(s1, x);
-    x -= shear(t1, y);
-    if (flip) x = -x, y = -y;
-    return {x, y, z};
+    return lift.inverse(r[0], r[1], r[2]);
   }
   bool snap = false;                  // world frame: coordinates may be coded as a neighbour's (Snap)
   std::int32_t nv[3][kSnapNbr];       // per world axis: the codes of the first kSnapNbr coded 1-ring neighbours
@@ -605,21 +589,21 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
       p.rot = true;
       double a = static_cast<double>(nrm[0]), b = static_cast<double>(nrm[1]);
       const double c = static_cast<double>(nrm[2]);
-      p.flip = a < 0;
-      if (p.flip) a = -a, b = -b;
+      p.lift.flip = a < 0;
+      if (p.lift.flip) a = -a, b = -b;
       // t1 = b / (rho + a), s1 = b / rho, t2 = c / (len + rho), s2 = c / len with a single division.
       const double rho = std::sqrt(a * a + b * b), len = std::sqrt(rho * rho + c * c);
       const double d1 = rho * (rho + a), d2 = len * (len + rho);
       if (rho > 0) {
         const double inv = 1.0 / (d1 * d2);
         const double b2 = b * d2, c1 = c * d1;
-        p.t1 = fixed(b2 * rho * inv);
-        p.s1 = fixed(b2 * (rho + a) * inv);
-        p.t2 = fixed(c1 * len * inv);
-        p.s2 = fixed(c1 * (len + rho) * inv);
+        p.lift.t1 = fixed(b2 * rho * inv);
+        p.lift.s1 = fixed(b2 * (rho + a) * inv);
+        p.lift.t2 = fixed(c1 * len * inv);
+        p.lift.s2 = fixed(c1 * (len + rho) * inv);
       } else {  // N along z: a quarter turn in (x, z)
-        p.t1 = p.s1 = 0;
-        p.t2 = p.s2 = c > 0 ? (1 << kFrac) : -(1 << kFrac);
+        p.lift.t1 = p.lift.s1 = 0;
+        p.lift.t2 = p.lift.s2 = c > 0 ? (1 << kFrac) : -(1 << kFrac);
       }
     }
     p.n = static_cast<int>(std::min<std::uint32_t>(np, 255));

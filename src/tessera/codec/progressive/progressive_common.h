@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tessera/codec/lifting.h"
 #include "tessera/codec/prediction.h"
 #include "tessera/codec/quantization.h"
 #include "tessera/codec/progressive/progressive.h"
@@ -259,13 +260,9 @@ inline std::int32_t round_to_grid(double x, std::int32_t max_code) {
   return static_cast<std::int32_t>(std::floor(x + 0.5));
 }
 
-// Exact integer rotation of a residual onto the frame whose slot 0 is the unit normal n.
-struct LiftRotation {
-  static constexpr int kFrac = 14;
-  bool flip = false;
-  std::int64_t t1 = 0, s1 = 0, t2 = 0, s2 = 0;
-  static std::int64_t fixed(double x) { return std::llround(x * (1 << kFrac)); }
-  static std::int64_t shear(std::int64_t t, std::int64_t y) { return (t * y + (1 << (kFrac - 1))) >> kFrac; }
+// Exact integer rotation of a residual onto the frame whose slot 0 is the unit normal n (the shears: lifting.h).
+struct LiftRotation : LiftingRotation {
+  static std::int32_t fixed(double x) { return static_cast<std::int32_t>(std::llround(x * (1 << kLiftFrac))); }
   explicit LiftRotation(const double n[3]) {
     double x = n[0], y = n[1];
     const double z = n[2];
@@ -282,26 +279,6 @@ struct LiftRotation {
       t2 = fixed(s / (1 + c));
       s2 = fixed(s);
     }
-  }
-  std::array<std::int64_t, 3> forward(std::int64_t x, std::int64_t y, std::int64_t z) const {
-    if (flip) x = -x, y = -y;
-    x += shear(t1, y);
-    y -= shear(s1, x);
-    x += shear(t1, y);
-    x += shear(t2, z);
-    z -= shear(s2, x);
-    x += shear(t2, z);
-    return {x, y, z};
-  }
-  std::array<std::int64_t, 3> inverse(std::int64_t x, std::int64_t y, std::int64_t z) const {
-    x -= shear(t2, z);
-    z += shear(s2, x);
-    x -= shear(t2, z);
-    x -= shear(t1, y);
-    y += shear(s1, x);
-    x -= shear(t1, y);
-    if (flip) x = -x, y = -y;
-    return {x, y, z};
   }
 };
 
