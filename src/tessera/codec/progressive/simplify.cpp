@@ -34,15 +34,66 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
+#include <memory>
+#include <new>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace tessera {
 namespace {
+
+// Allocator of the large flat arrays: a block of 2 MiB or more is 2 MiB-aligned, rounded up to whole 2 MiB and
+// advised for transparent huge pages (Linux), so the collapse loop's scattered reads into the quadrics, the
+// positions, the stars and the per-corner prices miss the TLB far less, and first touch faults once per 2 MiB
+// instead of once per 4 KiB. Smaller blocks, and other systems, use std::allocator. Contents are unaffected.
+template <class T>
+struct BigAlloc {
+  using value_type = T;
+  static constexpr std::size_t kHuge = std::size_t(2) << 20;
+  BigAlloc() = default;
+  template <class U>
+  BigAlloc(const BigAlloc<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (huge(n)) {
+      const std::size_t size = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
+      void* p = std::aligned_alloc(kHuge, size);
+      if (!p) throw std::bad_alloc();  // as std::allocator
+      madvise(p, size, MADV_HUGEPAGE);
+      return static_cast<T*>(p);
+    }
+#endif
+    return std::allocator<T>().allocate(n);
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (huge(n)) {
+      std::free(p);
+      return;
+    }
+#endif
+    std::allocator<T>().deallocate(p, n);
+  }
+  friend bool operator==(const BigAlloc&, const BigAlloc&) noexcept { return true; }
+
+ private:
+  static bool huge(std::size_t n) {
+    constexpr std::size_t kMaxN = (std::numeric_limits<std::size_t>::max() - kHuge) / sizeof(T);
+    return n >= (kHuge + sizeof(T) - 1) / sizeof(T) && n <= kMaxN;
+  }
+};
+template <class T>
+using BigVec = std::vector<T, BigAlloc<T>>;
 
 struct Placement {
   double cost;
@@ -204,28 +255,28 @@ class Simplifier {
   static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
   SimplifyOptions opt_;
   bool unweighted_ = false;
-  std::vector<std::uint32_t> inner_, orig_;  // input id -> internal id (kNone if unused), internal -> input
-  std::vector<std::uint32_t> face_orig_;     // internal face -> input triangle index
+  BigVec<std::uint32_t> inner_, orig_;  // input id -> internal id (kNone if unused), internal -> input
+  BigVec<std::uint32_t> face_orig_;     // internal face -> input triangle index
   // Positions in float, as in the mesh and the output (half the cache lines of double); all arithmetic on them
   // is in double through P().
-  std::vector<Vec3f> pos_;
+  BigVec<Vec3f> pos_;
   Vec3d P(std::uint32_t v) const { return Vec3d(pos_[v]); }
   // A placement as it will be stored: tests and the collapse see the vertex the output will have.
   static Vec3d rounded(const Vec3d& p) { return Vec3d(Vec3f(p)); }
-  std::vector<Quadric> quad_;
-  std::vector<std::uint32_t> tri_;
-  std::vector<std::uint8_t> face_alive_;
-  std::vector<std::uint8_t> degenerate_;  // faces with a repeated index: kept verbatim, not in adjacency
-  std::vector<std::uint32_t> adj_begin_, adj_count_, arena_, spare_;
+  BigVec<Quadric> quad_;
+  BigVec<std::uint32_t> tri_;
+  BigVec<std::uint8_t> face_alive_;
+  BigVec<std::uint8_t> degenerate_;  // faces with a repeated index: kept verbatim, not in adjacency
+  BigVec<std::uint32_t> adj_begin_, adj_count_, arena_, spare_;
   std::size_t arena_limit_ = 0;
-  std::vector<std::uint32_t> version_, mark_;
+  BigVec<std::uint32_t> version_, mark_;
   // Batched mode: collapse count at which a vertex last moved (survivor) / its star last changed (any incident
   // face rewritten or removed, or a neighbour moved). Cached prices and refusals are keyed on these.
-  std::vector<std::uint32_t> moved_at_, ring_at_;
-  std::vector<std::uint8_t> flags_;
+  BigVec<std::uint32_t> moved_at_, ring_at_;
+  BigVec<std::uint8_t> flags_;
   std::uint32_t stamp_ = 0;
   EdgeHeap heap_;
-  std::vector<HeapEntry> retry_;
+  BigVec<HeapEntry> retry_;
   std::uint64_t faces_alive_ = 0;
   std::uint64_t triangulated_ = 0, collapses_ = 0, rej_link_ = 0, rej_flip_ = 0, rej_locked_ = 0, locked_ = 0;
   double max_cost_ = 0;
@@ -266,7 +317,7 @@ void Simplifier::load(const Mesh& mesh) {
       x = (x | (x << 2)) & 0x09249249u;
       return x;
     };
-    std::vector<std::uint64_t> keys(nf), tmp(nf);
+    BigVec<std::uint64_t> keys(nf), tmp(nf);
     for (std::size_t f = 0; f < nf; ++f) {
       Vec3d c{0, 0, 0};
       for (int j = 0; j < 3; ++j) c += Vec3d(mesh.positions()[tri_[3 * f + j]]);
@@ -282,7 +333,7 @@ void Simplifier::load(const Mesh& mesh) {
       for (std::uint64_t k : keys) tmp[count[(k >> shift) & 1023]++] = k;
       keys.swap(tmp);
     }
-    std::vector<std::uint32_t> sorted(tri_.size());
+    BigVec<std::uint32_t> sorted(tri_.size());
     face_orig_.resize(nf);
     for (std::size_t i = 0; i < nf; ++i) {
       const std::uint32_t f = static_cast<std::uint32_t>(keys[i]);
@@ -351,7 +402,7 @@ void Simplifier::load(const Mesh& mesh) {
 // Marks boundary / frozen vertices, accumulates face and boundary quadrics, and fills the heap.
 void Simplifier::classify_and_price() {
   const std::size_t nv = pos_.size();
-  std::vector<std::uint32_t> cnt(nv, 0);  // faces shared with the current vertex, per neighbour
+  BigVec<std::uint32_t> cnt(nv, 0);  // faces shared with the current vertex, per neighbour
   std::vector<std::array<std::uint32_t, 3>> fan;  // per face around the vertex: after v, before v, visited
   // Face planes, weighted by area plus 0.3 x the mean face area (pure area weighting lets many small faces on a
   // thin feature be outvoted; the floor lowered the max Hausdorff error on 9 of the 11 dev meshes, see bench/).
@@ -672,7 +723,7 @@ Simplifier::Outcome Simplifier::try_collapse(std::uint32_t u, std::uint32_t v) {
 }
 
 void Simplifier::compact_arena() {
-  std::vector<std::uint32_t>& fresh = spare_;
+  BigVec<std::uint32_t>& fresh = spare_;
   fresh.clear();
   fresh.reserve(arena_limit_);
   for (std::size_t v = 0; v < pos_.size(); ++v) {
@@ -755,20 +806,20 @@ void Simplifier::run_greedy(std::uint64_t target, double limit) {
 void Simplifier::run_batched(std::uint64_t target, double limit) {
   const std::size_t nv = pos_.size();
   const std::size_t nf = tri_.size() / 3;
-  std::vector<std::uint32_t> touched(nv, 0);
+  BigVec<std::uint32_t> touched(nv, 0);
   struct Price {
     float cost;
     std::uint32_t at;  // collapse count when priced (kNone: never)
   };
-  std::vector<Price> price(3 * nf, Price{0.0f, kNone});
-  std::vector<std::uint32_t> refused_at(3 * nf, kNone);
+  BigVec<Price> price(3 * nf, Price{0.0f, kNone});
+  BigVec<std::uint32_t> refused_at(3 * nf, kNone);
   struct Candidate {
     std::uint32_t cost_bits, corner;
   };
-  std::vector<Candidate> cand, tmp;
-  std::vector<std::uint32_t> hist;
+  BigVec<Candidate> cand, tmp;
+  BigVec<std::uint32_t> hist;
   cand.reserve(3 * nf / 2 + 16);
-  std::vector<std::uint32_t> live;  // faces alive and not degenerate, in memory order (dead ones leave each pass)
+  BigVec<std::uint32_t> live;  // faces alive and not degenerate, in memory order (dead ones leave each pass)
   live.reserve(nf);
   for (std::uint32_t f = 0; f < nf; ++f)
     if (face_alive_[f] && !degenerate_[f]) live.push_back(f);
@@ -877,7 +928,7 @@ Mesh Simplifier::run(const Mesh& input, SimplifyStats& st) {
   else run_batched(target, limit);
   // Output: referenced vertices in input order, surviving faces in input order.
   const std::size_t nv = pos_.size();
-  std::vector<std::uint32_t> remap(nv, kNone);
+  BigVec<std::uint32_t> remap(nv, kNone);
   const std::size_t nf = tri_.size() / 3;
   for (std::size_t f = 0; f < nf; ++f)
     if (face_alive_[f])
@@ -896,7 +947,7 @@ Mesh Simplifier::run(const Mesh& input, SimplifyStats& st) {
     if (has_c) out.vertex_colors().push_back(input.vertex_colors()[ov]);
   }
   out.reserve_faces(faces_alive_, 3 * faces_alive_);
-  std::vector<std::uint32_t> face_at(nf);  // input face order -> internal face
+  BigVec<std::uint32_t> face_at(nf);  // input face order -> internal face
   for (std::uint32_t f = 0; f < nf; ++f) face_at[face_orig_[f]] = f;
   for (std::size_t i = 0; i < nf; ++i) {
     const std::uint32_t f = face_at[i];
