@@ -51,6 +51,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <bit>
 #include <system_error>
 #include <thread>
@@ -455,18 +456,35 @@ class Order {
   std::array<std::size_t, kBuckets> head_{}, live_{};
 };
 
-// Runs the prediction over all n vertices in coding order; `code(v, prediction)` encodes or decodes vertex v's
-// residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
+// The state of one pass of run() between calls, so that an encoder trial over a prefix can be resumed.
+struct RunState {
+  explicit RunState(std::size_t n) : order(n) {}
+  Order order;
+  std::uint64_t budget = 0;
+  std::uint32_t last = kNone;
+  std::size_t step = 0;
+  bool started = false;
+  Prediction p;
+};
+
+// Runs the prediction over all n vertices in coding order (from rs.step, up to `limit` steps in all);
+// `code(v, prediction)` encodes or decodes vertex v's residual and must leave q[v] and act[v] set. Returns false
+// on inconsistent corner data. Calling it again with the same state, store and a larger limit goes on exactly
+// where it stopped.
 template <class Code, class Store>
 bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
-         std::int32_t max_code, bool single, bool rotate, std::size_t limit, Store& st, Code&& code) {
+         std::int32_t max_code, bool single, bool rotate, std::size_t limit, Store& st, Code&& code, RunState& rs) {
   auto Q = [&st](std::uint32_t v, int k) -> std::int32_t { return st.code(v, k); };
   const VertexId* V = mesh.indices().data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
-  for (std::uint32_t c = 0; c < nc; ++c) st.set_corner(V[c].value, c);
-  std::uint64_t budget = 2ull * nc + 16;
-  Order order(n);
-  std::uint32_t last = kNone;
+  if (!rs.started) {
+    for (std::uint32_t c = 0; c < nc; ++c) st.set_corner(V[c].value, c);
+    rs.budget = 2ull * nc + 16;
+    rs.started = true;
+  }
+  std::uint64_t& budget = rs.budget;
+  Order& order = rs.order;
+  std::uint32_t& last = rs.last;
   // Walks v's fan (one umbrella through the opposite table), calling f(c) for every corner c at v.
   auto fan = [&](std::uint32_t v, auto&& f) -> bool {
     const std::uint32_t s = st.corner(v);
@@ -489,8 +507,8 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
       f(c);
     }
   };
-  Prediction p;
-  for (std::size_t step = 0; step < n && step < limit; ++step) {
+  Prediction& p = rs.p;
+  for (std::size_t& step = rs.step; step < n && step < limit; ++step) {
     const std::uint32_t v = order.pop();
     if (v == kNone) return false;  // cannot happen: n pops for n vertices
     auto known = [&](std::uint32_t x) { return x != v && order.coded(x); };
@@ -632,6 +650,12 @@ bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::ui
   }
   return true;
 }
+template <class Code, class Store>
+bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
+         std::int32_t max_code, bool single, bool rotate, std::size_t limit, Store& st, Code&& code) {
+  RunState rs(n);
+  return run(mesh, manifold_faces, opp, n, max_code, single, rotate, limit, st, std::forward<Code>(code), rs);
+}
 
 // Cost in bits of coding bit `b` with model m in its current state (table of -log2 over 4096 steps).
 inline double bit_cost(const Bit& m, int b) {
@@ -717,19 +741,34 @@ inline double log2_subsets(int n) {
   return t[n];
 }
 
+// One encoder pass's state (models, store, traversal), kept between encode_mode calls to resume a trial.
+struct ModeState {
+  explicit ModeState(std::span<const IVec3> q)
+      : models(std::make_unique<Models>()), st(const_cast<IVec3*>(q.data()), q.size()), rs(q.size()) {}
+  std::unique_ptr<Models> models;
+  SeparateStore st;  // the store never writes codes on the encoder side (set_act only)
+  RunState rs;
+  bool header = false;
+};
+
+// Encodes the stream header, then the vertices in coding order up to step `limit`; with the same `ms` and
+// encoder, a later call with a larger limit continues the same stream.
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                  std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, const Blend& w,
-                 entropy::RangeEncoder& enc, std::size_t limit = SIZE_MAX) {
-  auto models = std::make_unique<Models>();
-  // The store never writes codes on the encoder side (set_act only).
-  SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
-  enc.encode_direct(single ? 1u : 0u, 1);
-  enc.encode_direct(rotate ? 1u : 0u, 1);
-  // The weights only with the rotated frame, after a flag (the world frame never blends).
-  const bool any = rotate && std::any_of(w.begin(), w.end(), [](int x) { return x != 0; });
-  if (rotate) enc.encode_direct(any ? 1u : 0u, 1);
-  if (any)
-    for (int c = 0; c < 2 * kBlendClasses; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
+                 entropy::RangeEncoder& enc, std::size_t limit, ModeState& ms) {
+  auto& models = ms.models;
+  SeparateStore& st = ms.st;
+  if (!ms.header) {
+    ms.header = true;
+    enc.encode_direct(single ? 1u : 0u, 1);
+    enc.encode_direct(rotate ? 1u : 0u, 1);
+    // The weights only with the rotated frame, after a flag (the world frame never blends).
+    const bool any = rotate && std::any_of(w.begin(), w.end(), [](int x) { return x != 0; });
+    if (rotate) enc.encode_direct(any ? 1u : 0u, 1);
+    if (any)
+      for (int c = 0; c < 2 * kBlendClasses; ++c)
+        enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
+  }
   run(mesh, manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
@@ -786,7 +825,14 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
         }
         st.set_act(v, p.stored_act(rc));
         return true;
-      });
+      },
+      ms.rs);
+}
+void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                 std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, const Blend& w,
+                 entropy::RangeEncoder& enc, std::size_t limit = SIZE_MAX) {
+  ModeState ms(q);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, single, rotate, w, enc, limit, ms);
 }
 
 // The blend weights (for the given frame): per class and slot kind, the w in [-32, 31] minimising
@@ -856,10 +902,16 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
   Blend ws[3] = {Blend{}, Blend{}, Blend{}};
   std::string out[3];
   std::size_t bytes[3];
+  // With `whole`, each trial keeps its encoder and state so that the winner can go on to the end.
+  std::optional<entropy::RangeEncoder> encs[3];
+  std::unique_ptr<ModeState> states[3];
   auto trial = [&](int t) {
-    entropy::RangeEncoder enc(out[t]);
-    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit);
+    encs[t].emplace(out[t]);
+    entropy::RangeEncoder& enc = *encs[t];
+    states[t] = std::make_unique<ModeState>(q);
+    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit, *states[t]);
     if (limit >= q.size() && whole) enc.finish();
+    if (!whole) states[t].reset();
     bytes[t] = enc.bytes_so_far();
     // On a prefix, leave the weights' fixed cost out: the blend pays over the whole mesh.
     if (t == 2 && limit < q.size()) bytes[t] -= std::min<std::size_t>(bytes[t], 2 * kBlendClasses * kBlendBits / 8);
@@ -885,7 +937,17 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
   for (int t = 1; t < 3; ++t)
     if (bytes[t] < bytes[best]) best = t;
   w = ws[best];
-  if (limit >= q.size() && whole) *whole = std::move(out[best]);
+  if (whole) {
+    if (limit < q.size()) {
+      // Resume the winner: the same models, order and encoder as a fresh pass would have at step `limit`.
+      for (int t = 0; t < 3; ++t)
+        if (t != best) states[t].reset();
+      encode_mode(mesh, manifold_faces, opposite, q, max_code, false, best != 0, ws[best], *encs[best], SIZE_MAX,
+                  *states[best]);
+      encs[best]->finish();
+    }
+    *whole = std::move(out[best]);
+  }
   return best != 0;
 }
 

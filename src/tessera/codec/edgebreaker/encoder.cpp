@@ -18,8 +18,8 @@
 // (a loop vertex with one triangle left), Alliez & Desbrun's most-constrained-first rule restricted to the two
 // loop neighbours of the gate, which removes most splits. Departure from both: the traversal stays Edgebreaker's
 // (explicit S/M offsets), the valences only pick contexts, forced symbols and the gate, so the decoder's checks
-// are the same whatever valences it reads. The geometry is coded afterwards over the decoded corner table
-// (prediction.cpp).
+// are the same whatever valences it reads. The geometry is coded afterwards over the corner table the decoder
+// will rebuild (prediction.cpp); the encoder derives it from its own traversal instead of decoding its streams.
 #include <cassert>
 #include <utility>
 
@@ -122,6 +122,10 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
   Loops lp;
   std::vector<std::uint32_t> node_of_he(V.size(), kNone);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // (gate node, loop id)
+  // The decoder's face order: per conquered real face, the corner the decoder numbers 0 (it emits T = (b, a, x)
+  // from the gate corner's twin, the seed face as it stands); dummy faces are not emitted.
+  std::vector<std::uint32_t> face_k0;
+  face_k0.reserve(cm.num_real_faces);
   bool valences_ok = true;
   auto code_symbol = [&](std::uint32_t s, std::uint32_t n, std::uint32_t m) {
     valences_ok &= sym.encode(
@@ -146,6 +150,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
     }
     face_done[f0] = 1;
     ++trav_faces;
+    face_k0.push_back(c0);
     std::uint32_t L = lp.new_loop(3);
     const std::uint32_t n0 = lp.make(v0, c0, L), n1 = lp.make(v1, c0 + 1, L), n2 = lp.make(v2, c0 + 2, L);
     lp.next[n0] = n1, lp.next[n1] = n2, lp.next[n2] = n0;
@@ -162,6 +167,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
       const std::uint32_t v = V[cv];
       assert(!face_done[tf]);
       ++trav_faces;
+      if (tf < cm.num_real_faces) face_k0.push_back(t);
       if (!visited[v]) {
         code_symbol(kC, n, m);
         const bool holes_left = dummies_left > 0;  // before visit(v) counts v
@@ -368,19 +374,30 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
     for (int k = 0; k < 3; ++k) m_id.encode(meta, final_of_original[d[k]]);
   meta.finish();
 
-  // Geometry: run the decoder's connectivity pass on our own streams so that both sides predict from exactly the
-  // same corner table, then code the positions in final-id order.
-  DecodeLimits limits{nv0, mesh.num_faces()};
-  auto conn_view = [](const std::string& s) {
-    return std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
-  };
-  auto decoded = decode_connectivity(conn_view(out.meta), conn_view(out.connectivity), limits);
-  if (!decoded.ok())
-    return make_error(ErrorCode::kInternal, "encoder self-check: own connectivity does not decode: " +
-                                                decoded.error().message);
+  // Geometry: the corner table the decoder will rebuild (faces in emission order, final vertex ids, opposite
+  // corners across glued edges, kNone next to a dummy face), made directly from the closed mesh: corner k of
+  // decoded face i is cm corner face_k0[i] rotated k times, and the opposite of cm corner c is prev(twin(next(c))).
+  const std::uint32_t nd = static_cast<std::uint32_t>(face_k0.size());
+  std::vector<std::uint32_t>& dec_corner = node_of_he;  // reused: cm corner -> decoded corner (real faces only)
+  for (std::uint32_t i = 0; i < nd; ++i) {
+    const std::uint32_t k0 = face_k0[i];
+    dec_corner[k0] = 3 * i, dec_corner[next_corner(k0)] = 3 * i + 1, dec_corner[prev_corner(k0)] = 3 * i + 2;
+  }
+  Mesh dmesh;
+  dmesh.reserve_faces(nd, 3ull * nd);
+  std::vector<std::uint32_t> opposite(3ull * nd);
+  for (std::uint32_t i = 0; i < nd; ++i) {
+    const std::uint32_t k0 = face_k0[i], k1 = next_corner(k0), k2 = prev_corner(k0);
+    dmesh.add_triangle(final_of[V[k0]], final_of[V[k1]], final_of[V[k2]]);
+    const std::uint32_t ks[3] = {k0, k1, k2};
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t o = prev_corner(T[next_corner(ks[k])]);
+      opposite[3 * i + k] = o / 3 < cm.num_real_faces ? dec_corner[o] : kNone;
+    }
+  }
   std::vector<IVec3> qf(nv0);
   for (std::uint32_t i = 0; i < nv0; ++i) qf[i] = qin[out.final_to_input[i]];
-  out.geometry = encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code, threads);
+  out.geometry = encode_positions(dmesh, nd, opposite, qf, max_code, threads);
   return out;
 }
 
