@@ -1,7 +1,7 @@
 // Cutting a triangle soup into oriented manifold pieces and closing their holes.
 //
-// Edges are grouped by their unordered vertex pair (a counting sort on the smaller endpoint, then a sort on the
-// other endpoint inside each bucket); a pair of opposite half-edges is glued, anything else is cut. This is the
+// Edges are grouped by their unordered vertex pair (a counting sort on the smaller endpoint, then, inside each
+// bucket, a grouping on the other endpoint through two per-vertex slots); a pair of opposite half-edges is glued, anything else is cut. This is the
 // "cutting" step of Gueziec, Taubin, Lazarus & Horn, "Converting sets of polygons to manifold surfaces by
 // cutting and stitching" (1998), without their stitching: the stitch information is kept as a glue map by the
 // codec instead. Vertex fans are found with a union-find over corners (corner c is joined to the corner on the
@@ -51,8 +51,8 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
   const std::uint32_t nc = static_cast<std::uint32_t>(cv.size());
   out.num_real_faces = nc / 3;
 
-  // --- twins: bucket half-edges by smaller endpoint, sort each bucket by the larger one ---
-  // Each entry is (larger endpoint << 32 | corner): one 64-bit compare per step, no indirect loads in the sort.
+  // --- twins: bucket half-edges by smaller endpoint, group each bucket by the larger one ---
+  // Each entry is (larger endpoint << 32 | corner), corners ascending within a bucket.
   std::vector<std::uint32_t> start(nv0 + 1, 0);
   for (std::uint32_t c = 0; c < nc; ++c) ++start[std::min(cv[c], cv[next_corner(c)]) + 1];
   for (std::uint32_t v = 0; v < nv0; ++v) start[v + 1] += start[v];
@@ -72,30 +72,34 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
   twin.reserve(4ull * nc);
   twin.assign(nc, kNone);
   std::uint32_t glued = 0;
-  for (std::uint32_t v = 0; v < nv0; ++v) {
-    auto* b = order + start[v];
-    auto* e = order + start[v + 1];
-    // Buckets hold about a vertex's valence: insertion sort when short, std::sort when a fan is huge.
-    if (e - b > 24) {
-      std::sort(b, e);
-    } else {
-      for (auto* i = b + 1; i < e; ++i) {
-        const std::uint64_t x = *i;
-        auto* j = i;
-        for (; j > b && j[-1] > x; --j) *j = j[-1];
-        *j = x;
+  {
+    // Group each bucket by the larger endpoint without sorting: first[u] / second[u] hold the first two entries
+    // naming u in the current bucket (kMany from a third on), reset after the bucket.
+    constexpr std::uint32_t kMany = kNone - 1;
+    std::vector<std::uint32_t> first(nv0, kNone), second(nv0, kNone);
+    for (std::uint32_t v = 0; v < nv0; ++v) {
+      const std::uint32_t b = start[v], e = start[v + 1];
+      for (std::uint32_t i = b; i < e; ++i) {
+        const std::uint32_t u = static_cast<std::uint32_t>(order[i] >> 32);
+        if (first[u] == kNone)
+          first[u] = i;
+        else
+          second[u] = second[u] == kNone ? i : kMany;
       }
-    }
-    for (auto* g = b; g < e;) {
-      auto* h = g;
-      while (h < e && (*h >> 32) == (*g >> 32)) ++h;
-      const std::uint32_t c0 = static_cast<std::uint32_t>(g[0]), c1 = static_cast<std::uint32_t>(g[1]);
-      if (h - g == 2 && cv[c0] != cv[c1]) {
-        twin[c0] = c1;
-        twin[c1] = c0;
-        glued += 2;
+      for (std::uint32_t i = b; i < e; ++i) {
+        const std::uint32_t u = static_cast<std::uint32_t>(order[i] >> 32);
+        if (first[u] == kNone) continue;  // group already handled
+        const std::uint32_t s2 = second[u];
+        if (s2 != kNone && s2 != kMany) {
+          const std::uint32_t c0 = static_cast<std::uint32_t>(order[first[u]]), c1 = static_cast<std::uint32_t>(order[s2]);
+          if (cv[c0] != cv[c1]) {
+            twin[c0] = c1;
+            twin[c1] = c0;
+            glued += 2;
+          }
+        }
+        first[u] = second[u] = kNone;
       }
-      g = h;
     }
   }
 

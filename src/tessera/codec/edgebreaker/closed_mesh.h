@@ -8,7 +8,7 @@
 // - Each boundary loop of the cut surface is closed by a fan around a new dummy vertex (ids >= num_split),
 //   whose faces are appended after the real ones (ids >= num_real_faces). Real faces keep their orientation.
 // - Vertices that no non-degenerate face references are listed in `isolated` (ascending original ids).
-// Complexity: O(F log d) time (d = max valence), O(F + V) memory.
+// Complexity: O(F + V) time and memory.
 #pragma once
 
 #include <array>
