@@ -21,6 +21,7 @@
 // are the same whatever valences it reads. The geometry is coded afterwards over the corner table the decoder
 // will rebuild (prediction.cpp); the encoder derives it from its own traversal instead of decoding its streams.
 #include <cassert>
+#include <type_traits>
 #include <utility>
 
 #include "tessera/codec/edgebreaker/closed_mesh.h"
@@ -69,18 +70,12 @@ struct Loops {
 
 Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads) {
   EncodedStreams out;
-  const ClosedMesh cm = build_closed_mesh(mesh);
+  ClosedMesh cm = build_closed_mesh(mesh);
   const std::uint32_t nv0 = static_cast<std::uint32_t>(mesh.num_vertices());
   const auto& V = cm.corner_vertex;
   const auto& T = cm.twin;
   const std::uint32_t nf = cm.num_faces();
   const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
-
-  std::vector<IVec3> qin(nv0);
-  for (std::uint32_t v = 0; v < nv0; ++v) {
-    const Vec3f& p = mesh.position(VertexId(v));
-    for (int k = 0; k < 3; ++k) qin[v][k] = static_cast<std::int32_t>(quant.quantize(p[k], k));
-  }
 
   std::vector<std::uint8_t> face_done(nf, 0), visited(cm.num_vertices, 0);
   std::vector<std::uint32_t> final_of(cm.num_vertices, kNone), final_of_original(nv0, kNone);
@@ -395,8 +390,16 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
       opposite[3 * i + k] = o / 3 < cm.num_real_faces ? dec_corner[o] : kNone;
     }
   }
-  std::vector<IVec3> qf(nv0);
-  for (std::uint32_t i = 0; i < nv0; ++i) qf[i] = qin[out.final_to_input[i]];
+  // The traversal's arrays are done with: free them before the geometry pass allocates its own.
+  auto release = [](auto& x) { std::decay_t<decltype(x)>().swap(x); };
+  release(cm.corner_vertex), release(cm.twin), release(node_of_he), release(face_k0), release(face_done);
+  release(visited), release(final_of), release(st), release(lp.vtx), release(lp.next), release(lp.prev);
+  release(lp.he), release(lp.loop);
+  std::vector<IVec3> qf(nv0);  // quantized positions in final-id order
+  for (std::uint32_t i = 0; i < nv0; ++i) {
+    const Vec3f& p = mesh.position(VertexId(out.final_to_input[i]));
+    for (int k = 0; k < 3; ++k) qf[i][k] = static_cast<std::int32_t>(quant.quantize(p[k], k));
+  }
   out.geometry = encode_positions(dmesh, nd, opposite, qf, max_code, threads);
   return out;
 }
