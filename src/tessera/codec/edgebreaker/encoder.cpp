@@ -119,8 +119,29 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
   std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // (gate node, loop id)
   // The decoder's face order: per conquered real face, the corner the decoder numbers 0 (it emits T = (b, a, x)
   // from the gate corner's twin, the seed face as it stands); dummy faces are not emitted.
+  // Its corner table is linked as the faces come, like the decoder's (neighbours conquered just before are hot):
+  // corner k of decoded face i is cm corner face_k0[i] rotated k times, the opposite of cm corner c is
+  // prev(twin(next(c))), kNone until that face is conquered (for good next to a dummy face).
   std::vector<std::uint32_t> face_k0;
   face_k0.reserve(cm.num_real_faces);
+  std::vector<std::uint32_t> dec_corner(3ull * cm.num_real_faces), opposite(3ull * cm.num_real_faces);
+  auto emit_face = [&](std::uint32_t f, std::uint32_t k0) {
+    if (f >= cm.num_real_faces) return;
+    const std::uint32_t i = static_cast<std::uint32_t>(face_k0.size());
+    face_k0.push_back(k0);
+    const std::uint32_t ks[3] = {k0, next_corner(k0), prev_corner(k0)};
+    for (std::uint32_t k = 0; k < 3; ++k) dec_corner[ks[k]] = 3 * i + k;
+    for (std::uint32_t k = 0; k < 3; ++k) {
+      const std::uint32_t o = prev_corner(T[next_corner(ks[k])]);
+      const std::uint32_t fo = o / 3;
+      if (fo < cm.num_real_faces && face_done[fo]) {
+        opposite[3 * i + k] = dec_corner[o];
+        opposite[dec_corner[o]] = 3 * i + k;
+      } else {
+        opposite[3 * i + k] = kNone;
+      }
+    }
+  };
   bool valences_ok = true;
   auto code_symbol = [&](std::uint32_t s, std::uint32_t n, std::uint32_t m) {
     valences_ok &= sym.encode(
@@ -143,9 +164,9 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
       val.encode(conn, st[x].valence, is_dummy(x), ValenceCoder::kSeedCtx);
       st[x].done = 1, st[x].occ = 1;
     }
+    emit_face(f0, c0);
     face_done[f0] = 1;
     ++trav_faces;
-    face_k0.push_back(c0);
     std::uint32_t L = lp.new_loop(3);
     const std::uint32_t n0 = lp.make(v0, c0, L), n1 = lp.make(v1, c0 + 1, L), n2 = lp.make(v2, c0 + 2, L);
     lp.next[n0] = n1, lp.next[n1] = n2, lp.next[n2] = n0;
@@ -162,7 +183,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
       const std::uint32_t v = V[cv];
       assert(!face_done[tf]);
       ++trav_faces;
-      if (tf < cm.num_real_faces) face_k0.push_back(t);
+      emit_face(tf, t);
       if (!visited[v]) {
         code_symbol(kC, n, m);
         const bool holes_left = dummies_left > 0;  // before visit(v) counts v
@@ -369,32 +390,19 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
     for (int k = 0; k < 3; ++k) m_id.encode(meta, final_of_original[d[k]]);
   meta.finish();
 
-  // Geometry: the corner table the decoder will rebuild (faces in emission order, final vertex ids, opposite
-  // corners across glued edges, kNone next to a dummy face), made directly from the closed mesh: corner k of
-  // decoded face i is cm corner face_k0[i] rotated k times, and the opposite of cm corner c is prev(twin(next(c))).
+  // Geometry: over the corner table the decoder will rebuild (faces in emission order, final vertex ids).
   const std::uint32_t nd = static_cast<std::uint32_t>(face_k0.size());
-  std::vector<std::uint32_t>& dec_corner = node_of_he;  // reused: cm corner -> decoded corner (real faces only)
-  for (std::uint32_t i = 0; i < nd; ++i) {
-    const std::uint32_t k0 = face_k0[i];
-    dec_corner[k0] = 3 * i, dec_corner[next_corner(k0)] = 3 * i + 1, dec_corner[prev_corner(k0)] = 3 * i + 2;
-  }
   Mesh dmesh;
   dmesh.reserve_faces(nd, 3ull * nd);
-  std::vector<std::uint32_t> opposite(3ull * nd);
   for (std::uint32_t i = 0; i < nd; ++i) {
-    const std::uint32_t k0 = face_k0[i], k1 = next_corner(k0), k2 = prev_corner(k0);
-    dmesh.add_triangle(final_of[V[k0]], final_of[V[k1]], final_of[V[k2]]);
-    const std::uint32_t ks[3] = {k0, k1, k2};
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t o = prev_corner(T[next_corner(ks[k])]);
-      opposite[3 * i + k] = o / 3 < cm.num_real_faces ? dec_corner[o] : kNone;
-    }
+    const std::uint32_t k0 = face_k0[i];
+    dmesh.add_triangle(final_of[V[k0]], final_of[V[next_corner(k0)]], final_of[V[prev_corner(k0)]]);
   }
   // The traversal's arrays are done with: free them before the geometry pass allocates its own.
   auto release = [](auto& x) { std::decay_t<decltype(x)>().swap(x); };
   release(cm.corner_vertex), release(cm.twin), release(node_of_he), release(face_k0), release(face_done);
-  release(visited), release(final_of), release(st), release(lp.vtx), release(lp.next), release(lp.prev);
-  release(lp.he), release(lp.loop);
+  release(dec_corner), release(visited), release(final_of), release(st), release(lp.vtx), release(lp.next);
+  release(lp.prev), release(lp.he), release(lp.loop);
   std::vector<IVec3> qf(nv0);  // quantized positions in final-id order
   for (std::uint32_t i = 0; i < nv0; ++i) {
     const Vec3f& p = mesh.position(VertexId(out.final_to_input[i]));
