@@ -888,8 +888,8 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 }
 
 // Whether to code the residuals in the rotated frame: the smaller of the two encodings of the first
-// max(kTrialMin, n/kTrialDiv) vertices in coding order. When that is all of them and `whole` is given, the smaller finished
-// stream is moved there. The three trials (and the blend fit the third needs) are independent computations on
+// max(kTrialMin, n/kTrialDiv) vertices in coding order. With `whole`, the winning trial is finished (resumed from
+// its own state to the last vertex when it covered a prefix) and its stream moved there. The three trials (and the blend fit the third needs) are independent computations on
 // read-only inputs, each with its own models, store and output string; with threads > 1 the fit and the third
 // trial run on a second std::thread while this one runs the first two. The choice compares the same byte counts
 // in the same order whatever the thread count, so the stream is identical.
