@@ -18,9 +18,10 @@
 // (a loop vertex with one triangle left), Alliez & Desbrun's most-constrained-first rule restricted to the two
 // loop neighbours of the gate, which removes most splits. Departure from both: the traversal stays Edgebreaker's
 // (explicit S/M offsets), the valences only pick contexts, forced symbols and the gate, so the decoder's checks
-// are the same whatever valences it reads. The geometry is coded afterwards over the decoded corner table
-// (prediction.cpp).
+// are the same whatever valences it reads. The geometry is coded afterwards over the corner table the decoder
+// will rebuild (prediction.cpp); the encoder derives it from its own traversal instead of decoding its streams.
 #include <cassert>
+#include <type_traits>
 #include <utility>
 
 #include "tessera/codec/edgebreaker/closed_mesh.h"
@@ -69,18 +70,12 @@ struct Loops {
 
 Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads) {
   EncodedStreams out;
-  const ClosedMesh cm = build_closed_mesh(mesh);
+  ClosedMesh cm = build_closed_mesh(mesh);
   const std::uint32_t nv0 = static_cast<std::uint32_t>(mesh.num_vertices());
   const auto& V = cm.corner_vertex;
   const auto& T = cm.twin;
   const std::uint32_t nf = cm.num_faces();
   const std::int32_t max_code = static_cast<std::int32_t>(quant.max_code());
-
-  std::vector<IVec3> qin(nv0);
-  for (std::uint32_t v = 0; v < nv0; ++v) {
-    const Vec3f& p = mesh.position(VertexId(v));
-    for (int k = 0; k < 3; ++k) qin[v][k] = static_cast<std::int32_t>(quant.quantize(p[k], k));
-  }
 
   std::vector<std::uint8_t> face_done(nf, 0), visited(cm.num_vertices, 0);
   std::vector<std::uint32_t> final_of(cm.num_vertices, kNone), final_of_original(nv0, kNone);
@@ -122,6 +117,31 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
   Loops lp;
   std::vector<std::uint32_t> node_of_he(V.size(), kNone);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // (gate node, loop id)
+  // The decoder's face order: per conquered real face, the corner the decoder numbers 0 (it emits T = (b, a, x)
+  // from the gate corner's twin, the seed face as it stands); dummy faces are not emitted.
+  // Its corner table is linked as the faces come, like the decoder's (neighbours conquered just before are hot):
+  // corner k of decoded face i is cm corner face_k0[i] rotated k times, the opposite of cm corner c is
+  // prev(twin(next(c))), kNone until that face is conquered (for good next to a dummy face).
+  std::vector<std::uint32_t> face_k0;
+  face_k0.reserve(cm.num_real_faces);
+  std::vector<std::uint32_t> dec_corner(3ull * cm.num_real_faces), opposite(3ull * cm.num_real_faces);
+  auto emit_face = [&](std::uint32_t f, std::uint32_t k0) {
+    if (f >= cm.num_real_faces) return;
+    const std::uint32_t i = static_cast<std::uint32_t>(face_k0.size());
+    face_k0.push_back(k0);
+    const std::uint32_t ks[3] = {k0, next_corner(k0), prev_corner(k0)};
+    for (std::uint32_t k = 0; k < 3; ++k) dec_corner[ks[k]] = 3 * i + k;
+    for (std::uint32_t k = 0; k < 3; ++k) {
+      const std::uint32_t o = prev_corner(T[next_corner(ks[k])]);
+      const std::uint32_t fo = o / 3;
+      if (fo < cm.num_real_faces && face_done[fo]) {
+        opposite[3 * i + k] = dec_corner[o];
+        opposite[dec_corner[o]] = 3 * i + k;
+      } else {
+        opposite[3 * i + k] = kNone;
+      }
+    }
+  };
   bool valences_ok = true;
   auto code_symbol = [&](std::uint32_t s, std::uint32_t n, std::uint32_t m) {
     valences_ok &= sym.encode(
@@ -144,6 +164,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
       val.encode(conn, st[x].valence, is_dummy(x), ValenceCoder::kSeedCtx);
       st[x].done = 1, st[x].occ = 1;
     }
+    emit_face(f0, c0);
     face_done[f0] = 1;
     ++trav_faces;
     std::uint32_t L = lp.new_loop(3);
@@ -162,6 +183,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
       const std::uint32_t v = V[cv];
       assert(!face_done[tf]);
       ++trav_faces;
+      emit_face(tf, t);
       if (!visited[v]) {
         code_symbol(kC, n, m);
         const bool holes_left = dummies_left > 0;  // before visit(v) counts v
@@ -368,19 +390,25 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
     for (int k = 0; k < 3; ++k) m_id.encode(meta, final_of_original[d[k]]);
   meta.finish();
 
-  // Geometry: run the decoder's connectivity pass on our own streams so that both sides predict from exactly the
-  // same corner table, then code the positions in final-id order.
-  DecodeLimits limits{nv0, mesh.num_faces()};
-  auto conn_view = [](const std::string& s) {
-    return std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
-  };
-  auto decoded = decode_connectivity(conn_view(out.meta), conn_view(out.connectivity), limits);
-  if (!decoded.ok())
-    return make_error(ErrorCode::kInternal, "encoder self-check: own connectivity does not decode: " +
-                                                decoded.error().message);
-  std::vector<IVec3> qf(nv0);
-  for (std::uint32_t i = 0; i < nv0; ++i) qf[i] = qin[out.final_to_input[i]];
-  out.geometry = encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code, threads);
+  // Geometry: over the corner table the decoder will rebuild (faces in emission order, final vertex ids).
+  const std::uint32_t nd = static_cast<std::uint32_t>(face_k0.size());
+  Mesh dmesh;
+  dmesh.reserve_faces(nd, 3ull * nd);
+  for (std::uint32_t i = 0; i < nd; ++i) {
+    const std::uint32_t k0 = face_k0[i];
+    dmesh.add_triangle(final_of[V[k0]], final_of[V[next_corner(k0)]], final_of[V[prev_corner(k0)]]);
+  }
+  // The traversal's arrays are done with: free them before the geometry pass allocates its own.
+  auto release = [](auto& x) { std::decay_t<decltype(x)>().swap(x); };
+  release(cm.corner_vertex), release(cm.twin), release(node_of_he), release(face_k0), release(face_done);
+  release(dec_corner), release(visited), release(final_of), release(st), release(lp.vtx), release(lp.next);
+  release(lp.prev), release(lp.he), release(lp.loop);
+  std::vector<IVec3> qf(nv0);  // quantized positions in final-id order
+  for (std::uint32_t i = 0; i < nv0; ++i) {
+    const Vec3f& p = mesh.position(VertexId(out.final_to_input[i]));
+    for (int k = 0; k < 3; ++k) qf[i][k] = static_cast<std::int32_t>(quant.quantize(p[k], k));
+  }
+  out.geometry = encode_positions(dmesh, nd, opposite, qf, max_code, threads);
   return out;
 }
 
