@@ -458,10 +458,10 @@ class Order {
 // Runs the prediction over all n vertices in coding order; `code(v, prediction)` encodes or decodes vertex v's
 // residual and must leave q[v] and act[v] set. Returns false on inconsistent corner data.
 template <class Code, class Store>
-bool run(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
+bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::span<const std::uint32_t> opp, std::size_t n,
          std::int32_t max_code, bool single, bool rotate, std::size_t limit, Store& st, Code&& code) {
   auto Q = [&st](std::uint32_t v, int k) -> std::int32_t { return st.code(v, k); };
-  const VertexId* V = mesh.indices().data();
+  const VertexId* V = corners.data();
   const std::uint32_t nc = static_cast<std::uint32_t>(3 * manifold_faces);
   for (std::uint32_t c = 0; c < nc; ++c) st.set_corner(V[c].value, c);
   std::uint64_t budget = 2ull * nc + 16;
@@ -730,7 +730,7 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
   if (rotate) enc.encode_direct(any ? 1u : 0u, 1);
   if (any)
     for (int c = 0; c < 2 * kBlendClasses; ++c) enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
-  run(mesh, manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
+  run(mesh.indices(), manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         IVec3 pred = p.pred;
         if (p.selectable) {
@@ -798,7 +798,7 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
   std::vector<std::pair<float, float>> pairs[2 * kBlendClasses];  // (r, u) per class and slot kind
   SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
   const std::size_t limit = std::max<std::size_t>(kStatsMin, q.size() / kStatsDiv);  // a sample is enough
-  run(mesh, manifold_faces, opposite, q.size(), max_code, false, rotate, limit, st,
+  run(mesh.indices(), manifold_faces, opposite, q.size(), max_code, false, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
         if (p.n == 0 || p.nm == 0) return true;
         const int c = blend_class(p);
@@ -917,7 +917,7 @@ namespace {
 
 // Decodes n vertices into the store.
 template <class Store>
-Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                    std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, Store& st) {
   auto models = std::make_unique<Models>();
   bool out_of_grid = false;
@@ -926,7 +926,7 @@ Status decode_into(const Mesh& mesh, std::uint64_t manifold_faces, std::span<con
   Blend w{};
   if (rotate && dec.decode_direct(1))
     for (int c = 0; c < 2 * kBlendClasses; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
-  const bool ok = run(mesh, manifold_faces, opposite, n, max_code, single, rotate, n, st,
+  const bool ok = run(corners, manifold_faces, opposite, n, max_code, single, rotate, n, st,
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
                         if (p.selectable && dec.decode(models->all[p.n])) {
@@ -988,15 +988,15 @@ Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::spa
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q) {
   q.assign(n, IVec3{0, 0, 0});
   SeparateStore st(q.data(), n);
-  return decode_into(mesh, manifold_faces, opposite, n, max_code, dec, st);
+  return decode_into(mesh.indices(), manifold_faces, opposite, n, max_code, dec, st);
 }
 
-Status decode_position_codes(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+Status decode_position_codes(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                              std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes) {
   if (max_code < 0 || max_code >= (1 << 24))
     return make_error(ErrorCode::kInvalidInput, "decode_position_codes: codes must stay below 2^24");
   SlotStore st(codes.data(), codes.size());
-  return decode_into(mesh, manifold_faces, opposite, codes.size(), max_code, dec, st);
+  return decode_into(corners, manifold_faces, opposite, codes.size(), max_code, dec, st);
 }
 
 }  // namespace tessera::codec

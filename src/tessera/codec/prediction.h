@@ -42,8 +42,9 @@ Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::spa
 // The same for n = codes.size() vertices, using the output positions themselves as the decoder's working memory
 // (no code, activity or corner arrays: what keeps the decode peak low): on success the low 24 bits of
 // std::bit_cast<std::uint32_t>(codes[v][k]) are the code of vertex v on axis k, the high 8 bits are scratch (mask
-// them). The contents are unspecified on failure. max_code < 2^24.
-Status decode_position_codes(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                             std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes);
+// them). The contents are unspecified on failure. max_code < 2^24. The faces are given as a flat triangle corner
+// array (what mesh.indices() of a triangle mesh is), so a decoder need not have built the face offsets yet.
+Status decode_position_codes(std::span<const VertexId> corners, std::uint64_t manifold_faces,
+                             std::span<const std::uint32_t> opposite, std::int32_t max_code, entropy::RangeDecoder& dec, std::span<Vec3f> codes);
 
 }  // namespace tessera::codec

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -13,6 +14,15 @@ FaceId Mesh::add_face(std::span<const VertexId> vs) {
   face_begin_.push_back(static_cast<std::uint32_t>(indices_.size()));
   if (vs.size() != 3) all_triangles_ = false;
   return FaceId(static_cast<std::uint32_t>(face_begin_.size() - 2));
+}
+
+void Mesh::assign_triangles(std::vector<VertexId>&& corners) {
+  indices_ = std::move(corners);
+  const std::size_t n = indices_.size() / 3;
+  std::vector<std::uint32_t> begin(n + 1);
+  for (std::size_t f = 0; f <= n; ++f) begin[f] = static_cast<std::uint32_t>(3 * f);
+  face_begin_ = std::move(begin);
+  all_triangles_ = true;
 }
 
 void Mesh::clear() {

@@ -75,6 +75,10 @@ class Mesh {
     face_begin_.reserve(faces + 1);
     indices_.reserve(corners);
   }
+  // Replaces all faces by corners.size() / 3 triangles, triangle f = corners[3f .. 3f+3), taking over the array
+  // (no copy; the face offsets are built here, so a decoder can fill the corners first and add the offsets last).
+  // corners.size() must be a multiple of 3; ids are not checked here (validate() does that).
+  void assign_triangles(std::vector<VertexId>&& corners);
 
   // --- optional per-vertex attributes (empty, or one per vertex) ---
   std::vector<float>& vertex_quality() { return quality_; }

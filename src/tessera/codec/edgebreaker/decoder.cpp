@@ -6,7 +6,8 @@
 // pointer updates, S/M walk the loop to the coded split candidate, at most the loop's tracked size. Gluing a new
 // triangle to the loop also fills the opposite-corner table that the geometry pass (prediction.cpp) walks. Vertex
 // ids are final ids from the start (dummy vertices of holes from their flag at the C, up to the meta section's
-// count; glued copies of non-manifold vertices from the meta section), so faces go straight into the output mesh.
+// count; glued copies of non-manifold vertices from the meta section), so faces go straight into the output mesh's
+// corner array (its face offsets are added after the geometry pass, once the opposite table is freed).
 // Safety: every count is checked against what the section sizes can justify (a binary decision costs at least
 // ~1/640 bit with this coder's probability bounds), every offset walk against the loop size, every id against the
 // ids decoded so far; reading past a section's end is kTruncated. Any decoded valences only change contexts,
@@ -100,8 +101,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
 
   Connectivity out;
   out.num_vertices = limits.num_vertices;
-  Mesh& mesh = out.mesh;
-  mesh.reserve_faces(static_cast<std::size_t>(limits.num_faces), static_cast<std::size_t>(3 * limits.num_faces));
+  auto& corners = out.corners;
+  corners.reserve(static_cast<std::size_t>(3 * limits.num_faces));
   out.opposite.reserve(static_cast<std::size_t>(3 * (limits.num_faces - n_degenerate)));
   auto& opp = out.opposite;
 
@@ -139,7 +140,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     ++faces;
     if (a == kDummy || b == kDummy || c == kDummy) return kNone;
     const std::uint32_t c0 = static_cast<std::uint32_t>(opp.size());
-    mesh.add_triangle(a, b, c);
+    corners.push_back(VertexId(a)), corners.push_back(VertexId(b)), corners.push_back(VertexId(c));
     opp.push_back(kNone), opp.push_back(kNone), opp.push_back(kNone);
     return c0;
   };
@@ -147,7 +148,9 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     if (x != kNone && y != kNone) opp[x] = y, opp[y] = x;
   };
   auto corner = [](std::uint32_t c0, std::uint32_t k) { return c0 == kNone ? kNone : c0 + k; };
-  const Error bad_vertex = corrupt("connectivity", "vertex stream disagrees with the meta section");
+  // Built only on failure: formatting it up front cost every decode a call into fmt (its code pages and the lazy
+  // symbol binding showed as ~100 KB of the small meshes' decode peak).
+  auto bad_vertex = [] { return corrupt("connectivity", "vertex stream disagrees with the meta section"); };
 
   Pool pool;
   std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
@@ -155,7 +158,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     if (trav + 3 > trav_vertices || faces >= trav_faces) return corrupt("connectivity", "too many components");
     const std::uint32_t t0 = static_cast<std::uint32_t>(trav);
     const std::uint32_t v0 = visit(false), v1 = visit(false), v2 = visit(false);  // a seed face is a real face
-    if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex;
+    if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex();
     for (const std::uint32_t v : {v0, v1, v2})
       st.push_back({val.decode(conn, v == kDummy, ValenceCoder::kSeedCtx), 1, 1});
     const std::uint32_t f0 = emit(v0, v1, v2);
@@ -193,7 +196,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           const std::uint32_t tv = static_cast<std::uint32_t>(trav);
           const bool hole = di < n_dummies && a != kDummy && b != kDummy && conn.decode(val.hole);
           const std::uint32_t v = visit(hole);
-          if (v == kNone) return bad_vertex;
+          if (v == kNone) return bad_vertex();
           const std::uint32_t ctx = ValenceCoder::context(sa.valence, sb.valence, a == kDummy || b == kDummy);
           st.push_back({val.decode(conn, v == kDummy, ctx), 1, 1});  // sa, sb may dangle from here on
           const std::uint32_t t = emit(b, a, v);
@@ -322,7 +325,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   if (trav != trav_vertices || faces != trav_faces || di != n_dummies || gi != glue_trav.size() ||
       nfinal != mesh_vertices)
     return corrupt("connectivity", "decoded counts differ from the meta section");
-  out.manifold_faces = mesh.num_faces();
+  out.manifold_faces = corners.size() / 3;
   if (out.manifold_faces + n_degenerate != limits.num_faces)
     return corrupt("connectivity", fmt::format("{} faces decoded, header says {}", out.manifold_faces + n_degenerate,
                                                limits.num_faces));
@@ -332,7 +335,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     if (meta.overrun()) return truncated("meta");
     for (auto x : id)
       if (x >= limits.num_vertices) return corrupt("meta", "degenerate face references a missing vertex");
-    mesh.add_triangle(id[0], id[1], id[2]);
+    for (auto x : id) corners.push_back(VertexId(x));
   }
   return out;
 }
@@ -345,16 +348,19 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uin
   if (n > justified(geom.size())) return corrupt("geometry", "too short for the announced vertex count");
   entropy::RangeDecoder dec(geom.data(), geom.size());
   // The geometry decoder works inside the output positions (codes in the low 24 bits of each coordinate's bit
-  // pattern) and they are dequantized in place: no second position array at the decoder's peak.
-  Mesh mesh = std::move(c->mesh);
+  // pattern) and they are dequantized in place: no second position array at the decoder's peak. The output's
+  // face offsets (4 B/face) are built only after the opposite table (12 B/face) is freed: the peak is the corner
+  // array, the opposite table and the positions (docs/bench.md, "dec peak / mesh").
+  Mesh mesh;
   auto& pos = mesh.mutable_positions();
   pos.assign(n, Vec3f{0, 0, 0});
-  TESSERA_TRY(decode_position_codes(mesh, c->manifold_faces, c->opposite, static_cast<std::int32_t>(quant.max_code()),
+  TESSERA_TRY(decode_position_codes(c->corners, c->manifold_faces, c->opposite, static_cast<std::int32_t>(quant.max_code()),
                                     dec, pos));
   c->opposite.clear();
   c->opposite.shrink_to_fit();
   for (std::size_t i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(std::bit_cast<std::uint32_t>(pos[i][k]) & 0xFFFFFFu, k);
+  mesh.assign_triangles(std::move(c->corners));
   return mesh;
 }
 

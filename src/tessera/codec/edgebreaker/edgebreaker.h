@@ -192,11 +192,13 @@ struct DecodeLimits {
   std::uint64_t num_faces = 0;
 };
 
-// The decoded topology: `mesh` holds the faces only (non-degenerate faces in traversal order, then the
-// degenerate ones; final vertex ids), `opposite` the opposite corner of every corner of the first
-// `manifold_faces` faces (kNone across a cut or a hole), for the geometry predictor.
+// The decoded topology: `corners` holds the triangles as a flat corner array (triangle f = corners[3f .. 3f+3);
+// non-degenerate faces in traversal order, then the degenerate ones; final vertex ids; no face offsets, so that
+// the decoder adds them only once the opposite table is freed: Mesh::assign_triangles), `opposite` the opposite
+// corner of every corner of the first `manifold_faces` faces (kNone across a cut or a hole), for the geometry
+// predictor.
 struct Connectivity {
-  Mesh mesh;
+  std::vector<VertexId> corners;
   std::vector<std::uint32_t> opposite;
   std::uint64_t num_vertices = 0;  // including isolated vertices
   std::uint64_t manifold_faces = 0;

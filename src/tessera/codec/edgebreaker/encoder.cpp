@@ -380,7 +380,9 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
                                                 decoded.error().message);
   std::vector<IVec3> qf(nv0);
   for (std::uint32_t i = 0; i < nv0; ++i) qf[i] = qin[out.final_to_input[i]];
-  out.geometry = encode_positions(decoded->mesh, decoded->manifold_faces, decoded->opposite, qf, max_code, threads);
+  Mesh faces;
+  faces.assign_triangles(std::move(decoded->corners));
+  out.geometry = encode_positions(faces, decoded->manifold_faces, decoded->opposite, qf, max_code, threads);
   return out;
 }
 
