@@ -19,6 +19,7 @@
 #include "codec_test_util.h"
 #include "tessera/codec/codec.h"
 #include "tessera/codec/container.h"
+#include "tessera/codec/edgebreaker/conn_priors.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
 #include "tessera/codec/quantization.h"
 #include "tessera/codec/verify.h"
@@ -185,6 +186,32 @@ TEST(Codec, EdgebreakerMixerSquashStretch) {
   }
   for (std::int32_t q = 1; q < 4094; ++q)
     ASSERT_GE(codec::eb::squash(codec::eb::kStretch[static_cast<std::size_t>(q)]), q) << q;
+}
+
+// The trained priors (conn_priors.h) have one entry per model ConnModels visits, in range; the default encoder
+// starts from them: encoding from apply_priors' state gives the same stream, from the 1/2 start a different one.
+TEST(Codec, EdgebreakerPriorTablesMatchTheModels) {
+  codec::eb::ConnModels m;
+  std::size_t nb = 0, nw = 0;
+  m.visit([&](entropy::WarmBitModel&) { ++nb; }, [&](std::int32_t&) { ++nw; });
+  ASSERT_EQ(codec::eb::priors::kBits.size(), nb);
+  ASSERT_EQ(codec::eb::priors::kWeights.size(), nw);
+  for (const std::int8_t x : codec::eb::priors::kBits) ASSERT_GE(x, -127);
+  for (const std::int32_t w : codec::eb::priors::kWeights) ASSERT_LE(std::abs(w), codec::eb::MixedBit<1>::kMaxWeight);
+  codec::eb::apply_priors(m);
+  std::size_t moved = 0;
+  m.visit([&](entropy::WarmBitModel& b) { moved += b.p0() != entropy::kProbOne / 2 && b.n == 0; },
+          [](std::int32_t&) {});
+  EXPECT_GT(moved, nb / 4);
+  const Mesh mesh = gen::torus(24, 16);
+  const auto quant = codec::Quantizer::fit(mesh.positions(), 12);
+  auto by_default = codec::eb::encode(mesh, quant);
+  auto from_priors = codec::eb::encode(mesh, quant, 1, m);
+  codec::eb::ConnModels flat;
+  auto from_half = codec::eb::encode(mesh, quant, 1, flat);
+  ASSERT_TRUE(by_default.ok() && from_priors.ok() && from_half.ok());
+  EXPECT_EQ(by_default->connectivity, from_priors->connectivity);
+  EXPECT_NE(by_default->connectivity, from_half->connectivity);
 }
 
 TEST(Codec, InconsistentOrientationIsKept) {

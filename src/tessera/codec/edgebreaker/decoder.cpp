@@ -98,10 +98,12 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   out.opposite.reserve(static_cast<std::size_t>(3 * real_faces));
   auto& opp = out.opposite;
 
-  SymbolCoder sym;
-  OffsetCoder off;
-  ValenceCoder val;
-  GlueCoder gc;
+  ConnModels models;
+  apply_priors(models);
+  SymbolCoder& sym = models.sym;
+  OffsetCoder& off = models.off;
+  ValenceCoder& val = models.val;
+  GlueCoder& gc = models.gc;
   // Per traversal vertex, appended as vertices are decoded (st.size() == trav). The reservation is all of them:
   // trav_vertices = mesh_vertices + n_dummies + n_glue, checked above against the header's vertex count and the
   // dummy and glue lists already read (meshes with holes no longer reallocate near the end).

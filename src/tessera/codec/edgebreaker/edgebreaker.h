@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "tessera/codec/prediction.h"
@@ -378,6 +379,41 @@ struct GlueCoder {
   entropy::UIntModel<32, 2, entropy::WarmBitModel> rep;
 };
 
+// All the adaptive state of the connectivity stream (apart from the header's counts and the degenerate faces'
+// ids): each coding run starts from the trained priors (conn_priors.h, apply_priors) rather than from 1/2.
+struct ConnModels {
+  SymbolCoder sym;
+  OffsetCoder off;
+  ValenceCoder val;
+  GlueCoder gc;
+  // Visits every binary model and every mixer weight in one fixed order (the order of the prior tables):
+  // bit(WarmBitModel&), weight(std::int32_t&). (The valence maps' knots start untrained: trained knots gained
+  // 24 bits over the corpus for an 18 KB table.)
+  template <class Bit, class Weight>
+  void visit(Bit&& bit, Weight&& weight) {
+    auto each = [](auto& self, auto& x, auto& f) -> void {
+      if constexpr (std::is_array_v<std::remove_reference_t<decltype(x)>>) {
+        for (auto& y : x) self(self, y, f);
+      } else {
+        f(x);
+      }
+    };
+    auto uint = [&](auto& u) { each(each, u.prefix, bit), each(each, u.mantissa, bit); };
+    each(each, sym.hit, bit), each(each, sym.rest0, bit), each(each, sym.rest1, bit), each(each, sym.rest2, bit);
+    each(each, sym.rest3, bit), each(each, sym.weights, weight);
+    each(each, off.dir_models, bit);
+    for (auto& u : off.offsets) uint(u);
+    uint(off.stack_index);
+    each(each, val.bits, bit), each(each, val.weights, weight);
+    bit(val.hole), uint(val.big), uint(val.dummy);
+    bit(gc.is_glued), uint(gc.rep);
+  }
+};
+// Sets `m` to the trained priors (conn_priors.h): per binary model its initial probability, the mixer weights.
+void apply_priors(ConnModels& m);
+// The same from given tables (the trainer's; models beyond a table's end keep their state).
+void apply_priors(ConnModels& m, std::span<const std::int8_t> bits, std::span<const std::int32_t> weights);
+
 // --- entry points ---
 
 struct EncodedStreams {
@@ -388,6 +424,9 @@ struct EncodedStreams {
 // Encodes a triangle mesh (all faces triangles, validated) with positions quantized by `quant`; threads > 1 lets
 // the geometry encoder use a second thread (the streams do not depend on it).
 Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads = 1);
+// The same from the connectivity models' state `models` (instead of the priors), which it leaves as the coding
+// ends: for the prior trainer (bench/bench_conn_priors.cpp). Only the decoder of the default path reads the streams.
+Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads, ConnModels& models);
 
 struct DecodeLimits {
   std::uint64_t num_vertices = 0;  // exact final counts announced by the container header

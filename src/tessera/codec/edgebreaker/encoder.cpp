@@ -73,6 +73,12 @@ struct Loops {
 }  // namespace
 
 Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads) {
+  ConnModels models;
+  apply_priors(models);
+  return encode(mesh, quant, threads, models);
+}
+
+Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads, ConnModels& models) {
   EncodedStreams out;
   ClosedMesh cm = build_closed_mesh(mesh);
   const std::uint32_t nv0 = static_cast<std::uint32_t>(mesh.num_vertices());
@@ -88,9 +94,9 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
   std::uint32_t nfinal = 0;
 
   entropy::RangeEncoder conn(out.connectivity);
-  SymbolCoder sym;
-  OffsetCoder off;
-  ValenceCoder val;
+  SymbolCoder& sym = models.sym;
+  OffsetCoder& off = models.off;
+  ValenceCoder& val = models.val;
   std::vector<VertexState> st(cm.num_vertices);
   for (const std::uint32_t v : V) ++st[v].valence;
   auto is_dummy = [&](std::uint32_t v) { return v >= cm.num_split; };
@@ -112,7 +118,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
     m_count.encode(conn, glue_left);
     m_count.encode(conn, static_cast<std::uint32_t>(cm.degenerate.size()));
   }
-  GlueCoder gc;
+  GlueCoder& gc = models.gc;
 
   // A real vertex codes, while glued copies remain, whether it is one, and if so its representative's final id.
   auto visit = [&](std::uint32_t v) {
