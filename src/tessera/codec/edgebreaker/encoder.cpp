@@ -21,7 +21,8 @@
 // (explicit S/M offsets), the valences only pick contexts, forced symbols and the gate, so the decoder's checks
 // are the same whatever valences it reads. The valence decisions and the symbol decisions after a missed
 // prediction mix several context models (logistic mixing after Mahoney's PAQ/lpaq coders, integer-only; the
-// valences also through an adaptive probability map), see edgebreaker.h and format.md §6. The geometry is coded
+// valences also through an adaptive probability map), see edgebreaker.h and format.md §6; all of them start from
+// priors trained on meshes outside the dev corpus (conn_priors.cpp) instead of 1/2. The geometry is coded
 // afterwards over the corner table the decoder will rebuild (prediction.cpp); the encoder derives it from its own
 // traversal instead of decoding its streams.
 #include <cassert>
