@@ -195,6 +195,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
     lp.prev[n0] = n2, lp.prev[n1] = n0, lp.prev[n2] = n1;
     node_of_he[c0] = n0, node_of_he[c0 + 1] = n1, node_of_he[c0 + 2] = n2;
     std::uint32_t gate = n0;
+    std::uint32_t ahead[2] = {c0, c0};  // the corners prefetched at the previous step
     for (;;) {
       gate = ear_gate(gate, lp.next.data(), lp.prev.data(), [&](std::uint32_t x) { return is_ear(st[lp.vtx[x]]); });
       const std::uint32_t n = gate, m = lp.next[n], p = lp.prev[n];
@@ -203,6 +204,16 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
       const std::uint32_t tf = t / 3;
       const std::uint32_t nt = next_corner(t), cv = prev_corner(t);  // T's half-edges a->v and v->b
       const std::uint32_t v = V[cv];
+      // The next triangles are mostly across T's other two edges: start loading their corners now.
+      // One step later those records have arrived: load the states of their third vertices.
+      for (const std::uint32_t e : ahead) __builtin_prefetch(&st[V[prev_corner(e)]], 1);
+      ahead[0] = T[nt], ahead[1] = T[cv];
+      for (const std::uint32_t e : ahead) {
+        __builtin_prefetch(&V[e]);
+        __builtin_prefetch(&T[e]);
+        __builtin_prefetch(&node_of_he[e], 1);
+        if (e < dec_corner.size()) __builtin_prefetch(&dec_corner[e], 1);
+      }
       assert(!face_done[tf]);
       emit_face(tf, t);
       if (!visited[v]) {
