@@ -2,11 +2,13 @@
 // (map-based) count on the real dev corpus.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <set>
 
+#include "tessera/codec/edgebreaker/closed_mesh.h"
 #include "tessera/core/corner_table.h"
 #include "tessera/core/edge_index.h"
 #include "tessera/core/generators.h"
@@ -275,4 +277,113 @@ TEST(Topology, CorpusMatchesIndependentCount) {
     ++checked;
   }
   if (checked == 0) GTEST_SKIP() << "dev corpus not extracted (install libcgal-demo)";
+}
+
+// build_closed_mesh against an independent reference: edges grouped in a std::map, a pair of opposite half-edges
+// glued, fans by a union-find over corners (c with twin(prev(c))), split ids in order of their smallest corner.
+// Then the closing fans: twins an involution reversing the edge, one dummy vertex per dummy face.
+namespace {
+
+Mesh flipped_face_sphere() {
+  Mesh m = gen::icosphere(2);
+  Mesh out;
+  for (std::size_t v = 0; v < m.num_vertices(); ++v)
+    out.add_vertex(m.position(VertexId(static_cast<std::uint32_t>(v))));
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    const auto t = m.triangle(FaceId(static_cast<std::uint32_t>(f)));
+    if (f == 7)
+      out.add_triangle(t[0].value, t[2].value, t[1].value);
+    else
+      out.add_triangle(t[0].value, t[1].value, t[2].value);
+  }
+  out.add_triangle(0, 1, 2);  // a degenerate-free extra face over possibly shared edges
+  out.add_triangle(3, 3, 4);  // degenerate
+  out.add_vertex(Vec3f(5, 5, 5));  // isolated
+  return out;
+}
+
+void expect_closed_mesh_matches_reference(const Mesh& mesh, const std::string& name) {
+  const codec::eb::ClosedMesh cm = codec::eb::build_closed_mesh(mesh);
+  // Reference: the non-degenerate faces' corners.
+  std::vector<std::uint32_t> cv;
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    const auto t = mesh.triangle(FaceId(static_cast<std::uint32_t>(f)));
+    if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0]) continue;
+    for (int k = 0; k < 3; ++k) cv.push_back(t[k].value);
+  }
+  const std::uint32_t nc = static_cast<std::uint32_t>(cv.size());
+  ASSERT_EQ(cm.num_real_faces, nc / 3) << name;
+  auto nxt = [](std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; };
+  auto prv = [](std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; };
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edges;
+  for (std::uint32_t c = 0; c < nc; ++c)
+    edges[{std::min(cv[c], cv[nxt(c)]), std::max(cv[c], cv[nxt(c)])}].push_back(c);
+  std::vector<std::uint32_t> twin(nc, codec::eb::kNone);
+  for (const auto& [e, cs] : edges)
+    if (cs.size() == 2 && cv[cs[0]] != cv[cs[1]]) twin[cs[0]] = cs[1], twin[cs[1]] = cs[0];
+  std::vector<std::uint32_t> parent(nc);
+  for (std::uint32_t c = 0; c < nc; ++c) parent[c] = c;
+  auto root = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x];
+    return x;
+  };
+  for (std::uint32_t c = 0; c < nc; ++c)
+    if (twin[prv(c)] != codec::eb::kNone) {
+      const std::uint32_t a = root(c), b = root(twin[prv(c)]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::map<std::uint32_t, std::uint32_t> id_of_root;  // smallest corner -> split id, ascending
+  std::vector<std::uint32_t> ref_vertex(nc), ref_original;
+  for (std::uint32_t c = 0; c < nc; ++c) {
+    const std::uint32_t r = root(c);
+    if (!id_of_root.count(r)) {
+      id_of_root[r] = static_cast<std::uint32_t>(ref_original.size());
+      ref_original.push_back(cv[r]);
+    }
+    ref_vertex[c] = id_of_root[r];
+  }
+  ASSERT_EQ(cm.num_split, ref_original.size()) << name;
+  EXPECT_EQ(cm.original, ref_original) << name;
+  ASSERT_GE(cm.corner_vertex.size(), nc) << name;
+  EXPECT_TRUE(std::equal(ref_vertex.begin(), ref_vertex.end(), cm.corner_vertex.begin())) << name;
+  for (std::uint32_t c = 0; c < nc; ++c)
+    if (twin[c] != codec::eb::kNone) {
+      EXPECT_EQ(cm.twin[c], twin[c]) << name << " corner " << c;
+    }
+  // Closed: every corner has a twin, twins reverse the edge, dummy faces have exactly one dummy vertex.
+  const std::uint32_t n = static_cast<std::uint32_t>(cm.corner_vertex.size());
+  ASSERT_EQ(cm.twin.size(), n) << name;
+  std::uint32_t bad = 0;
+  for (std::uint32_t c = 0; c < n; ++c) {
+    const std::uint32_t t = cm.twin[c];
+    if (t >= n || cm.twin[t] != c || cm.corner_vertex[t] != cm.corner_vertex[nxt(c)] ||
+        cm.corner_vertex[nxt(t)] != cm.corner_vertex[c])
+      ++bad;
+  }
+  EXPECT_EQ(bad, 0u) << name;
+  for (std::uint32_t f = cm.num_real_faces; f < n / 3; ++f) {
+    int dummies = 0;
+    for (int k = 0; k < 3; ++k) dummies += cm.corner_vertex[3 * f + k] >= cm.num_split;
+    EXPECT_EQ(dummies, 1) << name << " face " << f;
+  }
+}
+
+}  // namespace
+
+TEST(ClosedMesh, MatchesUnionFindReference) {
+  expect_closed_mesh_matches_reference(gen::two_parts_one_vertex(), "two_parts_one_vertex");
+  expect_closed_mesh_matches_reference(gen::fin(), "fin");
+  expect_closed_mesh_matches_reference(gen::grid(5, 4), "grid");
+  expect_closed_mesh_matches_reference(gen::torus(8, 6), "torus");
+  expect_closed_mesh_matches_reference(moebius(9), "moebius");
+  expect_closed_mesh_matches_reference(gen::triangle_soup(300, 7), "soup");
+  expect_closed_mesh_matches_reference(flipped_face_sphere(), "flipped_face_sphere");
+  const std::filesystem::path dir = TESSERA_DATA_DIR;
+  for (const char* name : {"elephant-with-holes", "cheese", "bones"}) {
+    const auto path = dir / (std::string(name) + ".off");
+    if (!std::filesystem::exists(path)) continue;
+    auto m = read_mesh(path.string());
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    expect_closed_mesh_matches_reference(*m, name);
+  }
 }
