@@ -4,28 +4,17 @@
 // bucket, a grouping on the other endpoint through two per-vertex slots); a pair of opposite half-edges is glued, anything else is cut. This is the
 // "cutting" step of Gueziec, Taubin, Lazarus & Horn, "Converting sets of polygons to manifold surfaces by
 // cutting and stitching" (1998), without their stitching: the stitch information is kept as a glue map by the
-// codec instead. Vertex fans are found with a union-find over corners (corner c is joined to the corner on the
-// far side of its incoming edge). Holes are closed by a dummy vertex per boundary loop, as in Rossignac's
-// Edgebreaker and Draco's encoder, so that the connectivity coder only ever sees closed manifolds.
+// codec instead. Vertex fans are walked through the twins (corner c is joined to the corner on the far side of
+// its incoming edge, a one-to-one relation, so every fan is a chain or a cycle of corners). Holes are closed by
+// a dummy vertex per boundary loop, as in Rossignac's Edgebreaker and Draco's encoder, so that the connectivity
+// coder only ever sees closed manifolds.
 #include "tessera/codec/edgebreaker/closed_mesh.h"
 
 #include <algorithm>
 #include <cassert>
 #include <memory>
-#include <numeric>
 
 namespace tessera::codec::eb {
-namespace {
-
-std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
-  while (parent[x] != x) {
-    parent[x] = parent[parent[x]];
-    x = parent[x];
-  }
-  return x;
-}
-
-}  // namespace
 
 ClosedMesh build_closed_mesh(const Mesh& mesh) {
   ClosedMesh out;
@@ -56,14 +45,20 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
   std::vector<std::uint32_t> start(nv0 + 1, 0);
   for (std::uint32_t c = 0; c < nc; ++c) ++start[std::min(cv[c], cv[next_corner(c)]) + 1];
   for (std::uint32_t v = 0; v < nv0; ++v) start[v + 1] += start[v];
+  // up[i]: whether entry i's half-edge runs from the smaller endpoint up (two entries of a group are opposite iff
+  // their bits differ: no random read of the corners' vertices when gluing).
   const auto order_buf = std::make_unique_for_overwrite<std::uint64_t[]>(nc);  // every entry is written below
+  const auto up_buf = std::make_unique_for_overwrite<std::uint8_t[]>(nc);
   std::uint64_t* const order = order_buf.get();
+  std::uint8_t* const up = up_buf.get();
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::uint32_t f = 0; f < nc; f += 3)
       for (std::uint32_t k = 0; k < 3; ++k) {
         const std::uint32_t c = f + k, a = cv[c], b = cv[k == 2 ? f : c + 1];
-        order[fill[std::min(a, b)]++] = static_cast<std::uint64_t>(std::max(a, b)) << 32 | c;
+        const std::uint32_t i = fill[std::min(a, b)]++;
+        order[i] = static_cast<std::uint64_t>(std::max(a, b)) << 32 | c;
+        up[i] = a < b;
       }
   }
   // Room for the dummy faces of up to nc boundary half-edges, so that closing the holes does not move (copy and
@@ -91,8 +86,8 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
         if (first[u] == kNone) continue;  // group already handled
         const std::uint32_t s2 = second[u];
         if (s2 != kNone && s2 != kMany) {
-          const std::uint32_t c0 = static_cast<std::uint32_t>(order[first[u]]), c1 = static_cast<std::uint32_t>(order[s2]);
-          if (cv[c0] != cv[c1]) {
+          if (up[first[u]] != up[s2]) {
+            const std::uint32_t c0 = static_cast<std::uint32_t>(order[first[u]]), c1 = static_cast<std::uint32_t>(order[s2]);
             twin[c0] = c1;
             twin[c1] = c0;
             glued += 2;
@@ -103,33 +98,30 @@ ClosedMesh build_closed_mesh(const Mesh& mesh) {
     }
   }
 
-  // --- vertex fans: union corner c with the corner at the same vertex across its incoming edge ---
-  std::vector<std::uint32_t> parent(nc);
-  std::iota(parent.begin(), parent.end(), 0u);
-  for (std::uint32_t c = 0; c < nc; ++c) {
-    const std::uint32_t in = prev_corner(c);
-    if (twin[in] == kNone) continue;
-    const std::uint32_t r1 = find_root(parent, c), r2 = find_root(parent, twin[in]);
-    if (r1 != r2) parent[std::max(r1, r2)] = std::min(r1, r2);
-  }
-  // Every union links the larger root under the smaller, so parent[c] <= c and a set's root is its smallest
-  // corner: in ascending order, parent[parent[c]] is already c's root, and a root is met before the rest of its
-  // fan (split vertex ids in order of their first corner).
+  // --- vertex fans: corner c is joined to the corner at the same vertex across its incoming edge,
+  // twin(prev(c)), and that relation is one-to-one (its inverse is next(twin(c))), so each fan is a chain or a
+  // cycle of corners, walked both ways from its smallest corner. In ascending corner order the first corner of
+  // an unassigned fan is its smallest: split vertex ids in order of their first corner.
   const std::uint32_t nb = nc - glued;  // boundary half-edges: one dummy face each
   out.corner_vertex.reserve(nc + 3ull * nb);
-  out.corner_vertex.resize(nc);
-  for (std::uint32_t c = 0; c < nc; ++c) {
-    const std::uint32_t r = parent[parent[c]];
-    parent[c] = r;
-    if (r == c) {
-      out.corner_vertex[c] = static_cast<std::uint32_t>(out.original.size());
+  out.corner_vertex.assign(nc, kNone);
+  {
+    std::uint32_t* const vout = out.corner_vertex.data();
+    for (std::uint32_t c = 0; c < nc; ++c) {
+      if (vout[c] != kNone) continue;
+      const std::uint32_t id = static_cast<std::uint32_t>(out.original.size());
       out.original.push_back(cv[c]);
-    } else {
-      out.corner_vertex[c] = out.corner_vertex[r];
+      vout[c] = id;
+      for (std::uint32_t x = twin[prev_corner(c)]; x != kNone && vout[x] == kNone; x = twin[prev_corner(x)])
+        vout[x] = id;
+      for (std::uint32_t t = twin[c]; t != kNone;) {
+        const std::uint32_t x = next_corner(t);
+        if (vout[x] != kNone) break;
+        vout[x] = id;
+        t = twin[x];
+      }
     }
   }
-  parent.clear();
-  parent.shrink_to_fit();
   out.num_split = static_cast<std::uint32_t>(out.original.size());
 
   // --- close every boundary loop with a dummy-vertex fan ---
