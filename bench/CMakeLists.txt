@@ -45,3 +45,8 @@ foreach(src ${TESSERA_BENCH_SOURCES})
   target_compile_definitions(${name} PRIVATE TESSERA_DATA_DIR="${TESSERA_DATA_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 endforeach()
+# The geometry priors' trainer (writes src/tessera/codec/geometry_priors.h; docs/format.md §7).
+add_executable(train_priors ${CMAKE_CURRENT_SOURCE_DIR}/train_priors.cpp)
+target_compile_options(train_priors PRIVATE ${TESSERA_WARNINGS})
+target_link_libraries(train_priors PRIVATE tessera_lib)
+set_target_properties(train_priors PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

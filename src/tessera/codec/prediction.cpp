@@ -65,6 +65,7 @@
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 #include "tessera/codec/prediction.h"
 
+#include "tessera/codec/geometry_priors.h"
 #include "tessera/codec/lifting.h"
 
 #include <algorithm>
@@ -172,6 +173,84 @@ struct Models {
   PBit hit_p[2][4][kSpreadNone + 1];
   Bit idx[2][3][4];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
 };
+
+// Priors (docs/format.md §7): every model starts from a trained probability and update count instead of
+// p = 1/2, n = 0. The prior slots enumerate the models in a fixed order; a partner's slot is shared by its fan-size
+// classes ([slot kind][spread] only). r's own sign model is never used (sgn is) and has no slot.
+constexpr int kFamLen = 0, kFamMant = 1, kFamPLen = 2, kFamPMant = 3, kFamSel = 4, kFamSign = 5, kFamSnap = 6,
+              kFamPSnap = 7, kFamIdx = 8;
+template <class M, class F>
+void for_each_prior_slot(M& m, F&& f) {
+  std::size_t s = 0;
+  for (auto& rk : m.r)
+    for (auto& rc : rk) {
+      for (auto& b : rc.mag.prefix) f(s++, kFamLen, b);
+      for (auto& mk : rc.mag.mantissa)
+        for (auto& b : mk) f(s++, kFamMant, b);
+    }
+  for (int kind = 0; kind < 2; ++kind)
+    for (int sp = 0; sp <= kSpreadNone; ++sp) {
+      for (int i = 0; i < kMixLen; ++i, ++s)
+        for (auto& fan : m.rs[kind]) f(s, kFamPLen, fan[sp].prefix[i]);
+      for (int k = 0; k < kMixLen; ++k)
+        for (int j = 0; j < 2; ++j, ++s)
+          for (auto& fan : m.rs[kind]) f(s, kFamPMant, fan[sp].mantissa[k][j]);
+    }
+  for (auto& b : m.all) f(s++, kFamSel, b);
+  for (auto& sm : m.subset)
+    for (auto& b : sm.node) f(s++, kFamSel, b);
+  for (auto& sk : m.sgn)
+    for (auto& b : sk) f(s++, kFamSign, b);
+  for (auto* t : {&m.zero, &m.hit})
+    for (auto& a : *t)
+      for (auto& c : a)
+        for (auto& b : c) f(s++, kFamSnap, b);
+  for (auto* t : {&m.zero_p, &m.hit_p})
+    for (auto& a : *t)
+      for (auto& c : a)
+        for (auto& b : c) f(s++, kFamPSnap, b);
+  for (auto& a : m.idx)
+    for (auto& c : a)
+      for (auto& b : c) f(s++, kFamIdx, b);
+}
+static_assert(kGeometryPriorSlots == 2 * kActivity * 26 * 3 + 2 * (kSpreadNone + 1) * kMixLen * 3 + (kMaxSel + 1) * 17 +
+                                         18 + 2 * 2 * 4 * kActivity + 2 * 2 * 4 * (kSpreadNone + 1) + 24);
+inline void set_prior(Bit& b, std::uint32_t p, unsigned n) {
+  b.fast = b.slow = static_cast<std::uint16_t>(p);
+  b.n = static_cast<std::uint16_t>(std::min(n, 127u));
+}
+inline void set_prior(PBit& b, std::uint32_t p, unsigned n) {
+  b.p = static_cast<std::uint16_t>(p);
+  b.n = static_cast<std::uint16_t>(std::min(n, 15u));
+}
+// Models of one pass in the given frame, from `priors` (nullptr: all at p = 1/2, n = 0). O(models).
+std::unique_ptr<Models> make_models(const GeometryPriors* priors, bool rotate) {
+  auto m = std::make_unique<Models>();
+  if (!priors) return m;
+  const std::uint16_t* p = priors->p[rotate ? 1 : 0];
+  const std::uint8_t* n = priors->n[rotate ? 1 : 0];
+  for_each_prior_slot(*m, [&](std::size_t s, int, auto& b) {
+    if (p[s]) set_prior(b, std::clamp<std::uint32_t>(static_cast<std::uint32_t>(p[s]) << 4 | 8u, 256, 65280), n[s]);
+  });
+  return m;
+}
+// Adds a pass's final model states to the tally (the trainer's input).
+void add_tally(const Models& m, bool rotate, GeometryModelTally& t) {
+  const int fr = rotate ? 1 : 0;
+  t.sum_pn[fr].resize(kGeometryPriorSlots), t.sum_n[fr].resize(kGeometryPriorSlots);
+  t.sum_ppn[fr].resize(kGeometryPriorSlots);
+  for_each_prior_slot(m, [&](std::size_t s, int, const auto& b) {
+    double p, n;
+    if constexpr (requires { b.fast; }) {
+      p = b.p0() / 65536.0, n = b.n;
+    } else {
+      p = b.p / 65536.0, n = b.n;
+    }
+    t.sum_pn[fr][s] += p * n;
+    t.sum_ppn[fr][s] += p * p * n;
+    t.sum_n[fr][s] += n;
+  });
+}
 
 using Act = std::array<std::uint8_t, 3>;
 
@@ -894,8 +973,8 @@ inline double log2_subsets(int n) {
 
 // One encoder pass's state (models, store, traversal), kept between encode_mode calls to resume a trial.
 struct ModeState {
-  explicit ModeState(std::span<const IVec3> q)
-      : models(std::make_unique<Models>()), st(const_cast<IVec3*>(q.data()), q.size()), rs(q.size()) {}
+  ModeState(std::span<const IVec3> q, const GeometryPriors* priors, bool rotate)
+      : models(make_models(priors, rotate)), st(const_cast<IVec3*>(q.data()), q.size()), rs(q.size()) {}
   std::unique_ptr<Models> models;
   SeparateStore st;  // the store never writes codes on the encoder side (set_act only)
   RunState rs;
@@ -983,8 +1062,8 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
 }
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                  std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, const Blend& w,
-                 entropy::RangeEncoder& enc, std::size_t limit = SIZE_MAX) {
-  ModeState ms(q);
+                 entropy::RangeEncoder& enc, const GeometryPriors* priors, std::size_t limit = SIZE_MAX) {
+  ModeState ms(q, priors, rotate);
   encode_mode(mesh, manifold_faces, opposite, q, max_code, single, rotate, w, enc, limit, ms);
 }
 
@@ -1047,7 +1126,8 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 // trial run on a second std::thread while this one runs the first two. The choice compares the same byte counts
 // in the same order whatever the thread count, so the stream is identical.
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                     std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole, unsigned threads) {
+                     std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole, unsigned threads,
+                     const GeometryPriors* priors, GeometryModelTally* tally = nullptr) {
   const std::size_t limit = std::max<std::size_t>(kTrialMin, q.size() / kTrialDiv);
   // Candidates: world axes without blend, rotated without blend, rotated with the fitted blend. A blend fitted
   // to the mean of all parallelograms lost on the CAD meshes (cheese +3 % in the world frame, fandisk +1.5 %
@@ -1061,10 +1141,10 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
   auto trial = [&](int t) {
     encs[t].emplace(out[t]);
     entropy::RangeEncoder& enc = *encs[t];
-    states[t] = std::make_unique<ModeState>(q);
+    states[t] = std::make_unique<ModeState>(q, priors, t != 0);
     encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit, *states[t]);
     if (limit >= q.size() && whole) enc.finish();
-    if (!whole) states[t].reset();
+    if (!whole && !tally) states[t].reset();
     bytes[t] = enc.bytes_so_far();
     // On a prefix, leave the weights' fixed cost out: the blend pays over the whole mesh.
     if (t == 2 && limit < q.size()) bytes[t] -= std::min<std::size_t>(bytes[t], 2 * kBlendClasses * kBlendBits / 8);
@@ -1101,22 +1181,45 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     }
     *whole = std::move(out[best]);
   }
+  if (tally && states[best]) add_tally(*states[best]->models, best != 0, *tally);
   return best != 0;
 }
 
 }  // namespace
 
+int geometry_prior_family(std::size_t slot) {
+  static const std::vector<std::uint8_t> fam = [] {
+    std::vector<std::uint8_t> f(kGeometryPriorSlots);
+    const auto m = std::make_unique<Models>();
+    for_each_prior_slot(*m, [&](std::size_t s, int family, auto&) { f[s] = static_cast<std::uint8_t>(family); });
+    return f;
+  }();
+  return slot < fam.size() ? fam[slot] : -1;
+}
+
+const GeometryPriors& default_geometry_priors() {
+  static constexpr GeometryPriors kDefault{{geometry_priors::kP[0], geometry_priors::kP[1]},
+                                           {geometry_priors::kN[0], geometry_priors::kN[1]}};
+  return kDefault;
+}
+
 std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                              std::span<const IVec3> q, std::int32_t max_code, unsigned threads) {
+  return encode_positions_with(mesh, manifold_faces, opposite, q, max_code, &default_geometry_priors(), nullptr, threads);
+}
+
+std::string encode_positions_with(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                                  std::span<const IVec3> q, std::int32_t max_code, const GeometryPriors* priors,
+                                  GeometryModelTally* tally, unsigned threads) {
   // Mode 0 (mean of the selected parallelograms) only: with per-vertex selection, mode 1 (the creation triangle's
   // parallelogram) was larger on every corpus mesh (by 3-30 %), so trying it would double the encode time for
   // nothing. The decoder still reads both.
   std::string out;
   Blend w;
-  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, &out, threads);
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, &out, threads, priors, tally);
   if (!out.empty()) return out;
   entropy::RangeEncoder enc(out);
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc, priors);
   enc.finish();
   return out;
 }
@@ -1124,8 +1227,9 @@ std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
   Blend w;
-  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, nullptr, 1);
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc);
+  const GeometryPriors* priors = &default_geometry_priors();
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, nullptr, 1, priors);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc, priors);
 }
 
 namespace {
@@ -1134,10 +1238,10 @@ namespace {
 template <class Store>
 Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                    std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, Store& st) {
-  auto models = std::make_unique<Models>();
   bool out_of_grid = false;
   const bool single = dec.decode_direct(1) != 0;
   const bool rotate = dec.decode_direct(1) != 0;
+  const auto models = make_models(&default_geometry_priors(), rotate);
   Blend w{};
   if (rotate && dec.decode_direct(1))
     for (int c = 0; c < 2 * kBlendClasses; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;

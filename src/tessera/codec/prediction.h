@@ -35,6 +35,29 @@ std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std
 // The same into an existing stream with the multi-parallelogram predictor (mode bit 0), no trial.
 void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc);
+// The geometry models' priors (docs/format.md §7, part of the format): per residual frame (0: world axes,
+// 1: rotated) and prior slot, the initial probability of a 0 as p0 >> 4 (0: no prior, p = 1/2) and the initial
+// update count of the model (its warm-up stage: how much the prior is trusted). The default set is the trained
+// table of geometry_priors.h (made by bench/train_priors.cpp); encoder and decoder both start from it.
+inline constexpr std::size_t kGeometryPriorSlots = 2295;
+struct GeometryPriors {
+  const std::uint16_t* p[2];  // [frame][slot]
+  const std::uint8_t* n[2];   // [frame][slot]
+};
+const GeometryPriors& default_geometry_priors();
+// The final model states of encoded meshes, per frame and slot (update-count weighted sums), for the trainer.
+struct GeometryModelTally {
+  std::vector<double> sum_pn[2], sum_ppn[2], sum_n[2];  // sum of p0 * n, p0^2 * n and n (p0 in [0, 1))
+};
+// encode_positions with the given priors (nullptr: every model at p = 1/2, n = 0) instead of the default ones;
+// with `tally`, adds the final model states of the pass that was kept (bench/train_priors.cpp). Only
+// encode_positions' priors decode.
+// The model family of a prior slot (residual lengths, mantissas, their partners', selection, sign, snap, snap
+// partners', snap index: 0..8), for the trainer's per-family trust.
+int geometry_prior_family(std::size_t slot);
+std::string encode_positions_with(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
+                                  std::span<const IVec3> q, std::int32_t max_code, const GeometryPriors* priors,
+                                  GeometryModelTally* tally, unsigned threads = 1);
 // Decodes n positions into q; kCorrupt when a decoded coordinate leaves [0, max_code], kTruncated on overrun.
 Status decode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                         std::size_t n, std::int32_t max_code, entropy::RangeDecoder& dec, std::vector<IVec3>& q);
