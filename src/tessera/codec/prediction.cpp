@@ -63,6 +63,17 @@
 //   bones; its weights also per spread class 163509; the partner's weight growing with its count (0, 1/4, 1/2)
 //   -27; half-bit spread classes -28; fan-size classes from 3 instead of 0 +26.
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
+// - Priors: every model starts from a trained probability and update count (geometry_priors.h, per frame and
+//   model; a partner's prior is shared by its fan-size classes), like the context initialisation tables of
+//   CABAC (Marpe, Schwarz & Wiegand 2003), instead of p = 1/2, n = 0. bench/train_priors.cpp fits them on 25
+//   CGAL meshes outside the dev corpus (the count-weighted mean of the models' final probabilities; the initial
+//   count per model family by two-fold cross-validation on the training set). Corpus 163230 -> 162763 B
+//   (-0.29 %; bones -1.6 %, elephant-with-holes -1.0 %, cow -0.9 %; cheese +0.2 %), held-out meshes -0.9 %.
+//   Measured and dropped: one count for all families (n0 = 1: dev -0.34 %, held-out -0.81 % of the geometry;
+//   larger counts lose, n0 >= 12 is worse than no prior on the dev corpus); per-model counts from the spread of
+//   the training meshes' probabilities (Beta pseudo-count, -0.20 % / -0.72 %); one table for both frames
+//   (-0.20 % / -0.74 %); the probabilities after the encoder's frame trial (the first max(512, V/64) vertices)
+//   instead of the final ones (-0.29 % / -0.85 %).
 #include "tessera/codec/prediction.h"
 
 #include "tessera/codec/geometry_priors.h"
@@ -223,16 +234,30 @@ inline void set_prior(PBit& b, std::uint32_t p, unsigned n) {
   b.p = static_cast<std::uint16_t>(p);
   b.n = static_cast<std::uint16_t>(std::min(n, 15u));
 }
-// Models of one pass in the given frame, from `priors` (nullptr: all at p = 1/2, n = 0). O(models).
-std::unique_ptr<Models> make_models(const GeometryPriors* priors, bool rotate) {
-  auto m = std::make_unique<Models>();
-  if (!priors) return m;
-  const std::uint16_t* p = priors->p[rotate ? 1 : 0];
-  const std::uint8_t* n = priors->n[rotate ? 1 : 0];
-  for_each_prior_slot(*m, [&](std::size_t s, int, auto& b) {
+// Sets the models from `p`, `n` (one frame of a prior table).
+void apply_priors(Models& m, const std::uint16_t* p, const std::uint8_t* n) {
+  for_each_prior_slot(m, [&](std::size_t s, int, auto& b) {
     if (p[s]) set_prior(b, std::clamp<std::uint32_t>(static_cast<std::uint32_t>(p[s]) << 4 | 8u, 256, 65280), n[s]);
   });
-  return m;
+}
+// Models of one pass in the given frame, from `priors` (nullptr: all at p = 1/2, n = 0). The default priors'
+// initial model set of a frame is built once, on first use, and copied (30 KB) by every later pass (setting the
+// ~7500 models costs ~60k instructions, 0.4 % of a bones decode). (A compile-time image, a constexpr Models
+// built by the same code, came out different from the run-time one with GCC 12 and broke the stream; not
+// investigated further.)
+std::unique_ptr<Models> make_models(const GeometryPriors* priors, bool rotate) {
+  auto build = [](const GeometryPriors* pr, bool rot) {
+    auto m = std::make_unique<Models>();
+    if (pr) apply_priors(*m, pr->p[rot ? 1 : 0], pr->n[rot ? 1 : 0]);
+    return m;
+  };
+  if (priors != &default_geometry_priors()) return build(priors, rotate);
+  if (rotate) {
+    static const std::unique_ptr<const Models> image = build(priors, true);
+    return std::make_unique<Models>(*image);
+  }
+  static const std::unique_ptr<const Models> image = build(priors, false);
+  return std::make_unique<Models>(*image);
 }
 // Adds a pass's final model states to the tally (the trainer's input).
 void add_tally(const Models& m, bool rotate, GeometryModelTally& t) {
