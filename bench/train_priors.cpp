@@ -108,11 +108,12 @@ std::vector<codec::GeometryModelTally> tallies(const std::vector<Problem>& set) 
 // Trust rule: n0 >= 0 for every slot, or -1: per slot from the spread across meshes (capped at `cap`).
 // pooled: one table for both frames.
 constexpr int kFamilies = 9;
-using Trust = std::array<int, kFamilies>;  // per model family: n0, or -1 for the spread rule
+using Trust = std::array<int, 2 * kFamilies>;  // per frame and model family: n0, or -1 for the spread rule
 Trust uniform(int n0) { Trust t; t.fill(n0); return t; }
 std::string trust_name(const Trust& t) {
   std::string s;
-  for (int f = 0; f < kFamilies; ++f) s += (f ? "," : "") + (t[f] < 0 ? std::string("var") : std::to_string(t[f]));
+  for (int f = 0; f < 2 * kFamilies; ++f)
+    s += (f == kFamilies ? " / " : f ? "," : "") + (t[f] < 0 ? std::string("var") : std::to_string(t[f]));
   return s;
 }
 Table make_table(const std::vector<const codec::GeometryModelTally*>& ts, const Trust& trust, bool pooled, int cap = 32) {
@@ -131,7 +132,7 @@ Table make_table(const std::vector<const codec::GeometryModelTally*>& ts, const 
       if (sn < 4) continue;  // (nearly) unused in training: no prior
       const double p = spn / sn;
       t.p[fr][s] = static_cast<std::uint16_t>(std::clamp(std::lround(p * 4096.0), 16l, 4080l));
-      int n = trust[static_cast<std::size_t>(codec::geometry_prior_family(s))];
+      int n = trust[static_cast<std::size_t>(codec::geometry_prior_family(s) + kFamilies * fr)];
       if (n < 0) {
         // Between-mesh variance of the per-mesh final probability (each mesh weighted by its update count).
         const double var = std::max(sppn / sn - p * p, 1e-6);
@@ -238,7 +239,7 @@ int main(int argc, char** argv) {
     Trust t = cands[best].trust;
     const bool pooled = cands[best].pooled;
     for (int round = 0; round < 2; ++round)
-      for (int f = 0; f < kFamilies; ++f)
+      for (int f = 0; f < 2 * kFamilies; ++f)
         for (int n : {0, 1, 2, 3, 4, 6, 8, 12, -1}) {
           if (n == t[f]) continue;
           Trust u = t;
