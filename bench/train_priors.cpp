@@ -6,14 +6,16 @@
 // (default options); its geometry stream is re-encoded with every model at p = 1/2, n = 0 (no prior), and the final
 // state of each model of the pass the encoder kept (world or rotated frame) is recorded. A slot's prior p is the
 // update-count weighted mean of those final probabilities over the training meshes, per frame; its initial count
-// n0 (the warm-up stage the model starts from: how much the prior is trusted) is either one value for all slots or
-// derived per slot from the spread of the meshes' probabilities (a Beta prior's pseudo-count
-// p (1 - p) / var - 1, the method of moments). The trust rule is chosen by two-fold cross-validation on the
-// training set (train on one half, measure the other), never on the dev corpus. The program prints every
-// candidate's geometry bytes on the training folds and on the --eval sets, then writes the chosen table.
+// n0 (the warm-up stage the model starts from: how much the prior is trusted) is one value per frame and model
+// family, each either a count or derived per slot from the spread of the meshes' probabilities (a Beta prior's
+// pseudo-count p (1 - p) / var - 1, the method of moments). The counts are chosen by two-fold cross-validation on
+// the training set (train on one half, measure the other; coordinate descent from the best single count), never
+// on the dev corpus. The program prints the candidates' geometry bytes on the training folds and on the --eval
+// sets, then writes the chosen table.
 //
 // Usage: train_priors --out HEADER [--n0 N | --n0 var] TRAIN.off... [--eval NAME FILE.off...]...
-// Without --n0 the cross-validation picks; the header is written with the whole training set.
+// Without --n0 (or with --n0 family) the cross-validation picks; the table is fitted on the whole training set.
+// The committed table: TRAIN = the 25 meshes listed in docs/format.md §7 (CGAL's data/meshes), 12 bits.
 #include <algorithm>
 #include <array>
 #include <bit>

@@ -94,7 +94,7 @@ TEST(GeometryPriors, EncoderUsesTheDefaultPriorsAndTheyPay) {
     codec::GeometryModelTally t;
     const std::string flat =
         codec::encode_positions_with(pr.mesh, pr.manifold_faces, pr.opposite, pr.q, pr.max_code, nullptr, &t);
-    // The priors were trained on other meshes; they still shorten these small ones (bones -1.8 %, horizons -0.3 %).
+    // The priors were trained on other meshes; they still shorten these small ones (bones -1.8 %, horizons -0.4 %).
     EXPECT_LT(lib.size(), flat.size());
     // The tally holds the kept pass's frame only, with the update counts of the models it used.
     const int fr = t.sum_n[0].empty() ? 1 : 0;

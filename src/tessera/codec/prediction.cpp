@@ -67,13 +67,14 @@
 //   model; a partner's prior is shared by its fan-size classes), like the context initialisation tables of
 //   CABAC (Marpe, Schwarz & Wiegand 2003), instead of p = 1/2, n = 0. bench/train_priors.cpp fits them on 25
 //   CGAL meshes outside the dev corpus (the count-weighted mean of the models' final probabilities; the initial
-//   count per model family by two-fold cross-validation on the training set). Corpus 163230 -> 162763 B
-//   (-0.29 %; bones -1.6 %, elephant-with-holes -1.0 %, cow -0.9 %; cheese +0.2 %), held-out meshes -0.9 %.
-//   Measured and dropped: one count for all families (n0 = 1: dev -0.34 %, held-out -0.81 % of the geometry;
+//   count per frame and model family by two-fold cross-validation on the training set). Corpus 163230 ->
+//   162682 B (-0.34 %; bones -1.7 %, elephant-with-holes, cow, mushroom -1.0 %), held-out meshes -0.93 % of
+//   the geometry. Measured and dropped (dev / held-out geometry): per family for both frames (-0.32 % / -0.90 %);
+//   one count for all families (n0 = 1: -0.34 % / -0.81 %;
 //   larger counts lose, n0 >= 12 is worse than no prior on the dev corpus); per-model counts from the spread of
 //   the training meshes' probabilities (Beta pseudo-count, -0.20 % / -0.72 %); one table for both frames
 //   (-0.20 % / -0.74 %); the probabilities after the encoder's frame trial (the first max(512, V/64) vertices)
-//   instead of the final ones (-0.29 % / -0.85 %).
+//   instead of the final ones (per family: -0.29 % / -0.85 %).
 #include "tessera/codec/prediction.h"
 
 #include "tessera/codec/geometry_priors.h"
