@@ -189,6 +189,40 @@ TEST(Progressive, RingFrameRotationIsExactAndNormalFirst) {
   }
 }
 
+TEST(Progressive, RingParallelogramsAreExactOnAPlanarLattice) {
+  // A 7 x 7 planar lattice of squares cut along one diagonal (an affine regular triangulation, valence 6 inside)
+  // in a tilted plane; the centre vertex is the last id, as a new vertex is. Each of its 6 ring edges has an
+  // outer face, and each parallelogram r_i + r_i+1 - o is exactly the centre: pg = centre, spread 0.
+  codec::prog::Topo m;
+  const int n = 7, centre = 3 * n + 3;
+  auto id = [&](int i, int j) {
+    const int k = i * n + j;
+    return static_cast<std::uint32_t>(k == centre ? n * n - 1 : k == n * n - 1 ? centre : k);
+  };
+  m.q.resize(n * n);
+  m.vf.resize(n * n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) m.q[id(i, j)] = {1000 + 40 * i + 8 * j, 1000 + 40 * j, 1000 + 12 * i + 20 * j};
+  for (int i = 0; i + 1 < n; ++i)
+    for (int j = 0; j + 1 < n; ++j) {
+      m.add_face(id(i, j), id(i + 1, j), id(i + 1, j + 1));
+      m.add_face(id(i, j), id(i + 1, j + 1), id(i, j + 1));
+    }
+  codec::prog::Ring ru;
+  ASSERT_TRUE(codec::prog::ring_of(m, n * n - 1, ru));
+  ASSERT_EQ(ru.k, 6u);
+  const codec::prog::RingFrame fr = codec::prog::ring_frame(m, ru);
+  EXPECT_EQ(fr.npg, 6);
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(fr.pg[c], static_cast<double>(m.q[n * n - 1][c]));
+  EXPECT_EQ(fr.pspread, 0.0);
+  // A ring vertex on the lattice's border has no outer face across one of the ring edges of its neighbour.
+  codec::prog::Ring rb;
+  ASSERT_TRUE(codec::prog::ring_of(m, id(1, 1), rb));
+  codec::prog::Topo m2 = m;
+  const codec::prog::RingFrame fb = codec::prog::ring_frame(m2, rb);
+  EXPECT_LT(fb.npg, 6);
+}
+
 TEST(Progressive, HubVerticesRoundTrip) {
   const Mesh m = double_cone(20000);  // 40000 faces, two vertices of degree 20000
   Encoded e = round_trip(m);

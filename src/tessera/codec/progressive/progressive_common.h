@@ -219,7 +219,61 @@ struct RingFrame {
   double h = 0;             // 2-ring curvature term
   double scale = 1;         // ring's mean distance to c (>= 1)
   std::uint32_t self = kNoVertex;  // the new vertex (the last one of the mesh)
+  double pg[3] = {0, 0, 0};  // mean of the ring parallelograms r_i + r_i+1 - o_i (when npg > 0)
+  int npg = 0;               // parallelograms in pg
+  double pspread = 0;        // mean distance of the single parallelograms to pg, over scale
 };
+
+// The ring parallelograms of a new vertex (both methods): for every ring edge (r_i, r_i+1) whose other face
+// (r_i+1, r_i, o) is the only face across it (a manifold, consistently oriented edge), r_i + r_i+1 - o — Touma &
+// Gotsman's (1998) rule applied from outside the ring, exact on a planar regular lattice. Fills pg (their mean),
+// npg and pspread (their mean distance to pg over the ring's scale: small where the surface is flat and the
+// triangulation regular). Scans at most kMaxScan faces per edge (hubs are skipped), reads no position of the new
+// vertex (the encoder's replica already holds it, the decoder's does not).
+inline void ring_parallelograms(const Topo& m, const Ring& ru, RingFrame& fr) {
+  constexpr std::size_t kMaxScan = 64;
+  double ps[3] = {0, 0, 0}, one[kMaxRing][3];
+  int np = 0;
+  for (std::uint32_t i = 0; i < ru.k; ++i) {
+    const std::uint32_t a = ru.v[i], b = ru.v[(i + 1) % ru.k];
+    const auto& la = m.vf[a];
+    const auto& lb = m.vf[b];
+    const auto& l = la.size() <= lb.size() ? la : lb;
+    if (l.size() > kMaxScan) continue;
+    std::uint32_t o = kNoVertex;
+    int cnt = 0;
+    for (const std::uint32_t f : l) {
+      if (f == ru.f[i]) continue;
+      const auto& t = m.tri[f];
+      bool ha = false, hb = false;
+      for (int j = 0; j < 3; ++j) ha |= t[j] == a, hb |= t[j] == b;
+      if (!ha || !hb) continue;
+      ++cnt;
+      for (int j = 0; j < 3; ++j)
+        if (t[j] == b && t[(j + 1) % 3] == a) o = t[(j + 2) % 3];
+    }
+    if (cnt != 1 || o == kNoVertex || o == a || o == b || o == fr.self) continue;
+    const auto& pa = m.q[a];
+    const auto& pb = m.q[b];
+    const auto& po = m.q[o];
+    for (int c = 0; c < 3; ++c) {
+      one[np][c] = static_cast<double>(pa[c]) + pb[c] - po[c];
+      ps[c] += one[np][c];
+    }
+    ++np;
+  }
+  fr.npg = np;
+  if (np > 0) {
+    for (int c = 0; c < 3; ++c) fr.pg[c] = ps[c] / np;
+    double sp = 0;
+    for (int i = 0; i < np; ++i) {
+      double d2 = 0;
+      for (int c = 0; c < 3; ++c) d2 += (one[i][c] - fr.pg[c]) * (one[i][c] - fr.pg[c]);
+      sp += std::sqrt(d2);
+    }
+    fr.pspread = sp / np / fr.scale;
+  }
+}
 
 inline RingFrame ring_frame(const Topo& m, const Ring& ru, std::uint32_t heavy = kNoVertex, double extra = 0) {
   RingFrame fr;
@@ -274,6 +328,7 @@ inline RingFrame ring_frame(const Topo& m, const Ring& ru, std::uint32_t heavy =
     ++hn;
   }
   if (hn > 0) fr.h = -hs / hn;
+  ring_parallelograms(m, ru, fr);
   return fr;
 }
 
@@ -319,6 +374,7 @@ struct PositionModels {
   // term is dropped in a class where it has been costing more (creases, where h says nothing: fandisk).
   double cost_on[4] = {0, 0, 0, 0}, cost_off[4] = {0, 0, 0, 0};
   static constexpr double kGateDecay = 0.995;
+  static constexpr int kPgClasses = 4;
 
   static int h_class(const RingFrame& fr) {
     const double r = std::fabs(fr.h) / fr.scale;
@@ -326,13 +382,72 @@ struct PositionModels {
   }
   double alpha() const { return std::clamp(st_xy / st_xx, -0.5, 1.0); }
   double beta() const { return std::clamp(sn_xy / sn_xx, -0.5, 2.0); }
-  void predict(const RingFrame& fr, std::int32_t max_code, IVec3& pred) const {
+  // Parallelogram blend (ring_parallelograms): p2 = p1 + gamma_n (pg - p1)_n + gamma_t (pg - p1)_t, p1 the ring
+  // fit above, both weights fitted by least squares over the vertices with parallelograms (clipped samples, as
+  // alpha); per class of pspread (4 classes), decayed costs sum log2(1 + |q - round(p)|) of p1 and p2 pick the
+  // cheaper so far on both sides (as the beta gate). Vertices without parallelograms keep p1.
+  double gn_xy = 0, gn_xx = 1e-3, gt_xy = 0, gt_xx = 1e-3;
+  double pcost[kPgClasses][2] = {};
+  static int pg_class(const RingFrame& fr) {
+    return fr.pspread < 0.05 ? 0 : fr.pspread < 0.15 ? 1 : fr.pspread < 0.4 ? 2 : 3;
+  }
+  double gamma_n() const { return std::clamp(gn_xy / gn_xx, -0.5, 1.5); }
+  double gamma_t() const { return std::clamp(gt_xy / gt_xx, -0.5, 1.5); }
+  void ring_fit(const RingFrame& fr, double p[3]) const {
     const int g = h_class(fr);
     const double a = alpha(), b = cost_off[g] < cost_on[g] ? 0.0 : beta();
-    for (int c = 0; c < 3; ++c) pred[c] = round_to_grid(fr.c[c] + a * fr.t[c] + b * fr.h * fr.n[c], max_code);
+    for (int c = 0; c < 3; ++c) p[c] = fr.c[c] + a * fr.t[c] + b * fr.h * fr.n[c];
+  }
+  void blend(const RingFrame& fr, const double p1[3], double p[3]) const {
+    double d[3], dn = 0;
+    for (int c = 0; c < 3; ++c) d[c] = fr.pg[c] - p1[c], dn += d[c] * fr.n[c];
+    const double wn = gamma_n(), wt = gamma_t();
+    for (int c = 0; c < 3; ++c) p[c] = p1[c] + wn * dn * fr.n[c] + wt * (d[c] - dn * fr.n[c]);
+  }
+  bool use_blend(const RingFrame& fr) const {
+    if (fr.npg <= 0) return false;
+    const int g = pg_class(fr);
+    return pcost[g][1] < pcost[g][0];
+  }
+  void predict(const RingFrame& fr, std::int32_t max_code, IVec3& pred) const {
+    double p1[3], p[3];
+    ring_fit(fr, p1);
+    if (use_blend(fr))
+      blend(fr, p1, p);
+    else
+      for (int c = 0; c < 3; ++c) p[c] = p1[c];
+    for (int c = 0; c < 3; ++c) pred[c] = round_to_grid(p[c], max_code);
   }
   // After coding q: the fit and the gate.
   void update(const RingFrame& fr, const IVec3& q) {
+    if (fr.npg > 0) {
+      double p1[3];
+      ring_fit(fr, p1);
+      const int g = pg_class(fr);
+      double p2[3], cost1 = 0, cost2 = 0;
+      blend(fr, p1, p2);
+      for (int c = 0; c < 3; ++c) {
+        cost1 += std::log2(1 + std::fabs(q[c] - std::floor(p1[c] + 0.5)));
+        cost2 += std::log2(1 + std::fabs(q[c] - std::floor(p2[c] + 0.5)));
+      }
+      pcost[g][0] = kGateDecay * pcost[g][0] + cost1;
+      pcost[g][1] = kGateDecay * pcost[g][1] + cost2;
+      const double inv = 1.0 / fr.scale;
+      double d[3], e[3], dn = 0, en = 0;
+      for (int c = 0; c < 3; ++c) {
+        d[c] = (fr.pg[c] - p1[c]) * inv, e[c] = (q[c] - p1[c]) * inv;
+        dn += d[c] * fr.n[c], en += e[c] * fr.n[c];
+      }
+      gn_xy += std::clamp(en * dn, -1.0, 1.0);
+      gn_xx += dn * dn;
+      double txy = 0, txx = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double dt = d[c] - dn * fr.n[c], et = e[c] - en * fr.n[c];
+        txy += dt * et, txx += dt * dt;
+      }
+      gt_xy += std::clamp(txy, -1.0, 1.0);
+      gt_xx += txx;
+    }
     const double inv = 1.0 / fr.scale;
     double e[3], en = 0;
     for (int c = 0; c < 3; ++c) e[c] = (q[c] - fr.c[c]) * inv, en += e[c] * fr.n[c];
