@@ -223,6 +223,59 @@ TEST(Progressive, RingParallelogramsAreExactOnAPlanarLattice) {
   EXPECT_LT(fb.npg, 6);
 }
 
+TEST(Progressive, SnapFlagRoundTripsBothMethods) {
+  // Header flags bit 0 (snap of the ring positions, ProgressiveOptions::snap): off and on, both methods, on a
+  // planar axis-aligned grid and a torus: lossless, byte 6 holds the flag, every prefix decodes to its last
+  // complete LOD, byte flips (no CRC) give an error or a valid mesh; an unknown flag bit is kUnsupported.
+  std::mt19937_64 rng(99);
+  for (const Mesh& m : {gen::grid(18, 18), gen::torus(24, 12)}) {
+    for (const ProgressiveMethod method : {ProgressiveMethod::kCollapse, ProgressiveMethod::kRemoval}) {
+      for (const int snap : {0, 1}) {
+        ProgressiveOptions o;
+        o.method = method;
+        o.snap = snap;
+        o.hausdorff_samples = 0;
+        EncodeStats st;
+        auto r = progressive_encode(m, o, &st);
+        ASSERT_TRUE(r.ok()) << r.error().message;
+        const std::string& b = *r;
+        ASSERT_GT(b.size(), 8u);
+        EXPECT_EQ(static_cast<std::uint8_t>(b[6]), snap);
+        EXPECT_EQ(static_cast<std::uint8_t>(b[7]), 0);
+        auto dec = decode_mesh(as_bytes(b));
+        ASSERT_TRUE(dec.ok()) << dec.error().message;
+        auto check = codec::verify_round_trip(m, *dec, st.decoded_to_input, st.bits);
+        EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
+        auto h = progressive_lods(as_bytes(b));
+        ASSERT_TRUE(h.ok());
+        EXPECT_EQ(h->snap, snap == 1);
+        EXPECT_GE(h->lods.size(), 3u);
+        for (std::size_t n = h->lods[0].end_offset; n <= b.size(); n += 1 + b.size() / 60) {
+          ProgressiveDecodeInfo info;
+          auto d = progressive_decode(as_bytes(b).subspan(0, n), -1, &info);
+          ASSERT_TRUE(d.ok()) << n << ": " << d.error().message;
+          EXPECT_EQ(d->num_vertices(), h->lods[static_cast<std::size_t>(info.lod)].vertices);
+          EXPECT_TRUE(info.lod + 1 == static_cast<int>(h->lods.size()) ||
+                      h->lods[static_cast<std::size_t>(info.lod + 1)].end_offset > n);
+        }
+        for (int i = 0; i < 300; ++i) {
+          std::string c = b;
+          c[h->header_bytes + rng() % (c.size() - h->header_bytes)] ^= static_cast<char>(1 + rng() % 255);
+          auto d = progressive_decode(as_bytes(c), -1, nullptr, false);
+          if (d.ok()) {
+            EXPECT_TRUE(d->validate().ok());
+          }
+        }
+        std::string u = b;
+        u[6] = static_cast<char>(u[6] | 2);
+        auto bad = progressive_decode(as_bytes(u), -1, nullptr, false);
+        ASSERT_FALSE(bad.ok());
+        EXPECT_EQ(bad.error().code, ErrorCode::kUnsupported);
+      }
+    }
+  }
+}
+
 TEST(Progressive, HubVerticesRoundTrip) {
   const Mesh m = double_cone(20000);  // 40000 faces, two vertices of degree 20000
   Encoded e = round_trip(m);

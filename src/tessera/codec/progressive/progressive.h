@@ -59,6 +59,10 @@ struct ProgressiveOptions {
   // precision; with hausdorff_samples = 0 estimated from its mean edge length), never below LOD k-1's; the last
   // LOD has `bits`. 0: every LOD at `bits`.
   double coarse_step_fraction = 0.25;
+  // Snap of the new vertices' positions to their ring's coordinates (header flags bit 0; docs/progressive.md
+  // "Snap"): -1 = the encoder's choice (codes the positions both ways in the first of its two passes and keeps
+  // the smaller by 1 %; off when there is a single pass), 0 = off, 1 = on.
+  int snap = -1;
 };
 
 struct LodInfo {
@@ -77,6 +81,7 @@ struct ProgressiveHeader {
   std::uint32_t num_vertices = 0, num_faces = 0;  // of the full mesh
   int bits = 0;
   ProgressiveMethod method = ProgressiveMethod::kCollapse;
+  bool snap = false;  // header flags bit 0: ring positions with the snap (PositionModels::snap_on)
   Vec3f origin{0, 0, 0};
   float side = 0;
   double diagonal = 0;   // bounding-box diagonal of the full decoded mesh (for relative errors); 0 if unknown

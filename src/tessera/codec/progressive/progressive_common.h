@@ -222,6 +222,8 @@ struct RingFrame {
   double pg[3] = {0, 0, 0};  // mean of the ring parallelograms r_i + r_i+1 - o_i (when npg > 0)
   int npg = 0;               // parallelograms in pg
   double pspread = 0;        // mean distance of the single parallelograms to pg, over scale
+  std::int32_t rc[3][kMaxRing];  // the ring vertices' coordinates per world axis (snap candidates)
+  std::uint32_t nrc = 0;
 };
 
 // The ring parallelograms of a new vertex (both methods): for every ring edge (r_i, r_i+1) whose other face
@@ -278,6 +280,9 @@ inline void ring_parallelograms(const Topo& m, const Ring& ru, RingFrame& fr) {
 inline RingFrame ring_frame(const Topo& m, const Ring& ru, std::uint32_t heavy = kNoVertex, double extra = 0) {
   RingFrame fr;
   fr.self = static_cast<std::uint32_t>(m.q.size() - 1);
+  fr.nrc = ru.k;
+  for (std::uint32_t i = 0; i < ru.k; ++i)
+    for (int c = 0; c < 3; ++c) fr.rc[c][i] = m.q[ru.v[i]][c];
   for (std::uint32_t i = 0; i < ru.k; ++i) {
     for (int c = 0; c < 3; ++c) fr.c[c] += m.q[ru.v[i]][c];
   }
@@ -409,17 +414,63 @@ struct PositionModels {
     const int g = pg_class(fr);
     return pcost[g][1] < pcost[g][0];
   }
-  void predict(const RingFrame& fr, std::int32_t max_code, IVec3& pred) const {
-    double p1[3], p[3];
+  // Snap (header flag, the encoder's per-mesh choice; for CAD meshes, whose axis-aligned and grid-like faces repeat
+  // coordinates, as the single-rate coder's Snap in prediction.cpp): each world coordinate of the prediction moves
+  // to the nearest ring vertex's coordinate on that axis when one lies within kSnapReach x the ring scale; gated
+  // per class of the normal's alignment with a world axis (|n_max| >= 0.999, >= 0.95, below) by decayed costs
+  // sum log2(1 + |q - round(p)|) with and without the snap, both sides.
+  bool snap_on = false;
+  double scost[3][2] = {};
+  static constexpr double kSnapReach = 1.0;
+  static int snap_class(const RingFrame& fr) {
+    const double a = std::max({std::fabs(fr.n[0]), std::fabs(fr.n[1]), std::fabs(fr.n[2])});
+    return a >= 0.999 ? 0 : a >= 0.95 ? 1 : 2;
+  }
+  static void snap(const RingFrame& fr, double p[3]) {
+    for (int c = 0; c < 3; ++c) {
+      double best = kSnapReach * fr.scale;
+      double to = p[c];
+      for (std::uint32_t i = 0; i < fr.nrc; ++i) {
+        const double d = std::fabs(fr.rc[c][i] - p[c]);
+        if (d < best) best = d, to = fr.rc[c][i];
+      }
+      p[c] = to;
+    }
+  }
+  bool use_snap(const RingFrame& fr) const {
+    if (!snap_on) return false;
+    const int g = snap_class(fr);
+    return scost[g][1] < scost[g][0];
+  }
+  void base_prediction(const RingFrame& fr, double p[3]) const {
+    double p1[3];
     ring_fit(fr, p1);
     if (use_blend(fr))
       blend(fr, p1, p);
     else
       for (int c = 0; c < 3; ++c) p[c] = p1[c];
+  }
+  void predict(const RingFrame& fr, std::int32_t max_code, IVec3& pred) const {
+    double p[3];
+    base_prediction(fr, p);
+    if (use_snap(fr)) snap(fr, p);
     for (int c = 0; c < 3; ++c) pred[c] = round_to_grid(p[c], max_code);
   }
   // After coding q: the fit and the gate.
   void update(const RingFrame& fr, const IVec3& q) {
+    if (snap_on) {
+      double p[3], ps[3], c0 = 0, c1 = 0;
+      base_prediction(fr, p);
+      for (int c = 0; c < 3; ++c) ps[c] = p[c];
+      snap(fr, ps);
+      for (int c = 0; c < 3; ++c) {
+        c0 += std::log2(1 + std::fabs(q[c] - std::floor(p[c] + 0.5)));
+        c1 += std::log2(1 + std::fabs(q[c] - std::floor(ps[c] + 0.5)));
+      }
+      const int g = snap_class(fr);
+      scost[g][0] = kGateDecay * scost[g][0] + c0;
+      scost[g][1] = kGateDecay * scost[g][1] + c1;
+    }
     if (fr.npg > 0) {
       double p1[3];
       ring_fit(fr, p1);
@@ -526,6 +577,27 @@ inline bool decode_ring_position(PositionModels& pm, entropy::RangeDecoder& dec,
   pm.update(fr, q);
   return true;
 }
+
+// The encoders' per-mesh snap choice (ProgressiveOptions::snap = -1): in the first of the two coding passes every
+// new vertex's position is also coded into two side streams, without and with the snap; the pass that is written
+// uses the snap if it measured at least 1 % smaller.
+struct SnapTrial {
+  bool active = false;
+  PositionModels off, on;
+  std::string off_bytes, on_bytes;
+  entropy::RangeEncoder off_enc{off_bytes}, on_enc{on_bytes};
+  SnapTrial() { on.snap_on = true; }
+  void code(const RingFrame& fr, int ctx, const IVec3& q, std::int32_t max_code, int shift) {
+    if (!active) return;
+    encode_ring_position(off, off_enc, fr, ctx, q, max_code, shift);
+    encode_ring_position(on, on_enc, fr, ctx, q, max_code, shift);
+  }
+  bool snap_wins() {
+    off_enc.finish();
+    on_enc.finish();
+    return on_bytes.size() * 100 < off_bytes.size() * 99;  // a 1 % margin: the written pass is on coarser grids
+  }
+};
 
 // Refinement record (precision rising from shift `from` to `to` < from): for every vertex in id order, x, y, z,
 // the code bits from from - 1 down to `to`, each one adaptive bit. Context: the bit's rank (0, 1, 2+) and where
@@ -672,7 +744,7 @@ Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant
 // `lods` and replaces their Hausdorff values by the stored, coded ones) and the payloads, each opened by its
 // CRC-32; both methods.
 Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Quantizer& quant, float diagonal,
-                                    ProgressiveMethod method, std::vector<LodInfo>& lods,
+                                    ProgressiveMethod method, bool snap, std::vector<LodInfo>& lods,
                                     const std::vector<std::string>& payloads, std::size_t& header_end);
 
 // Step (1) of both encoders: the input's triangles over its positions on the quantization grid.

@@ -83,7 +83,9 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
   if (version != 1)
     return make_error(ErrorCode::kUnsupported, fmt::format("header byte 4: format version {} (this build reads 1)", version));
   if (codec != 7) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 5: codec {} is not progressive", codec));
-  if (flags != 0) return make_error(ErrorCode::kUnsupported, fmt::format("header byte 6: unknown flags {:#x}", flags));
+  if ((flags & ~1u) != 0)
+    return make_error(ErrorCode::kUnsupported, fmt::format("header byte 6: unknown flags {:#x}", flags));
+  h.snap = (flags & 1u) != 0;
   if (bits < 1 || bits > 24) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 16: bits {} not in 1..24", bits));
   if (nsec > 1) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 17: unknown method {}", nsec));
   if (reserved != 0) return make_error(ErrorCode::kCorrupt, "header byte 18: reserved field is not zero");
@@ -311,6 +313,8 @@ struct ProgressiveDecoder::State {
       }
       header = std::move(*h);
       have_header = true;
+      models.res.snap_on = header.snap;
+      rmodels.res.snap_on = header.snap;
       quant.origin = header.origin;
       quant.side = header.side;
       quant.bits = header.bits;

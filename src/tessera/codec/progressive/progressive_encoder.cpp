@@ -22,6 +22,7 @@
 // precision only rises (never re-coarsened), chosen by a fixed rule from the measured distance rather than an
 // R-D search, and raised by explicit per-vertex refinement bits; the last LOD is exact.
 #include <algorithm>
+#include <memory>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -316,7 +317,7 @@ Result<EncodedBase> encode_base(const Topo& work, std::span<const IVec3> q_in, s
 
 // Header, LOD table and payloads: the layout parse_header reads (docs/progressive.md); shared by both methods.
 Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Quantizer& quant, float diagonal,
-                                    ProgressiveMethod method, std::vector<LodInfo>& lods,
+                                    ProgressiveMethod method, bool snap, std::vector<LodInfo>& lods,
                                     const std::vector<std::string>& payloads, std::size_t& header_end) {
   const int bits = quant.bits;
   for (std::size_t i = 0; i < lods.size(); ++i)
@@ -360,7 +361,7 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
   for (char c : {'T', 'E', 'S', 'S'}) w.u8(static_cast<std::uint8_t>(c));
   w.u8(1);
   w.u8(static_cast<std::uint8_t>(CodecId::kProgressive));
-  w.u16(0);
+  w.u16(snap ? 1 : 0);  // flags: bit 0 snap
   w.u32(nv);
   w.u32(nf);
   w.u8(static_cast<std::uint8_t>(bits));
@@ -426,6 +427,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   std::vector<std::uint32_t> dec2in;
   std::vector<LodInfo> lods;
   double measure_seconds = 0;
+  bool snap = options.snap == 1;
+  int passes = 0;
   auto code_pass = [&](const std::vector<int>& plan, std::uint64_t samples) -> Status {
     int base_bits = bits;
     auto coded_base = codec::prog::encode_pass_base(work, q_in, simp.dead(), simp.alive_faces(), quant, plan, frac,
@@ -445,6 +448,9 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     // The same split bits and cut records coded again into two side streams (never written), only to report how
     // the connectivity bits divide between them.
     codec::prog::Models side_models;
+    models.res.snap_on = side_models.res.snap_on = snap;
+    auto trial = std::make_unique<codec::prog::SnapTrial>();
+    trial->active = options.snap < 0 && passes == 0 && frac > 0 && samples > 0 && !batches.empty();
     std::string side_sel, side_cut, side_geom;
     entropy::RangeEncoder side_se(side_sel), side_ce(side_cut), side_ge(side_geom);
     std::uint64_t batch_bytes = 0;
@@ -514,6 +520,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
         const int ctx = codec::prog::residual_context(mirror, ru, fr, to);
         mirror.q[u] = codec::prog::encode_ring_position(models.res, ce, fr, ctx, q_in[c.u], max_code, to);
         codec::prog::encode_ring_position(side_models.res, side_ge, fr, ctx, q_in[c.u], max_code, to);
+        trial->code(fr, ctx, q_in[c.u], max_code, to);
       }
       TESSERA_TRY(codec::prog::close_batch(ce, payload, recs.size(), batch_bytes, payloads));
       TESSERA_TRY(meter.add(mirror, bi > 0, lod_bits));
@@ -528,6 +535,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     lods = std::move(mlods);
     side_sel_bytes = side_sel.size();
     side_cut_bytes = side_cut.size();
+    if (trial->active) snap = trial->snap_wins();
+    ++passes;
     measure_seconds += meter.seconds();
     return {};
   };
@@ -540,7 +549,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   // (5) stream
   std::size_t header_end = 0;
   auto assembled = codec::prog::assemble_stream(nv, nf, quant, static_cast<float>(reference.bounding_box().diagonal()),
-                                                ProgressiveMethod::kCollapse, lods, payloads, header_end);
+                                                ProgressiveMethod::kCollapse, snap, lods, payloads, header_end);
   if (!assembled.ok()) return assembled.take_error();
   std::string out = std::move(*assembled);
 

@@ -25,6 +25,7 @@
 // possible because the result of the swaps does not depend on their order: v ends up joined to every vertex of
 // the hole.
 #include <algorithm>
+#include <memory>
 #include <chrono>
 #include <cmath>
 
@@ -308,6 +309,8 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
   std::vector<std::uint32_t> dec2in;
   std::vector<LodInfo> lods;
   double measure_seconds = 0;
+  bool snap = options.snap == 1;
+  int passes = 0;
   auto code_pass = [&](const std::vector<int>& plan, std::uint64_t samples) -> Status {
     int base_bits = bits;
     auto coded_base = encode_pass_base(work, q_in, rem.dead(), rem.alive_faces(), quant, plan, frac, !batches.empty(),
@@ -326,6 +329,9 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
     RemovalModels models;
     // The same decisions coded again into side streams (never written), to report how the bits divide.
     RemovalModels side_models;
+    models.res.snap_on = side_models.res.snap_on = snap;
+    auto trial = std::make_unique<SnapTrial>();
+    trial->active = options.snap < 0 && passes == 0 && frac > 0 && samples > 0 && !batches.empty();
     std::string side_sel, side_swap, side_geom;
     entropy::RangeEncoder side_se(side_sel), side_we(side_swap), side_ge(side_geom);
     std::uint64_t batch_bytes = 0;
@@ -395,6 +401,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
         const int ctx = residual_context(mirror, ru, fr, to);
         mirror.q[v] = encode_ring_position(models.res, ce, fr, ctx, q_in[rec.v], max_code, to);
         encode_ring_position(side_models.res, side_ge, fr, ctx, q_in[rec.v], max_code, to);
+        trial->code(fr, ctx, q_in[rec.v], max_code, to);
         ++inserted;
       }
       if (inserted != recs.size())
@@ -413,6 +420,8 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
     lods = std::move(mlods);
     side_sel_bytes = side_sel.size();
     side_swap_bytes = side_swap.size();
+    if (trial->active) snap = trial->snap_wins();
+    ++passes;
     measure_seconds += meter.seconds();
     return {};
   };
@@ -421,7 +430,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
   // (5) stream
   std::size_t header_end = 0;
   auto out = assemble_stream(nv, nf, quant, static_cast<float>(reference.bounding_box().diagonal()),
-                             ProgressiveMethod::kRemoval, lods, payloads, header_end);
+                             ProgressiveMethod::kRemoval, snap, lods, payloads, header_end);
   if (!out.ok()) return out.take_error();
 
   // The seed's cost of the same refinements (slide 61): n (log n + log b + log((b-1)!) - 1) bits for n removed
