@@ -437,6 +437,17 @@ struct PositionModels {
       p[c] = to;
     }
   }
+  // The residual frame's normal: the ring normal, or with the snap its nearest world axis (the rotation is then a
+  // signed permutation, so the snapped world coordinates stay exact residual zeros).
+  const double* frame_normal(const RingFrame& fr, double w[3]) const {
+    if (!snap_on) return fr.n;
+    int dom = 0;
+    for (int c = 1; c < 3; ++c)
+      if (std::fabs(fr.n[c]) > std::fabs(fr.n[dom])) dom = c;
+    for (int c = 0; c < 3; ++c) w[c] = 0;
+    if (fr.n[dom] != 0) w[dom] = fr.n[dom] > 0 ? 1 : -1;
+    return w;
+  }
   bool use_snap(const RingFrame& fr) const {
     if (!snap_on) return false;
     const int g = snap_class(fr);
@@ -544,7 +555,8 @@ inline IVec3 encode_ring_position(PositionModels& pm, entropy::RangeEncoder& enc
                                   const IVec3& q, std::int32_t max_code, int shift = 0) {
   IVec3 pred;
   pm.predict(fr, max_code, pred);
-  const LiftRotation rot(fr.n);
+  double wn[3];
+  const LiftRotation rot(pm.frame_normal(fr, wn));
   IVec3 placed;
   std::int64_t r[3];
   for (int c = 0; c < 3; ++c) {
@@ -562,7 +574,8 @@ inline bool decode_ring_position(PositionModels& pm, entropy::RangeDecoder& dec,
                                  std::int32_t max_code, IVec3& q, std::int64_t& bad, int shift = 0) {
   IVec3 pred;
   pm.predict(fr, max_code, pred);
-  const LiftRotation rot(fr.n);
+  double wn[3];
+  const LiftRotation rot(pm.frame_normal(fr, wn));
   std::int64_t s[3];
   for (int j = 0; j < 3; ++j) s[j] = pm.res[j == 0 ? 0 : 1][ctx].decode(dec);
   const auto d = rot.inverse(s[0], s[1], s[2]);
