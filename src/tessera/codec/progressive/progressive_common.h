@@ -622,7 +622,37 @@ struct SnapTrial {
 // 33955 -> 33827 B). The coarse residuals at birth save about as much as the refinements cost.
 struct RefineModels {
   entropy::BitModel bit[3][5];
+  entropy::BitModel vote[3][3][5];  // [all 0, all 1, mixed][rank][refine_context]: see refine_vote
 };
+// Refinement vote: the face neighbours already refined in this record (lower ids, their codes at shift `to`)
+// whose code on the axis shares v's prefix above bit b vote for bit b: 0 none, 1 all say 0, 2 all say 1, 3 mixed;
+// with a vote the bit is coded in vote[class][rank][refine_context]. CAD meshes repeat coordinates along their
+// faces, so a sharing neighbour's bit is usually v's (cheese collapse 30340 -> 26784 B). Vertices with more
+// than 32 faces get no vote (bounded work).
+struct RefineNeighbours {
+  std::uint32_t w[64];
+  int n = 0;
+};
+inline void refine_neighbours(const Topo& m, std::uint32_t v, RefineNeighbours& nb) {
+  nb.n = 0;
+  if (m.vf[v].size() > 32) return;
+  for (const std::uint32_t f : m.vf[v])
+    for (const std::uint32_t x : m.tri[f]) {
+      if (x >= v) continue;
+      bool dup = false;
+      for (int i = 0; i < nb.n; ++i) dup |= nb.w[i] == x;
+      if (!dup && nb.n < 64) nb.w[nb.n++] = x;
+    }
+}
+inline int refine_vote(const Topo& m, const RefineNeighbours& nb, int c, std::int64_t prefix, int b, int to) {
+  int n0 = 0, n1 = 0;
+  for (int i = 0; i < nb.n; ++i) {
+    const std::int64_t code = static_cast<std::int64_t>(m.q[nb.w[i]][c]) >> to;  // refined code
+    if ((code >> (b - to + 1)) != prefix) continue;
+    if ((code >> (b - to)) & 1) ++n1; else ++n0;
+  }
+  return n0 + n1 == 0 ? 0 : n1 == 0 ? 1 : n0 == 0 ? 2 : 3;
+}
 inline void neighbour_mean(const Topo& m, std::uint32_t v, double mean[3], bool& any) {
   double s[3] = {0, 0, 0};
   std::uint32_t n = 0;
@@ -647,18 +677,21 @@ inline int refine_context(bool any, double mean, std::int64_t code_above, int bi
 template <class Truth>
 inline void encode_refinement(RefineModels& rm, entropy::RangeEncoder& enc, RefineModels& side_models,
                               entropy::RangeEncoder& side, Topo& m, const Truth& truth, int from, int to) {
+  RefineNeighbours nb;
   for (std::uint32_t v = 0; v < m.q.size(); ++v) {
     const IVec3 t = truth(v);
     double mean[3];
     bool any = false;
     neighbour_mean(m, v, mean, any);
+    refine_neighbours(m, v, nb);
     for (int c = 0; c < 3; ++c) {
       std::int64_t code = t[c] >> from;
       for (int b = from - 1; b >= to; --b) {
         const int bit = (t[c] >> b) & 1;
         const int rank = std::min(from - 1 - b, 2), ctx = refine_context(any, mean[c], code, b);
-        enc.encode(rm.bit[rank][ctx], bit);
-        side.encode(side_models.bit[rank][ctx], bit);
+        const int vote = refine_vote(m, nb, c, code, b, to);
+        enc.encode(vote ? rm.vote[vote - 1][rank][ctx] : rm.bit[rank][ctx], bit);
+        side.encode(vote ? side_models.vote[vote - 1][rank][ctx] : side_models.bit[rank][ctx], bit);
         code = code << 1 | bit;
       }
       m.q[v][c] = cell_centre(static_cast<std::int32_t>(code), to);
@@ -666,14 +699,19 @@ inline void encode_refinement(RefineModels& rm, entropy::RangeEncoder& enc, Refi
   }
 }
 inline void decode_refinement(RefineModels& rm, entropy::RangeDecoder& dec, Topo& m, int from, int to) {
+  RefineNeighbours nb;
   for (std::uint32_t v = 0; v < m.q.size(); ++v) {
     double mean[3];
     bool any = false;
     neighbour_mean(m, v, mean, any);
+    refine_neighbours(m, v, nb);
     for (int c = 0; c < 3; ++c) {
       std::int64_t code = m.q[v][c] >> from;
-      for (int b = from - 1; b >= to; --b)
-        code = code << 1 | dec.decode(rm.bit[std::min(from - 1 - b, 2)][refine_context(any, mean[c], code, b)]);
+      for (int b = from - 1; b >= to; --b) {
+        const int rank = std::min(from - 1 - b, 2), vote = refine_vote(m, nb, c, code, b, to);
+        const int ctx = refine_context(any, mean[c], code, b);
+        code = code << 1 | dec.decode(vote ? rm.vote[vote - 1][rank][ctx] : rm.bit[rank][ctx]);
+      }
       m.q[v][c] = cell_centre(static_cast<std::int32_t>(code), to);
     }
   }
