@@ -622,13 +622,13 @@ struct SnapTrial {
 // 33955 -> 33827 B). The coarse residuals at birth save about as much as the refinements cost.
 struct RefineModels {
   entropy::BitModel bit[3][5];
-  entropy::BitModel vote[3][3][5];  // [all 0, all 1, mixed][rank][refine_context]: see refine_vote
+  entropy::BitModel vote[5][3][5];  // [refine_vote - 1][rank][refine_context]
 };
 // Refinement vote: the face neighbours already refined in this record (lower ids, their codes at shift `to`)
-// whose code on the axis shares v's prefix above bit b vote for bit b: 0 none, 1 all say 0, 2 all say 1, 3 mixed;
-// with a vote the bit is coded in vote[class][rank][refine_context]. CAD meshes repeat coordinates along their
-// faces, so a sharing neighbour's bit is usually v's (cheese collapse 30340 -> 26784 B). Vertices with more
-// than 32 faces get no vote (bounded work).
+// whose code on the axis shares v's prefix above bit b vote for bit b: 0 none, 1 / 2 one / several say 0, 3 / 4
+// one / several say 1, 5 mixed; with a vote the bit is coded in vote[class - 1][rank][refine_context]. CAD meshes
+// repeat coordinates along their faces, so a sharing neighbour's bit is usually v's (cheese collapse 30340 ->
+// 26708 B). Vertices with more than 32 faces get no vote (bounded work).
 struct RefineNeighbours {
   std::uint32_t w[64];
   int n = 0;
@@ -651,7 +651,7 @@ inline int refine_vote(const Topo& m, const RefineNeighbours& nb, int c, std::in
     if ((code >> (b - to + 1)) != prefix) continue;
     if ((code >> (b - to)) & 1) ++n1; else ++n0;
   }
-  return n0 + n1 == 0 ? 0 : n1 == 0 ? 1 : n0 == 0 ? 2 : 3;
+  return n0 + n1 == 0 ? 0 : n1 == 0 ? (n0 == 1 ? 1 : 2) : n0 == 0 ? (n1 == 1 ? 3 : 4) : 5;
 }
 inline void neighbour_mean(const Topo& m, std::uint32_t v, double mean[3], bool& any) {
   double s[3] = {0, 0, 0};
