@@ -219,11 +219,70 @@ struct RingFrame {
   double h = 0;             // 2-ring curvature term
   double scale = 1;         // ring's mean distance to c (>= 1)
   std::uint32_t self = kNoVertex;  // the new vertex (the last one of the mesh)
+  double pg[3] = {0, 0, 0};  // mean of the ring parallelograms r_i + r_i+1 - o_i (when npg > 0)
+  int npg = 0;               // parallelograms in pg
+  double pspread = 0;        // mean distance of the single parallelograms to pg, over scale
+  std::int32_t rc[3][kMaxRing];  // the ring vertices' coordinates per world axis (snap candidates)
+  std::uint32_t nrc = 0;
 };
+
+// The ring parallelograms of a new vertex (both methods): for every ring edge (r_i, r_i+1) whose other face
+// (r_i+1, r_i, o) is the only face across it (a manifold, consistently oriented edge), r_i + r_i+1 - o — Touma &
+// Gotsman's (1998) rule applied from outside the ring, exact on a planar regular lattice. Fills pg (their mean),
+// npg and pspread (their mean distance to pg over the ring's scale: small where the surface is flat and the
+// triangulation regular). Scans at most kMaxScan faces per edge (hubs are skipped), reads no position of the new
+// vertex (the encoder's replica already holds it, the decoder's does not).
+inline void ring_parallelograms(const Topo& m, const Ring& ru, RingFrame& fr) {
+  constexpr std::size_t kMaxScan = 64;
+  double ps[3] = {0, 0, 0}, one[kMaxRing][3];
+  int np = 0;
+  for (std::uint32_t i = 0; i < ru.k; ++i) {
+    const std::uint32_t a = ru.v[i], b = ru.v[(i + 1) % ru.k];
+    const auto& la = m.vf[a];
+    const auto& lb = m.vf[b];
+    const auto& l = la.size() <= lb.size() ? la : lb;
+    if (l.size() > kMaxScan) continue;
+    std::uint32_t o = kNoVertex;
+    int cnt = 0;
+    for (const std::uint32_t f : l) {
+      if (f == ru.f[i]) continue;
+      const auto& t = m.tri[f];
+      bool ha = false, hb = false;
+      for (int j = 0; j < 3; ++j) ha |= t[j] == a, hb |= t[j] == b;
+      if (!ha || !hb) continue;
+      ++cnt;
+      for (int j = 0; j < 3; ++j)
+        if (t[j] == b && t[(j + 1) % 3] == a) o = t[(j + 2) % 3];
+    }
+    if (cnt != 1 || o == kNoVertex || o == a || o == b || o == fr.self) continue;
+    const auto& pa = m.q[a];
+    const auto& pb = m.q[b];
+    const auto& po = m.q[o];
+    for (int c = 0; c < 3; ++c) {
+      one[np][c] = static_cast<double>(pa[c]) + pb[c] - po[c];
+      ps[c] += one[np][c];
+    }
+    ++np;
+  }
+  fr.npg = np;
+  if (np > 0) {
+    for (int c = 0; c < 3; ++c) fr.pg[c] = ps[c] / np;
+    double sp = 0;
+    for (int i = 0; i < np; ++i) {
+      double d2 = 0;
+      for (int c = 0; c < 3; ++c) d2 += (one[i][c] - fr.pg[c]) * (one[i][c] - fr.pg[c]);
+      sp += std::sqrt(d2);
+    }
+    fr.pspread = sp / np / fr.scale;
+  }
+}
 
 inline RingFrame ring_frame(const Topo& m, const Ring& ru, std::uint32_t heavy = kNoVertex, double extra = 0) {
   RingFrame fr;
   fr.self = static_cast<std::uint32_t>(m.q.size() - 1);
+  fr.nrc = ru.k;
+  for (std::uint32_t i = 0; i < ru.k; ++i)
+    for (int c = 0; c < 3; ++c) fr.rc[c][i] = m.q[ru.v[i]][c];
   for (std::uint32_t i = 0; i < ru.k; ++i) {
     for (int c = 0; c < 3; ++c) fr.c[c] += m.q[ru.v[i]][c];
   }
@@ -274,6 +333,7 @@ inline RingFrame ring_frame(const Topo& m, const Ring& ru, std::uint32_t heavy =
     ++hn;
   }
   if (hn > 0) fr.h = -hs / hn;
+  ring_parallelograms(m, ru, fr);
   return fr;
 }
 
@@ -319,6 +379,7 @@ struct PositionModels {
   // term is dropped in a class where it has been costing more (creases, where h says nothing: fandisk).
   double cost_on[4] = {0, 0, 0, 0}, cost_off[4] = {0, 0, 0, 0};
   static constexpr double kGateDecay = 0.995;
+  static constexpr int kPgClasses = 4;
 
   static int h_class(const RingFrame& fr) {
     const double r = std::fabs(fr.h) / fr.scale;
@@ -326,13 +387,129 @@ struct PositionModels {
   }
   double alpha() const { return std::clamp(st_xy / st_xx, -0.5, 1.0); }
   double beta() const { return std::clamp(sn_xy / sn_xx, -0.5, 2.0); }
-  void predict(const RingFrame& fr, std::int32_t max_code, IVec3& pred) const {
+  // Parallelogram blend (ring_parallelograms): p2 = p1 + gamma_n (pg - p1)_n + gamma_t (pg - p1)_t, p1 the ring
+  // fit above, both weights fitted by least squares over the vertices with parallelograms (clipped samples, as
+  // alpha); per class of pspread (4 classes), decayed costs sum log2(1 + |q - round(p)|) of p1 and p2 pick the
+  // cheaper so far on both sides (as the beta gate). Vertices without parallelograms keep p1.
+  double gn_xy = 0, gn_xx = 1e-3, gt_xy = 0, gt_xx = 1e-3;
+  double pcost[kPgClasses][2] = {};
+  static int pg_class(const RingFrame& fr) {
+    return fr.pspread < 0.05 ? 0 : fr.pspread < 0.15 ? 1 : fr.pspread < 0.4 ? 2 : 3;
+  }
+  double gamma_n() const { return std::clamp(gn_xy / gn_xx, -0.5, 1.5); }
+  double gamma_t() const { return std::clamp(gt_xy / gt_xx, -0.5, 1.5); }
+  void ring_fit(const RingFrame& fr, double p[3]) const {
     const int g = h_class(fr);
     const double a = alpha(), b = cost_off[g] < cost_on[g] ? 0.0 : beta();
-    for (int c = 0; c < 3; ++c) pred[c] = round_to_grid(fr.c[c] + a * fr.t[c] + b * fr.h * fr.n[c], max_code);
+    for (int c = 0; c < 3; ++c) p[c] = fr.c[c] + a * fr.t[c] + b * fr.h * fr.n[c];
+  }
+  void blend(const RingFrame& fr, const double p1[3], double p[3]) const {
+    double d[3], dn = 0;
+    for (int c = 0; c < 3; ++c) d[c] = fr.pg[c] - p1[c], dn += d[c] * fr.n[c];
+    const double wn = gamma_n(), wt = gamma_t();
+    for (int c = 0; c < 3; ++c) p[c] = p1[c] + wn * dn * fr.n[c] + wt * (d[c] - dn * fr.n[c]);
+  }
+  bool use_blend(const RingFrame& fr) const {
+    if (fr.npg <= 0) return false;
+    const int g = pg_class(fr);
+    return pcost[g][1] < pcost[g][0];
+  }
+  // Snap (header flag, the encoder's per-mesh choice; for CAD meshes, whose axis-aligned and grid-like faces repeat
+  // coordinates, as the single-rate coder's Snap in prediction.cpp): each world coordinate of the prediction moves
+  // to the nearest ring vertex's coordinate on that axis when one lies within kSnapReach x the ring scale; gated
+  // per class of the normal's alignment with a world axis (|n_max| >= 0.999, >= 0.95, below) by decayed costs
+  // sum log2(1 + |q - round(p)|) with and without the snap, both sides.
+  bool snap_on = false;
+  double scost[3][2] = {};
+  static constexpr double kSnapReach = 1.0;
+  static int snap_class(const RingFrame& fr) {
+    const double a = std::max({std::fabs(fr.n[0]), std::fabs(fr.n[1]), std::fabs(fr.n[2])});
+    return a >= 0.999 ? 0 : a >= 0.95 ? 1 : 2;
+  }
+  static void snap(const RingFrame& fr, double p[3]) {
+    for (int c = 0; c < 3; ++c) {
+      double best = kSnapReach * fr.scale;
+      double to = p[c];
+      for (std::uint32_t i = 0; i < fr.nrc; ++i) {
+        const double d = std::fabs(fr.rc[c][i] - p[c]);
+        if (d < best) best = d, to = fr.rc[c][i];
+      }
+      p[c] = to;
+    }
+  }
+  // The residual frame's normal: the ring normal, or with the snap its nearest world axis (the rotation is then a
+  // signed permutation, so the snapped world coordinates stay exact residual zeros).
+  const double* frame_normal(const RingFrame& fr, double w[3]) const {
+    if (!snap_on) return fr.n;
+    int dom = 0;
+    for (int c = 1; c < 3; ++c)
+      if (std::fabs(fr.n[c]) > std::fabs(fr.n[dom])) dom = c;
+    for (int c = 0; c < 3; ++c) w[c] = 0;
+    if (fr.n[dom] != 0) w[dom] = fr.n[dom] > 0 ? 1 : -1;
+    return w;
+  }
+  bool use_snap(const RingFrame& fr) const {
+    if (!snap_on) return false;
+    const int g = snap_class(fr);
+    return scost[g][1] < scost[g][0];
+  }
+  void base_prediction(const RingFrame& fr, double p[3]) const {
+    double p1[3];
+    ring_fit(fr, p1);
+    if (use_blend(fr))
+      blend(fr, p1, p);
+    else
+      for (int c = 0; c < 3; ++c) p[c] = p1[c];
+  }
+  void predict(const RingFrame& fr, std::int32_t max_code, IVec3& pred) const {
+    double p[3];
+    base_prediction(fr, p);
+    if (use_snap(fr)) snap(fr, p);
+    for (int c = 0; c < 3; ++c) pred[c] = round_to_grid(p[c], max_code);
   }
   // After coding q: the fit and the gate.
   void update(const RingFrame& fr, const IVec3& q) {
+    if (snap_on) {
+      double p[3], ps[3], c0 = 0, c1 = 0;
+      base_prediction(fr, p);
+      for (int c = 0; c < 3; ++c) ps[c] = p[c];
+      snap(fr, ps);
+      for (int c = 0; c < 3; ++c) {
+        c0 += std::log2(1 + std::fabs(q[c] - std::floor(p[c] + 0.5)));
+        c1 += std::log2(1 + std::fabs(q[c] - std::floor(ps[c] + 0.5)));
+      }
+      const int g = snap_class(fr);
+      scost[g][0] = kGateDecay * scost[g][0] + c0;
+      scost[g][1] = kGateDecay * scost[g][1] + c1;
+    }
+    if (fr.npg > 0) {
+      double p1[3];
+      ring_fit(fr, p1);
+      const int g = pg_class(fr);
+      double p2[3], cost1 = 0, cost2 = 0;
+      blend(fr, p1, p2);
+      for (int c = 0; c < 3; ++c) {
+        cost1 += std::log2(1 + std::fabs(q[c] - std::floor(p1[c] + 0.5)));
+        cost2 += std::log2(1 + std::fabs(q[c] - std::floor(p2[c] + 0.5)));
+      }
+      pcost[g][0] = kGateDecay * pcost[g][0] + cost1;
+      pcost[g][1] = kGateDecay * pcost[g][1] + cost2;
+      const double inv = 1.0 / fr.scale;
+      double d[3], e[3], dn = 0, en = 0;
+      for (int c = 0; c < 3; ++c) {
+        d[c] = (fr.pg[c] - p1[c]) * inv, e[c] = (q[c] - p1[c]) * inv;
+        dn += d[c] * fr.n[c], en += e[c] * fr.n[c];
+      }
+      gn_xy += std::clamp(en * dn, -1.0, 1.0);
+      gn_xx += dn * dn;
+      double txy = 0, txx = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double dt = d[c] - dn * fr.n[c], et = e[c] - en * fr.n[c];
+        txy += dt * et, txx += dt * dt;
+      }
+      gt_xy += std::clamp(txy, -1.0, 1.0);
+      gt_xx += txx;
+    }
     const double inv = 1.0 / fr.scale;
     double e[3], en = 0;
     for (int c = 0; c < 3; ++c) e[c] = (q[c] - fr.c[c]) * inv, en += e[c] * fr.n[c];
@@ -378,7 +555,8 @@ inline IVec3 encode_ring_position(PositionModels& pm, entropy::RangeEncoder& enc
                                   const IVec3& q, std::int32_t max_code, int shift = 0) {
   IVec3 pred;
   pm.predict(fr, max_code, pred);
-  const LiftRotation rot(fr.n);
+  double wn[3];
+  const LiftRotation rot(pm.frame_normal(fr, wn));
   IVec3 placed;
   std::int64_t r[3];
   for (int c = 0; c < 3; ++c) {
@@ -396,7 +574,8 @@ inline bool decode_ring_position(PositionModels& pm, entropy::RangeDecoder& dec,
                                  std::int32_t max_code, IVec3& q, std::int64_t& bad, int shift = 0) {
   IVec3 pred;
   pm.predict(fr, max_code, pred);
-  const LiftRotation rot(fr.n);
+  double wn[3];
+  const LiftRotation rot(pm.frame_normal(fr, wn));
   std::int64_t s[3];
   for (int j = 0; j < 3; ++j) s[j] = pm.res[j == 0 ? 0 : 1][ctx].decode(dec);
   const auto d = rot.inverse(s[0], s[1], s[2]);
@@ -412,6 +591,27 @@ inline bool decode_ring_position(PositionModels& pm, entropy::RangeDecoder& dec,
   return true;
 }
 
+// The encoders' per-mesh snap choice (ProgressiveOptions::snap = -1): in the first of the two coding passes every
+// new vertex's position is also coded into two side streams, without and with the snap; the pass that is written
+// uses the snap if it measured at least 1 % smaller.
+struct SnapTrial {
+  bool active = false;
+  PositionModels off, on;
+  std::string off_bytes, on_bytes;
+  entropy::RangeEncoder off_enc{off_bytes}, on_enc{on_bytes};
+  SnapTrial() { on.snap_on = true; }
+  void code(const RingFrame& fr, int ctx, const IVec3& q, std::int32_t max_code, int shift) {
+    if (!active) return;
+    encode_ring_position(off, off_enc, fr, ctx, q, max_code, shift);
+    encode_ring_position(on, on_enc, fr, ctx, q, max_code, shift);
+  }
+  bool snap_wins() {
+    off_enc.finish();
+    on_enc.finish();
+    return on_bytes.size() * 100 < off_bytes.size() * 99;  // a 1 % margin: the written pass is on coarser grids
+  }
+};
+
 // Refinement record (precision rising from shift `from` to `to` < from): for every vertex in id order, x, y, z,
 // the code bits from from - 1 down to `to`, each one adaptive bit. Context: the bit's rank (0, 1, 2+) and where
 // the mean of the vertex's face neighbours (current positions, as the decoder has them at that point) lies
@@ -422,7 +622,37 @@ inline bool decode_ring_position(PositionModels& pm, entropy::RangeDecoder& dec,
 // 33955 -> 33827 B). The coarse residuals at birth save about as much as the refinements cost.
 struct RefineModels {
   entropy::BitModel bit[3][5];
+  entropy::BitModel vote[5][3][5];  // [refine_vote - 1][rank][refine_context]
 };
+// Refinement vote: the face neighbours already refined in this record (lower ids, their codes at shift `to`)
+// whose code on the axis shares v's prefix above bit b vote for bit b: 0 none, 1 / 2 one / several say 0, 3 / 4
+// one / several say 1, 5 mixed; with a vote the bit is coded in vote[class - 1][rank][refine_context]. CAD meshes
+// repeat coordinates along their faces, so a sharing neighbour's bit is usually v's (cheese collapse 30340 ->
+// 26708 B). Vertices with more than 32 faces get no vote (bounded work).
+struct RefineNeighbours {
+  std::uint32_t w[64];
+  int n = 0;
+};
+inline void refine_neighbours(const Topo& m, std::uint32_t v, RefineNeighbours& nb) {
+  nb.n = 0;
+  if (m.vf[v].size() > 32) return;
+  for (const std::uint32_t f : m.vf[v])
+    for (const std::uint32_t x : m.tri[f]) {
+      if (x >= v) continue;
+      bool dup = false;
+      for (int i = 0; i < nb.n; ++i) dup |= nb.w[i] == x;
+      if (!dup && nb.n < 64) nb.w[nb.n++] = x;
+    }
+}
+inline int refine_vote(const Topo& m, const RefineNeighbours& nb, int c, std::int64_t prefix, int b, int to) {
+  int n0 = 0, n1 = 0;
+  for (int i = 0; i < nb.n; ++i) {
+    const std::int64_t code = static_cast<std::int64_t>(m.q[nb.w[i]][c]) >> to;  // refined code
+    if ((code >> (b - to + 1)) != prefix) continue;
+    if ((code >> (b - to)) & 1) ++n1; else ++n0;
+  }
+  return n0 + n1 == 0 ? 0 : n1 == 0 ? (n0 == 1 ? 1 : 2) : n0 == 0 ? (n1 == 1 ? 3 : 4) : 5;
+}
 inline void neighbour_mean(const Topo& m, std::uint32_t v, double mean[3], bool& any) {
   double s[3] = {0, 0, 0};
   std::uint32_t n = 0;
@@ -447,18 +677,21 @@ inline int refine_context(bool any, double mean, std::int64_t code_above, int bi
 template <class Truth>
 inline void encode_refinement(RefineModels& rm, entropy::RangeEncoder& enc, RefineModels& side_models,
                               entropy::RangeEncoder& side, Topo& m, const Truth& truth, int from, int to) {
+  RefineNeighbours nb;
   for (std::uint32_t v = 0; v < m.q.size(); ++v) {
     const IVec3 t = truth(v);
     double mean[3];
     bool any = false;
     neighbour_mean(m, v, mean, any);
+    refine_neighbours(m, v, nb);
     for (int c = 0; c < 3; ++c) {
       std::int64_t code = t[c] >> from;
       for (int b = from - 1; b >= to; --b) {
         const int bit = (t[c] >> b) & 1;
         const int rank = std::min(from - 1 - b, 2), ctx = refine_context(any, mean[c], code, b);
-        enc.encode(rm.bit[rank][ctx], bit);
-        side.encode(side_models.bit[rank][ctx], bit);
+        const int vote = refine_vote(m, nb, c, code, b, to);
+        enc.encode(vote ? rm.vote[vote - 1][rank][ctx] : rm.bit[rank][ctx], bit);
+        side.encode(vote ? side_models.vote[vote - 1][rank][ctx] : side_models.bit[rank][ctx], bit);
         code = code << 1 | bit;
       }
       m.q[v][c] = cell_centre(static_cast<std::int32_t>(code), to);
@@ -466,14 +699,19 @@ inline void encode_refinement(RefineModels& rm, entropy::RangeEncoder& enc, Refi
   }
 }
 inline void decode_refinement(RefineModels& rm, entropy::RangeDecoder& dec, Topo& m, int from, int to) {
+  RefineNeighbours nb;
   for (std::uint32_t v = 0; v < m.q.size(); ++v) {
     double mean[3];
     bool any = false;
     neighbour_mean(m, v, mean, any);
+    refine_neighbours(m, v, nb);
     for (int c = 0; c < 3; ++c) {
       std::int64_t code = m.q[v][c] >> from;
-      for (int b = from - 1; b >= to; --b)
-        code = code << 1 | dec.decode(rm.bit[std::min(from - 1 - b, 2)][refine_context(any, mean[c], code, b)]);
+      for (int b = from - 1; b >= to; --b) {
+        const int rank = std::min(from - 1 - b, 2), vote = refine_vote(m, nb, c, code, b, to);
+        const int ctx = refine_context(any, mean[c], code, b);
+        code = code << 1 | dec.decode(vote ? rm.vote[vote - 1][rank][ctx] : rm.bit[rank][ctx]);
+      }
       m.q[v][c] = cell_centre(static_cast<std::int32_t>(code), to);
     }
   }
@@ -557,7 +795,7 @@ Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant
 // `lods` and replaces their Hausdorff values by the stored, coded ones) and the payloads, each opened by its
 // CRC-32; both methods.
 Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Quantizer& quant, float diagonal,
-                                    ProgressiveMethod method, std::vector<LodInfo>& lods,
+                                    ProgressiveMethod method, bool snap, std::vector<LodInfo>& lods,
                                     const std::vector<std::string>& payloads, std::size_t& header_end);
 
 // Step (1) of both encoders: the input's triangles over its positions on the quantization grid.
