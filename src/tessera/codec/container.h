@@ -18,7 +18,7 @@
 
 namespace tessera::codec {
 
-constexpr std::uint8_t kFormatVersion = 1;
+constexpr std::uint8_t kFormatVersion = 2;  // 2: trained model priors (connectivity, geometry); 1 is rejected
 constexpr std::uint8_t kCodecEdgebreaker = 1;
 constexpr std::uint8_t kCodecStrips = 2;  // codec/direct: strip_coder connectivity
 constexpr std::uint8_t kCodecGtm = 3;     // codec/direct: Deering generalized triangle mesh

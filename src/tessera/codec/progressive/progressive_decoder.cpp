@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include "tessera/codec/container.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
 #include "tessera/codec/progressive/progressive.h"
 #include "tessera/codec/progressive/progressive_common.h"
@@ -80,8 +81,9 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
   (void)r.u32(crc);
   (void)r.u32(nlods);
   (void)r.f32(diag);
-  if (version != 1)
-    return make_error(ErrorCode::kUnsupported, fmt::format("header byte 4: format version {} (this build reads 1)", version));
+  if (version != codec::kFormatVersion)
+    return make_error(ErrorCode::kUnsupported,
+                      fmt::format("header byte 4: format version {} (this build reads {})", version, codec::kFormatVersion));
   if (codec != 7) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 5: codec {} is not progressive", codec));
   if ((flags & ~1u) != 0)
     return make_error(ErrorCode::kUnsupported, fmt::format("header byte 6: unknown flags {:#x}", flags));

@@ -29,6 +29,7 @@
 
 #include <fmt/format.h>
 
+#include "tessera/codec/container.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
 #include "tessera/codec/progressive/progressive.h"
 #include "tessera/codec/progressive/progressive_common.h"
@@ -359,7 +360,7 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
   out.reserve(offset);
   entropy::ByteWriter w(out);
   for (char c : {'T', 'E', 'S', 'S'}) w.u8(static_cast<std::uint8_t>(c));
-  w.u8(1);
+  w.u8(codec::kFormatVersion);
   w.u8(static_cast<std::uint8_t>(CodecId::kProgressive));
   w.u16(snap ? 1 : 0);  // flags: bit 0 snap
   w.u32(nv);
