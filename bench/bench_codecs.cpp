@@ -7,8 +7,10 @@
 // (each decoded vertex is matched to its nearest original position with a uniform-grid lookup, so codecs that
 // reorder or duplicate vertices are measured the same way), the fraction of original triangles recovered
 // (decoded triangles mapped back through that matching, orientation kept), and the decode peak memory measured in
-// a fresh child process (peak RSS growth during the decode call divided by the indexed mesh size
-// 12 B/vertex + 12 B/triangle). Also the valence entropy of each mesh (Shannon entropy of the histogram of vertex
+// a fresh child process (peak RSS growth during the second of two decode calls, divided by the indexed mesh size
+// 12 B/vertex + 12 B/triangle: the first call pages in the codec's code and read-only tables, ~0.5 MB of
+// file-backed pages for tessera's decoder, which are shared and independent of the mesh; the heap is trimmed
+// in between, so what is left is the decoder's working memory and its output). Also the valence entropy of each mesh (Shannon entropy of the histogram of vertex
 // valences over referenced vertices), the lower bound a valence coder aims at, to set against tessera's
 // connectivity bits per vertex.
 //
@@ -755,6 +757,10 @@ int mem_child(const std::string& codec_name, const std::string& file) {
   if (!codec || !read_bytes(file, bytes)) return 2;
   std::unique_ptr<Decoded> d;
   std::uint64_t peak;
+  if (!codec->decode(bytes, err)) {  // warm-up: code and tables paged in, its memory freed before the measure
+    std::fprintf(stderr, "mem-child: %s\n", err.c_str());
+    return 1;
+  }
   {
     PeakScope scope;
     d = codec->decode(bytes, err);
