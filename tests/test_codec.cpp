@@ -188,6 +188,46 @@ TEST(Codec, EdgebreakerMixerSquashStretch) {
     ASSERT_GE(codec::eb::squash(codec::eb::kStretch[static_cast<std::size_t>(q)]), q) << q;
 }
 
+// S/M offsets and the stack index below a known bound (OffsetCoder::encode_offset, format.md §6): every j < bound
+// round-trips, a bound of 1 codes nothing, j = bound - 1 at a power of two saves the prefix stop bit against the
+// unbounded code, and whatever the bytes the decoded value stays below the bound.
+TEST(Codec, EdgebreakerBoundedOffsets) {
+  using codec::eb::OffsetCoder;
+  using U = entropy::UIntModel<32, 2, entropy::WarmBitModel>;
+  for (std::uint64_t bound = 1; bound <= 70; ++bound) {
+    std::string bytes;
+    {
+      entropy::RangeEncoder enc(bytes);
+      U u;
+      for (std::uint32_t j = 0; j < bound; ++j) OffsetCoder::encode_offset(enc, u, j, bound);
+      enc.finish();
+    }
+    entropy::RangeDecoder dec(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    U u;
+    for (std::uint32_t j = 0; j < bound; ++j) ASSERT_EQ(OffsetCoder::decode_offset(dec, u, bound), j) << bound;
+    ASSERT_FALSE(dec.overrun());
+  }
+  auto size_of = [](std::uint32_t j, std::uint64_t bound, int reps) {
+    std::string bytes;
+    entropy::RangeEncoder enc(bytes);
+    U u;
+    for (int i = 0; i < reps; ++i) OffsetCoder::encode_offset(enc, u, j, bound);
+    enc.finish();
+    return bytes.size();
+  };
+  EXPECT_EQ(size_of(0, 1, 1000), size_of(0, 1, 0));
+  EXPECT_LT(size_of(15, 16, 200), size_of(15, OffsetCoder::kUnbounded, 200));
+  std::mt19937 rng(7);
+  for (int t = 0; t < 200; ++t) {
+    std::vector<std::uint8_t> noise(64);
+    for (auto& b : noise) b = static_cast<std::uint8_t>(rng());
+    entropy::RangeDecoder dec(noise.data(), noise.size());
+    U u;
+    const std::uint64_t bound = 1 + rng() % 70;
+    for (int i = 0; i < 50; ++i) ASSERT_LT(OffsetCoder::decode_offset(dec, u, bound), bound);
+  }
+}
+
 // The trained priors (conn_priors.h) have one entry per model ConnModels visits, in range; the default encoder
 // starts from them: encoding from apply_priors' state gives the same stream, from the 1/2 start a different one.
 TEST(Codec, EdgebreakerPriorTablesMatchTheModels) {

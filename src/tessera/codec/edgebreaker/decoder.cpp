@@ -259,10 +259,16 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           const bool split = s == kS;
           bool swap_loops = false;
           if (s == kS) {
-            const int dir = conn.decode(off.dir(size));
-            const std::uint64_t j = off.offset(size).decode(conn);
-            if (conn.overrun()) return truncated("connectivity");
             if (size < 3) return corrupt("connectivity", "split on a loop of two");
+            // The halves' candidates (edgebreaker.h, OffsetCoder): (size - 1) / 2 nodes after b, (size - 2) / 2
+            // before a.
+            auto cand = [&](std::uint32_t x) { return split_candidate(st[pool.tv[x]]); };
+            const std::uint64_t nf = OffsetCoder::half_candidates(pool.next[m], pool.next.data(), (size - 1) / 2, cand);
+            const std::uint64_t nb = OffsetCoder::half_candidates(pool.prev[n], pool.prev.data(), (size - 2) / 2, cand);
+            if (nf == 0 && nb == 0) return corrupt("connectivity", "split without a candidate");
+            const int dir = nf == 0 ? 1 : nb == 0 ? 0 : conn.decode(off.dir(size));
+            const std::uint64_t j = OffsetCoder::decode_offset(conn, off.offset(size), dir ? nb : nf);
+            if (conn.overrun()) return truncated("connectivity");
             // w: the j-th split candidate (0-based) after b (before a), at most size - 2 nodes away.
             std::uint64_t k = 1, seen = 0;
             w = dir ? pool.prev[n] : pool.next[m];
@@ -277,14 +283,20 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
             new_size = swap_loops ? size_a : size_b;
             pushed_size = swap_loops ? size_b : size_a;
           } else {
-            const std::uint64_t j = off.stack_index.decode(conn);
+            if (stack.empty()) return corrupt("connectivity", "merge with a loop that does not exist");
+            const std::uint64_t j = OffsetCoder::decode_offset(conn, off.stack_index, stack.size());
             if (conn.overrun()) return truncated("connectivity");
             if (j >= stack.size()) return corrupt("connectivity", "merge with a loop that does not exist");
             const std::size_t idx = stack.size() - 1 - static_cast<std::size_t>(j);
             const std::uint32_t g = stack[idx].first;
             const std::uint64_t s2 = stack[idx].second;
-            const int dir = conn.decode(off.dir(s2));
-            const std::uint64_t jw = off.offset(s2).decode(conn);
+            // The halves: s2 / 2 + 1 nodes from g on, (s2 - 1) / 2 before g.
+            auto cand = [&](std::uint32_t x) { return split_candidate(st[pool.tv[x]]); };
+            const std::uint64_t nf = OffsetCoder::half_candidates(g, pool.next.data(), s2 / 2 + 1, cand);
+            const std::uint64_t nb = OffsetCoder::half_candidates(pool.prev[g], pool.prev.data(), (s2 - 1) / 2, cand);
+            if (nf == 0 && nb == 0) return corrupt("connectivity", "merge without a candidate");
+            const int dir = nf == 0 ? 1 : nb == 0 ? 0 : conn.decode(off.dir(s2));
+            const std::uint64_t jw = OffsetCoder::decode_offset(conn, off.offset(s2), dir ? nb : nf);
             if (conn.overrun()) return truncated("connectivity");
             // w: the jw-th split candidate (0-based) from g forward (from g's predecessor backward), fewer than s2
             // nodes away.

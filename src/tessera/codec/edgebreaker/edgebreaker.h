@@ -370,6 +370,63 @@ struct OffsetCoder {
   entropy::UIntModel<32, 2, entropy::WarmBitModel>& offset(std::uint64_t loop_size) {
     return offsets[size_bits(loop_size) / 2];
   }
+  // Bounds from the two halves of the loop the offset walks (the encoder takes the direction with fewer nodes,
+  // so v lies in the half of its direction): both sides count the split candidates of a half when it has at
+  // most kHalfCap nodes (kUnbounded otherwise, bounding the extra walk per S/M). A half without candidates forces
+  // the direction bit, and the offset j < bound is coded truncated: no prefix stop bit at the bound's bit length,
+  // no mantissa bit that the bound forces to 0.
+  static constexpr std::uint64_t kHalfCap = 64;
+  static constexpr std::uint64_t kUnbounded = ~std::uint64_t{0};
+  // Candidates among `len` nodes from x on, stepping with `step` (next or prev links); `cand(node)`.
+  template <class Cand>
+  static std::uint64_t half_candidates(std::uint32_t x, const std::uint32_t* step, std::uint64_t len, Cand cand) {
+    if (len > kHalfCap) return kUnbounded;
+    std::uint64_t c = 0;
+    for (std::uint64_t i = 0; i < len; ++i, x = step[x]) c += cand(x) ? 1u : 0u;
+    return c;
+  }
+  // (Also the stack index, below the stack's depth.)
+  template <class U>
+  static void encode_offset(entropy::RangeEncoder& enc, U& u, std::uint32_t j, std::uint64_t bound) {
+    constexpr int kA = static_cast<int>(std::extent_v<decltype(U::mantissa), 1>);
+    if (bound > (std::uint64_t{1} << 32)) return u.encode(enc, j);  // kUnbounded
+    const std::uint64_t top = bound - 1;  // j <= top
+    const int kk = entropy::bit_length(static_cast<std::uint32_t>(top)), k = entropy::bit_length(j);
+    for (int i = 0; i < k; ++i) enc.encode(u.prefix[i], 1);
+    if (k < kk) enc.encode(u.prefix[k], 0);
+    std::uint64_t v = 1;
+    for (int pos = k - 2, i = 0; pos >= 0; --pos, ++i) {
+      if (k == kk && (((v << 1) | 1) << pos) > top) {
+        v <<= 1;  // forced 0
+        continue;
+      }
+      const int bit = static_cast<int>((j >> pos) & 1u);
+      if (i < kA) enc.encode(u.mantissa[k][i], bit);
+      else enc.encode_direct(static_cast<std::uint32_t>(bit), 1);
+      v = (v << 1) | static_cast<std::uint64_t>(bit);
+    }
+  }
+  // The inverse; with a bound the result is below it whatever the bits.
+  template <class U>
+  static std::uint64_t decode_offset(entropy::RangeDecoder& dec, U& u, std::uint64_t bound) {
+    constexpr int kA = static_cast<int>(std::extent_v<decltype(U::mantissa), 1>);
+    if (bound > (std::uint64_t{1} << 32)) return u.decode(dec);
+    const std::uint64_t top = bound - 1;
+    const int kk = entropy::bit_length(static_cast<std::uint32_t>(top));
+    int k = 0;
+    while (k < kk && dec.decode(u.prefix[k])) ++k;
+    if (k == 0) return 0;
+    std::uint64_t v = 1;
+    for (int pos = k - 2, i = 0; pos >= 0; --pos, ++i) {
+      if (k == kk && (((v << 1) | 1) << pos) > top) {
+        v <<= 1;
+        continue;
+      }
+      const int bit = i < kA ? dec.decode(u.mantissa[k][i]) : static_cast<int>(dec.decode_direct(1));
+      v = (v << 1) | static_cast<std::uint64_t>(bit);
+    }
+    return v;
+  }
 };
 
 // Glued copies of non-manifold vertices (format.md §5): while copies remain, every new real vertex codes "is it

@@ -320,8 +320,13 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
         for (std::uint32_t x = forward ? lp.next[m] : lp.prev[n]; x != w; x = forward ? lp.next[x] : lp.prev[x])
           j += split_candidate(st[lp.vtx[x]]);
         valences_ok &= split_candidate(st[v]);
-        conn.encode(off.dir(s), forward ? 0 : 1);
-        off.offset(s).encode(conn, j);
+        // The halves: (s - 1) / 2 nodes after b, (s - 2) / 2 before a (a tie goes forward).
+        auto cand = [&](std::uint32_t x) { return split_candidate(st[lp.vtx[x]]); };
+        const std::uint64_t nf = OffsetCoder::half_candidates(lp.next[m], lp.next.data(), (s - 1) / 2, cand);
+        const std::uint64_t nb = OffsetCoder::half_candidates(lp.prev[n], lp.prev.data(), (s - 2) / 2, cand);
+        if (nf != 0 && nb != 0) conn.encode(off.dir(s), forward ? 0 : 1);
+        valences_ok &= (forward ? nf : nb) > j;  // kUnbounded included
+        OffsetCoder::encode_offset(conn, off.offset(s), j, forward ? nf : nb);
         const std::uint32_t w2 = lp.make(v, cv, L);
         ++st[v].done;
         ++st[v].occ;
@@ -370,15 +375,20 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
           }
         }
         code_symbol(kM, n, m);
-        off.stack_index.encode(conn, static_cast<std::uint32_t>(stack.size() - 1 - j));
+        OffsetCoder::encode_offset(conn, off.stack_index, static_cast<std::uint32_t>(stack.size() - 1 - j), stack.size());
         ++st[lp.vtx[n]].done, ++st[lp.vtx[m]].done;
         std::uint32_t jw = 0;
         for (std::uint32_t x = forward ? g : lp.prev[g]; x != w; x = forward ? lp.next[x] : lp.prev[x])
           jw += split_candidate(st[lp.vtx[x]]);
         valences_ok &= split_candidate(st[v]);
         const std::uint64_t s2 = lp.size[lw];
-        conn.encode(off.dir(s2), forward ? 0 : 1);
-        off.offset(s2).encode(conn, jw);
+        // The halves: s2 / 2 + 1 nodes from g on, (s2 - 1) / 2 before g (a tie goes forward).
+        auto cand = [&](std::uint32_t x) { return split_candidate(st[lp.vtx[x]]); };
+        const std::uint64_t nf = OffsetCoder::half_candidates(g, lp.next.data(), s2 / 2 + 1, cand);
+        const std::uint64_t nb = OffsetCoder::half_candidates(lp.prev[g], lp.prev.data(), (s2 - 1) / 2, cand);
+        if (nf != 0 && nb != 0) conn.encode(off.dir(s2), forward ? 0 : 1);
+        valences_ok &= (forward ? nf : nb) > jw;
+        OffsetCoder::encode_offset(conn, off.offset(s2), jw, forward ? nf : nb);
         if (s2 < s) {
           lp.relabel(w, L);
         } else {
