@@ -8,7 +8,8 @@
 // third vertex) instead of being resolved by the decoder's look-ahead or Wrap&Zip; handles produce an M symbol
 // (merge with a loop on the stack: stack index + offset), like the cut-border machine of Gumhold & Strasser
 // (1998); after a split the traversal goes on with the smaller of the two loops. S and M offsets count only the
-// loop nodes that can be a split's third vertex (three or more triangles left, from the valences), and hole
+// loop nodes that can be a split's third vertex (three or more triangles left, from the valences), coded below
+// the candidate count of the loop half they walk when both sides can count it (edgebreaker.h, OffsetCoder), and hole
 // (dummy) vertices are flagged in the connectivity stream at their C, glued copies of non-manifold vertices at
 // their creation (the counts open the stream; the meta section is empty). That keeps the decoder a single forward
 // pass with O(1) work per C/L/R/E symbol. The symbols are coded
