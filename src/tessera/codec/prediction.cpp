@@ -997,6 +997,23 @@ inline double log2_subsets(int n) {
   return t[n];
 }
 
+// The blend fit's samples: (r, u) per class and slot kind, r = the slot residual of P = the mean of all
+// parallelograms, u = the slots of M - P. Only the geometry of the rotated frame's prediction enters (not the
+// activities, the models or the weights), so a rotated trial's walk can record them for its vertices.
+struct FitPairs {
+  std::vector<std::pair<float, float>> pairs[2 * kBlendClasses];
+  void add(const Prediction& p, const IVec3& x) {
+    if (p.n == 0 || p.nm == 0) return;
+    const int c = blend_class(p);
+    IVec3 d;
+    for (int k = 0; k < 3; ++k) d[k] = x[k] - p.pred[k];
+    const IVec3 r = p.to_slots(d);
+    const auto u = blend_dir(p, p.pred);
+    for (int j = 0; j < 3; ++j)
+      if (u[j] != 0) pairs[c + (j > 0)].emplace_back(static_cast<float>(r[j]), static_cast<float>(u[j]) / 16.0f);
+  }
+};
+
 // One encoder pass's state (models, store, traversal), kept between encode_mode calls to resume a trial.
 struct ModeState {
   ModeState(std::span<const IVec3> q, const GeometryPriors* priors, bool rotate)
@@ -1011,7 +1028,7 @@ struct ModeState {
 // encoder, a later call with a larger limit continues the same stream.
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                  std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, const Blend& w,
-                 entropy::RangeEncoder& enc, std::size_t limit, ModeState& ms) {
+                 entropy::RangeEncoder& enc, std::size_t limit, ModeState& ms, FitPairs* fit = nullptr) {
   auto& models = ms.models;
   SeparateStore& st = ms.st;
   if (!ms.header) {
@@ -1027,6 +1044,7 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
   }
   run(mesh.indices(), manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
+        if (fit) fit->add(p, q[v]);
         IVec3 pred = p.pred;
         if (p.selectable) {
           // Rate estimate: residual cost with the current model states + the cost of signalling the choice.
@@ -1097,23 +1115,19 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
 // sum log2(1 + |r - w/32 u|) over the mesh (r = the slot residual of P = the mean of all parallelograms, u = the
 // slots of M - P; about the Exp-Golomb length). Least squares was worse: the residuals of CAD meshes are mostly
 // 0 with a few large ones at creases, which pull it off.
+// `fit` holds the samples of the rotated pass (st, rs) so far (a trial's prefix, copied); with `go_on` the walk
+// goes on from there to the first max(kStatsMin, V/kStatsDiv) vertices, as a fresh pass would (the samples
+// depend on the geometry alone; without it, the prefix's walk stopped early, and so would a fresh one).
 Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                    std::span<const IVec3> q, std::int32_t max_code, bool rotate) {
-  std::vector<std::pair<float, float>> pairs[2 * kBlendClasses];  // (r, u) per class and slot kind
-  SeparateStore st(const_cast<IVec3*>(q.data()), q.size());
+                    std::span<const IVec3> q, std::int32_t max_code, FitPairs& fit, SeparateStore& st, RunState& rs,
+                    bool go_on) {
+  auto& pairs = fit.pairs;
   const std::size_t limit = std::max<std::size_t>(kStatsMin, q.size() / kStatsDiv);  // a sample is enough
-  run(mesh.indices(), manifold_faces, opposite, q.size(), max_code, false, rotate, limit, st,
+  if (go_on) run(mesh.indices(), manifold_faces, opposite, q.size(), max_code, false, true, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
-        if (p.n == 0 || p.nm == 0) return true;
-        const int c = blend_class(p);
-        IVec3 d;
-        for (int k = 0; k < 3; ++k) d[k] = q[v][k] - p.pred[k];
-        const IVec3 r = p.to_slots(d);
-        const auto u = blend_dir(p, p.pred);
-        for (int j = 0; j < 3; ++j)
-          if (u[j] != 0) pairs[c + (j > 0)].emplace_back(static_cast<float>(r[j]), static_cast<float>(u[j]) / 16.0f);
+        fit.add(p, q[v]);
         return true;
-      });
+      }, rs);
   static const std::array<float, 1024> lg = [] {
     std::array<float, 1024> t{};
     for (int i = 0; i < 1024; ++i) t[i] = static_cast<float>(std::log2(1.0 + i));
@@ -1124,22 +1138,32 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
     const auto& pc = pairs[c];
     if (pc.empty()) continue;
     const std::size_t stride = std::max<std::size_t>(1, pc.size() / 16384);  // a sample is enough
-    auto cost = [&](int t) {
-      float sum = 0;
+    // The costs of the weights t0, t0 + dt, ... (nt of them) in one pass over the pairs: one sum per weight, each
+    // in pair order as a pass per weight would add them, so the floats (and the choice) are the same; one pass
+    // instead of 24 (encode: fewer loads and loop steps; the sums are independent, so they interleave).
+    constexpr int kMaxT = 16;
+    auto costs = [&](int t0, int dt, int nt, float* sum) {
+      float f[kMaxT];
+      for (int i = 0; i < nt; ++i) f[i] = static_cast<float>(t0 + i * dt) / 32.0f, sum[i] = 0;
       for (std::size_t i = 0; i < pc.size(); i += stride) {
-        const float r = std::abs(pc[i].first - static_cast<float>(t) / 32.0f * pc[i].second);
-        sum += r < 1023.0f ? lg[static_cast<std::size_t>(r + 0.5f)] : 10.0f + std::log2(r / 1024.0f);
+        const float a = pc[i].first, b = pc[i].second;
+        for (int k = 0; k < nt; ++k) {
+          const float r = std::abs(a - f[k] * b);
+          sum[k] += r < 1023.0f ? lg[static_cast<std::size_t>(r + 0.5f)] : 10.0f + std::log2(r / 1024.0f);
+        }
       }
-      return sum;
     };
-    // Coarse (step 4) then fine search.
-    float best = cost(0);
+    // Coarse (step 4, t = 0 first) then fine search.
+    float coarse[kMaxT] = {}, fine[kMaxT] = {};
+    costs(-32, 4, 16, coarse);
+    float best = coarse[8];  // t = 0
     int bt = 0;
-    for (int t = -32; t < 32; t += 4)
-      if (const float x = cost(t); x < best) best = x, bt = t;
-    const int centre = bt;
-    for (int t = std::max(-32, centre - 3); t <= std::min(31, centre + 3); ++t)
-      if (const float x = cost(t); x < best) best = x, bt = t;
+    for (int i = 0; i < 16; ++i)
+      if (const float x = coarse[i]; x < best) best = x, bt = -32 + 4 * i;
+    const int lo = std::max(-32, bt - 3), hi = std::min(31, bt + 3);
+    costs(lo, 1, hi - lo + 1, fine);
+    for (int t = lo; t <= hi; ++t)
+      if (const float x = fine[t - lo]; x < best) best = x, bt = t;
     w[c] = bt;
   }
   return w;
@@ -1147,9 +1171,10 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 
 // Whether to code the residuals in the rotated frame: the smaller of the two encodings of the first
 // max(kTrialMin, n/kTrialDiv) vertices in coding order. With `whole`, the winning trial is finished (resumed from
-// its own state to the last vertex when it covered a prefix) and its stream moved there. The three trials (and the blend fit the third needs) are independent computations on
-// read-only inputs, each with its own models, store and output string; with threads > 1 the fit and the third
-// trial run on a second std::thread while this one runs the first two. The choice compares the same byte counts
+// its own state to the last vertex when it covered a prefix) and its stream moved there. The trials are
+// computations on read-only inputs, each with its own models, store and output string; the blend fit the third
+// needs goes on from the second's walk (a copy of its traversal state), so the second, the fit and the third run
+// in sequence, on a second std::thread with threads > 1 while this one runs the first. The choice compares the same byte counts
 // in the same order whatever the thread count, so the stream is identical.
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                      std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole, unsigned threads,
@@ -1164,11 +1189,21 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
   // With `whole`, each trial keeps its encoder and state so that the winner can go on to the end.
   std::optional<entropy::RangeEncoder> encs[3];
   std::unique_ptr<ModeState> states[3];
+  // Trial 1 (rotated, no blend) records the fit's samples for its prefix; the fit goes on from a copy of its
+  // traversal (the walk of the prefix is not repeated).
+  FitPairs fit;
+  std::optional<SeparateStore> fit_st;
+  std::optional<RunState> fit_rs;
   auto trial = [&](int t) {
     encs[t].emplace(out[t]);
     entropy::RangeEncoder& enc = *encs[t];
     states[t] = std::make_unique<ModeState>(q, priors, t != 0);
-    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit, *states[t]);
+    encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit, *states[t],
+                t == 1 ? &fit : nullptr);
+    if (t == 1) {
+      fit_st.emplace(states[t]->st);
+      fit_rs.emplace(states[t]->rs);
+    }
     if (limit >= q.size() && whole) enc.finish();
     if (!whole && !tally) states[t].reset();
     bytes[t] = enc.bytes_so_far();
@@ -1176,7 +1211,11 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     if (t == 2 && limit < q.size()) bytes[t] -= std::min<std::size_t>(bytes[t], 2 * kBlendClasses * kBlendBits / 8);
   };
   auto fitted_trial = [&] {
-    ws[2] = blend_weights(mesh, manifold_faces, opposite, q, max_code, true);
+    trial(1);
+    const bool go_on = fit_rs->step >= std::min(limit, q.size());  // else the walk failed at that step
+    ws[2] = blend_weights(mesh, manifold_faces, opposite, q, max_code, fit, *fit_st, *fit_rs, go_on);
+    fit_st.reset();
+    fit_rs.reset();
     trial(2);
   };
   std::thread helper;
@@ -1187,7 +1226,6 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     }
   }
   trial(0);
-  trial(1);
   if (helper.joinable())
     helper.join();
   else
