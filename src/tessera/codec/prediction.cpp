@@ -1174,8 +1174,8 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 // its own state to the last vertex when it covered a prefix) and its stream moved there. The trials are
 // computations on read-only inputs, each with its own models, store and output string; the blend fit the third
 // needs goes on from the second's walk (a copy of its traversal state), so the second, the fit and the third run
-// in sequence, on a second std::thread with threads > 1 while this one runs the first. The choice compares the same byte counts
-// in the same order whatever the thread count, so the stream is identical.
+// in sequence, on a second std::thread with threads > 1 while this one runs the first. The choice compares the
+// same byte counts in the same order whatever the thread count, so the stream is identical.
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                      std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole, unsigned threads,
                      const GeometryPriors* priors, GeometryModelTally* tally = nullptr) {
