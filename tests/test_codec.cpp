@@ -443,3 +443,53 @@ TEST(CodecSafety, FuzzSeedsDecode) {
   }
   EXPECT_GE(n, 5);
 }
+
+// The section table (docs/format.md §2): ids and LEB128 sizes, the last section taking the rest of the file.
+TEST(Container, SectionTableRoundTripsAndRejectsBadTables) {
+  codec::ContainerHeader h;
+  h.num_vertices = 3;
+  h.bits = 12;
+  const std::string big(300, 'x');  // a two-byte size varint
+  const std::vector<std::vector<codec::SectionInput>> cases = {
+      {}, {{3, ""}}, {{1, ""}, {2, big}, {3, "geom"}}, {{1, "a"}, {2, ""}, {3, ""}}};
+  for (const auto& sections : cases) {
+    const std::string file = codec::write_container(h, sections);
+    std::size_t payload = 0;
+    for (const auto& s : sections) payload += s.bytes.size();
+    std::size_t table = 0;
+    for (std::size_t i = 0; i < sections.size(); ++i) table += 1 + (i + 1 < sections.size() ? (sections[i].bytes.size() >= 128 ? 2 : 1) : 0);
+    EXPECT_EQ(file.size(), codec::kFixedHeaderBytes + table + payload);
+    auto pc = codec::parse_container(as_bytes(file));
+    ASSERT_TRUE(pc.ok()) << pc.error().message;
+    EXPECT_EQ(pc->header_bytes, codec::kFixedHeaderBytes + table);
+    ASSERT_EQ(pc->sections.size(), sections.size());
+    for (std::size_t i = 0; i < sections.size(); ++i) {
+      EXPECT_EQ(pc->sections[i].id, sections[i].id);
+      EXPECT_EQ(std::string(reinterpret_cast<const char*>(pc->sections[i].bytes.data()), pc->sections[i].bytes.size()),
+                sections[i].bytes);
+    }
+    // Every proper prefix is an error (a cut table or middle section: kTruncated; a cut last section: the CRC).
+    for (std::size_t n = 0; n < file.size(); ++n)
+      EXPECT_FALSE(codec::parse_container(as_bytes(file.substr(0, n))).ok()) << n;
+  }
+  // Without the checksum: a middle section larger than the file is kTruncated, a 11-byte varint kCorrupt,
+  // a repeated id kCorrupt, a trailing byte after zero sections kCorrupt.
+  std::string file = codec::write_container(h, cases[2]);
+  std::string cut = file.substr(0, codec::kFixedHeaderBytes + 10);
+  auto e = codec::parse_container(as_bytes(cut), false);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.error().code, ErrorCode::kTruncated);
+  std::string longvar = file.substr(0, codec::kFixedHeaderBytes + 1) + std::string(11, '\x80') + "\x01" + std::string(20, 'y');
+  e = codec::parse_container(as_bytes(longvar), false);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
+  std::string dup = file;
+  dup[codec::kFixedHeaderBytes + 2] = 1;  // the connectivity entry's id := the meta entry's
+  e = codec::parse_container(as_bytes(dup), false);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
+  std::string trailing = codec::write_container(h, cases[0]) + "z";
+  e = codec::parse_container(as_bytes(trailing), false);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
+}

@@ -69,7 +69,9 @@ std::string package(const Mesh& mesh, const codec::Quantizer& quant, std::uint8_
     stats->faces = mesh.num_faces();
     stats->bits = quant.bits;
     stats->bytes = out.size();
-    stats->header_bytes = codec::kFixedHeaderBytes + sections.size() * codec::kSectionEntryBytes;
+    std::size_t payload = 0;
+    for (const auto& s : sections) payload += s.bytes.size();
+    stats->header_bytes = out.size() - payload;
     stats->connectivity_bits = 0;
     for (std::size_t k = 0; k + 1 < sections.size(); ++k) stats->connectivity_bits += 8 * sections[k].bytes.size();
     stats->geometry_bits = sections.empty() ? 0 : 8 * sections.back().bytes.size();

@@ -1,6 +1,9 @@
 // .tess container writer and validating parser (layout in docs/format.md). The parser checks every field
 // before use: the section table must describe exactly the bytes that follow it, ids must be distinct, and the
 // CRC-32 (Sarwate's table method, entropy/crc32.cpp) covers every byte of the file except the CRC field.
+// Section table (version 3): per section a u8 id and, except for the last section, a LEB128 size; the last
+// section takes the rest of the file. 6-7 bytes for the Edgebreaker codec's three sections instead of version
+// 2's fixed 8 bytes per entry (24), i.e. -17.5 bytes per file (-0.12 % of the dev corpus total).
 #include "tessera/codec/container.h"
 
 #include <cmath>
@@ -40,10 +43,9 @@ std::string write_container(const ContainerHeader& h, std::span<const SectionInp
   w.f32(h.origin.z);
   w.f32(h.side);
   w.u32(0);  // CRC, patched below
-  for (const auto& s : sections) {
-    w.u8(s.id);
-    w.u8(0), w.u8(0), w.u8(0);
-    w.u32(static_cast<std::uint32_t>(s.bytes.size()));
+  for (std::size_t i = 0; i < sections.size(); ++i) {
+    w.u8(sections[i].id);
+    if (i + 1 < sections.size()) w.varint(sections[i].bytes.size());
   }
   for (const auto& s : sections) out.append(s.bytes);
   const std::uint32_t crc =
@@ -89,32 +91,48 @@ Result<ParsedContainer> parse_container(std::span<const std::uint8_t> bytes, boo
   if (reserved != 0) return make_error(ErrorCode::kCorrupt, "header byte 18: reserved field is not zero");
   if (!is_finite(h.origin) || !std::isfinite(h.side) || h.side < 0)
     return make_error(ErrorCode::kCorrupt, "header byte 20: origin/side not finite");
-  const std::size_t table_end = kFixedHeaderBytes + kSectionEntryBytes * nsec;
-  if (bytes.size() < table_end)
-    return make_error(ErrorCode::kTruncated, fmt::format("section table: {} bytes, need {}", bytes.size(), table_end));
-  std::uint64_t total = table_end;
+  std::uint64_t total = 0;  // bytes of the sections before the current one
+  std::vector<std::uint64_t> sizes;
+  std::vector<std::uint8_t> ids;
   for (std::uint8_t i = 0; i < nsec; ++i) {
-    std::uint8_t id = 0, z[3] = {0, 0, 0};
-    std::uint32_t size = 0;
-    (void)r.u8(id), (void)r.u8(z[0]), (void)r.u8(z[1]), (void)r.u8(z[2]);
-    (void)r.u32(size);
-    if (z[0] || z[1] || z[2])
-      return make_error(ErrorCode::kCorrupt, fmt::format("section table entry {}: reserved bytes not zero", i));
-    for (const auto& s : pc.sections)
-      if (s.id == id) return make_error(ErrorCode::kCorrupt, fmt::format("section table entry {}: duplicate id {}", i, id));
-    if (total + size > bytes.size())
-      return make_error(ErrorCode::kTruncated, fmt::format("section {} (id {}): needs bytes up to {}, file has {}", i,
-                                                           id, total + size, bytes.size()));
-    pc.sections.push_back({id, bytes.subspan(static_cast<std::size_t>(total), size)});
+    std::uint8_t id = 0;
+    if (!r.u8(id))
+      return make_error(ErrorCode::kTruncated, fmt::format("section table: entry {} of {} cut off", i, nsec));
+    for (const std::uint8_t x : ids)
+      if (x == id) return make_error(ErrorCode::kCorrupt, fmt::format("section table entry {}: duplicate id {}", i, id));
+    ids.push_back(id);
+    if (i + 1 == nsec) break;
+    std::uint64_t size = 0;
+    if (!r.varint(size)) {
+      if (r.remaining() >= 10)  // a LEB128 of 10+ bytes the reader refused: not a size
+        return make_error(ErrorCode::kCorrupt, fmt::format("section table entry {}: bad size", i));
+      return make_error(ErrorCode::kTruncated, fmt::format("section table: entry {} of {} cut off", i, nsec));
+    }
+    if (size > bytes.size() || total + size > bytes.size())
+      return make_error(ErrorCode::kTruncated, fmt::format("section {} (id {}): {} bytes, the file has {}", i, id, size,
+                                                           bytes.size()));
+    sizes.push_back(size);
     total += size;
   }
+  const std::size_t table_end = r.offset();
+  if (total > bytes.size() - table_end)
+    return make_error(ErrorCode::kTruncated, fmt::format("sections: need {} bytes after the table, file has {}", total,
+                                                         bytes.size() - table_end));
+  std::size_t at = table_end;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::size_t size = i < sizes.size() ? static_cast<std::size_t>(sizes[i]) : bytes.size() - at;
+    pc.sections.push_back({ids[i], bytes.subspan(at, size)});
+    at += size;
+  }
+  total = at;
   if (total != bytes.size())
     return make_error(ErrorCode::kCorrupt, fmt::format("{} trailing bytes after the last section", bytes.size() - total));
   if (verify_checksum) {
     const std::uint32_t actual = file_crc(bytes);
     if (actual != crc)
       return make_error(ErrorCode::kCorrupt,
-                        fmt::format("header byte 36: CRC-32 mismatch (stored {:08x}, computed {:08x})", crc, actual));
+                        fmt::format("header byte 36: CRC-32 mismatch (stored {:08x}, computed {:08x}): the file is corrupted or "
+                                    "truncated", crc, actual));
   }
   pc.header_bytes = table_end;
   return pc;

@@ -1,4 +1,5 @@
-// The .tess container: a fixed 40-byte header, a section table and the section payloads (docs/format.md).
+// The .tess container: a fixed 40-byte header, a section table (per section a u8 id and, but for the last, a
+// LEB128 size) and the section payloads (docs/format.md).
 //
 // Contract: write_container lays out the header and sections and fills in the CRC-32. parse_container checks
 // magic, version, reserved fields, the section table against the real byte count (no size is trusted), and the
@@ -18,7 +19,7 @@
 
 namespace tessera::codec {
 
-constexpr std::uint8_t kFormatVersion = 2;  // 2: trained model priors (connectivity, geometry); 1 is rejected
+constexpr std::uint8_t kFormatVersion = 3;  // 3: compact section table; 2: trained model priors; older is rejected
 constexpr std::uint8_t kCodecEdgebreaker = 1;
 constexpr std::uint8_t kCodecStrips = 2;  // codec/direct: strip_coder connectivity
 constexpr std::uint8_t kCodecGtm = 3;     // codec/direct: Deering generalized triangle mesh
@@ -28,7 +29,6 @@ constexpr std::uint8_t kCodecGuided = 6;
 constexpr std::uint8_t kCodecProgressive = 7;
 constexpr std::uint8_t kMaxCodecId = 7;  // ids the container accepts; decode_mesh says which this build decodes
 constexpr std::size_t kFixedHeaderBytes = 40;
-constexpr std::size_t kSectionEntryBytes = 8;
 constexpr std::uint8_t kMaxSections = 16;
 
 enum SectionId : std::uint8_t { kSectionMeta = 1, kSectionConnectivity = 2, kSectionGeometry = 3 };
