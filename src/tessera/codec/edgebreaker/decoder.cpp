@@ -34,20 +34,21 @@ Error truncated(const char* section) {
 }
 
 // The loop nodes as one record each (the six fields of a node are read together: one cache line per node
-// rather than one per field array), allocated from a free list.
+// rather than one per field array); freed nodes are chained through their next links and reused first.
 struct Node {
   // final id, traversal id, links, opposite corner, traversal id of the vertex opposite the node's outgoing edge
   std::uint32_t vtx, tv, next, prev, oc, ot;
 };
 struct Pool {
   std::vector<Node> nodes;
-  std::vector<std::uint32_t> free_list;
+  std::uint32_t free_head = kNone;
   Node& operator[](std::uint32_t i) { return nodes[i]; }
+  void release(std::uint32_t n) { nodes[n].next = free_head, free_head = n; }
   std::uint32_t make(std::uint32_t v, std::uint32_t t, std::uint32_t o, std::uint32_t opp_tv) {
-    if (!free_list.empty()) {
-      const std::uint32_t n = free_list.back();
-      free_list.pop_back();
+    if (free_head != kNone) {
+      const std::uint32_t n = free_head;
       Node& x = nodes[n];
+      free_head = x.next;
       x.vtx = v, x.tv = t, x.oc = o, x.ot = opp_tv;
       return n;
     }
@@ -121,11 +122,10 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   OffsetCoder& off = models.off;
   ValenceCoder& val = models.val;
   GlueCoder& gc = models.gc;
-  // Per traversal vertex, appended as vertices are decoded (st.size() == trav). The reservation is all of them:
+  // Per traversal vertex, written as vertices are decoded (st[0 .. trav) are set). Sized for all of them:
   // trav_vertices = mesh_vertices + n_dummies + n_glue, checked above against the header's vertex count and the
-  // dummy and glue lists already read (meshes with holes no longer reallocate near the end).
-  std::vector<VertexState> st;
-  st.reserve(static_cast<std::size_t>(trav_vertices));
+  // dummy and glue lists already read; every new traversal id is checked against it.
+  std::vector<VertexState> st(static_cast<std::size_t>(trav_vertices));
   std::uint64_t trav = 0, faces = 0, nfinal = 0;
   std::uint64_t di = 0, gi = 0;
 
@@ -178,8 +178,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     const std::uint32_t t0 = static_cast<std::uint32_t>(trav);
     const std::uint32_t v0 = visit(false), v1 = visit(false), v2 = visit(false);  // a seed face is a real face
     if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex();
-    for (const std::uint32_t v : {v0, v1, v2})
-      st.push_back({val.decode(conn, v == kDummy, ValenceCoder::seed_context()), 1, 1});
+    for (const std::uint32_t k : {0u, 1u, 2u})
+      st[t0 + k] = {val.decode(conn, (k == 0 ? v0 : k == 1 ? v1 : v2) == kDummy, ValenceCoder::seed_context()), 1, 1};
     const std::uint32_t f0 = emit(v0, v1, v2);
     // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
     const std::uint32_t n0 = pool.make(v0, t0, corner(f0, 2), t0 + 2), n1 = pool.make(v1, t0 + 1, corner(f0, 0), t0),
@@ -221,7 +221,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           const ValenceContext ctx =
               ValenceCoder::context(xp->valence, sa.valence, sb.valence, xm2->valence, st[pool[n].ot].valence,
                                     st[pool[p].ot].valence, st[pool[m].ot].valence, a == kDummy || b == kDummy);
-          st.push_back({val.decode(conn, v == kDummy, ctx), 1, 1});  // sa, sb, xp, xm2 may dangle from here on
+          st[tv] = {val.decode(conn, v == kDummy, ctx), 1, 1};
           const std::uint32_t t = emit(b, a, v);
           link(pool[n].oc, corner(t, 2));
           const std::uint32_t w = pool.make(v, tv, corner(t, 1), pool[n].tv);
@@ -242,7 +242,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           ++st[pool[p].tv].done;
           --sa.occ;
           pool[p].next = m, pool[m].prev = p;
-          pool.free_list.push_back(n);
+          pool.release(n);
           --size;
           gate = p;
           break;
@@ -258,7 +258,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           ++st[pool[mm].tv].done;
           --sb.occ;
           pool[n].next = mm, pool[mm].prev = n;
-          pool.free_list.push_back(m);
+          pool.release(m);
           --size;
           gate = n;
           break;
@@ -272,7 +272,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           VertexState& sp = st[pool[p].tv];
           ++sp.done;
           --sa.occ, --sb.occ, --sp.occ;
-          pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
+          pool.release(n), pool.release(m), pool.release(p);
           size = 0;
           break;
         }
@@ -399,8 +399,12 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uin
                                     dec, pos));
   c->opposite.clear();
   c->opposite.shrink_to_fit();
+  // Quantizer::dequantize with its step (a division) and origin hoisted: the same double operations per value.
+  const double step = quant.step();
+  const double org[3] = {quant.origin[0], quant.origin[1], quant.origin[2]};
   for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(std::bit_cast<std::uint32_t>(pos[i][k]) & 0xFFFFFFu, k);
+    for (int k = 0; k < 3; ++k)
+      pos[i][k] = static_cast<float>(org[k] + static_cast<double>(std::bit_cast<std::uint32_t>(pos[i][k]) & 0xFFFFFFu) * step);
   mesh.assign_triangles(std::move(c->corners));
   return mesh;
 }
