@@ -174,6 +174,52 @@ TEST(Codec, EdgebreakerCountsInConnectivitySection) {
   EXPECT_EQ(bad.error().code, ErrorCode::kCorrupt);
 }
 
+// The decoded opposite table (the geometry pass walks it): every link is symmetric and joins the two corners that
+// face the same edge in opposite directions; unlinked corners are exactly the cuts and hole rims. And a header
+// count that disagrees with the stream (one face or one vertex more or fewer) is an error, never a mesh.
+TEST(Codec, EdgebreakerOppositeTableAndWrongCounts) {
+  for (const Mesh& m : {gen::torus(12, 8), gen::grid(9, 7), with_isolated(gen::genus_surface(2, 3), 1)}) {
+    auto enc = encode_mesh(m);
+    ASSERT_TRUE(enc.ok());
+    auto pc = codec::parse_container(as_bytes(*enc));
+    ASSERT_TRUE(pc.ok());
+    const auto* meta = pc->find(codec::kSectionMeta);
+    const auto* conn = pc->find(codec::kSectionConnectivity);
+    ASSERT_TRUE(meta && conn);
+    codec::eb::DecodeLimits limits;
+    limits.num_vertices = pc->header.num_vertices;
+    limits.num_faces = pc->header.num_faces;
+    auto c = codec::eb::decode_connectivity(meta->bytes, conn->bytes, limits);
+    ASSERT_TRUE(c.ok()) << c.error().message;
+    ASSERT_EQ(c->opposite.size(), 3 * c->manifold_faces);
+    std::size_t unlinked = 0;
+    for (std::uint32_t x = 0; x < c->opposite.size(); ++x) {
+      const std::uint32_t y = c->opposite[x];
+      if (y == 0xFFFFFFFFu) {
+        ++unlinked;
+        continue;
+      }
+      ASSERT_LT(y, c->opposite.size());
+      EXPECT_EQ(c->opposite[y], x);
+      // Corner x faces the edge (next(x), prev(x)); y faces the same edge reversed.
+      auto at = [&](std::uint32_t k) { return c->corners[k].value; };
+      auto nx = [](std::uint32_t k) { return k - k % 3 + (k + 1) % 3; };
+      auto pv = [](std::uint32_t k) { return k - k % 3 + (k + 2) % 3; };
+      EXPECT_EQ(at(nx(x)), at(pv(y)));
+      EXPECT_EQ(at(pv(x)), at(nx(y)));
+    }
+    EXPECT_LT(unlinked, c->opposite.size());
+    for (const auto& [dv, df] : {std::pair<int, int>{0, -1}, {0, 1}, {-1, 0}, {1, 0}}) {
+      codec::eb::DecodeLimits wrong = limits;
+      wrong.num_vertices = static_cast<std::uint64_t>(static_cast<std::int64_t>(limits.num_vertices) + dv);
+      wrong.num_faces = static_cast<std::uint64_t>(static_cast<std::int64_t>(limits.num_faces) + df);
+      auto w = codec::eb::decode_connectivity(meta->bytes, conn->bytes, wrong);
+      ASSERT_FALSE(w.ok()) << "vertices " << dv << " faces " << df;
+      EXPECT_TRUE(w.error().code == ErrorCode::kCorrupt || w.error().code == ErrorCode::kTruncated);
+    }
+  }
+}
+
 // The valence mixer's integer squash/stretch (format.md §6): squash is monotone on [-2047, 2047] with
 // squash(0) = 2047, and stretch is its inverse from below: squash(stretch(q)) >= q and stretch(squash(x)) <= x.
 TEST(Codec, EdgebreakerMixerSquashStretch) {
