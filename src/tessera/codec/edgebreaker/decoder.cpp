@@ -107,14 +107,20 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   Connectivity out;
   out.num_vertices = limits.num_vertices;
   auto& corners = out.corners;
-  // Sized up front and written through a pointer (the face count is bounded above): appends had become an
-  // out-of-line call per corner.
-  corners.resize(static_cast<std::size_t>(3 * limits.num_faces));
+  // Both arrays are reserved for the header's counts (bounded above) and written through pointers: appends had
+  // become an out-of-line call per corner. Their sizes grow in doubling steps within the reservation (no
+  // reallocation, the pointers stay valid), so a corrupt stream touches memory in proportion to the faces it
+  // actually decodes. A new corner starts without an opposite (a cut or a hole) until a gluing links it.
+  corners.reserve(static_cast<std::size_t>(3 * limits.num_faces));
+  out.opposite.reserve(static_cast<std::size_t>(3 * real_faces));
   VertexId* const cp = corners.data();
-  // Every corner of the real faces starts without an opposite (a cut or a hole) until a gluing links it: one
-  // sequential fill, and the faces need no appends to this table.
-  out.opposite.assign(static_cast<std::size_t>(3 * real_faces), kNone);
   std::uint32_t* const opp = out.opposite.data();
+  std::uint64_t filled = 0;  // faces both arrays are sized for
+  auto grow = [&] {
+    filled = std::min<std::uint64_t>(real_faces, std::max<std::uint64_t>(1024, 2 * filled));
+    corners.resize(static_cast<std::size_t>(3 * filled));
+    out.opposite.resize(static_cast<std::size_t>(3 * filled), kNone);
+  };
 
   ConnModels models;
   apply_priors(models);
@@ -122,10 +128,11 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   OffsetCoder& off = models.off;
   ValenceCoder& val = models.val;
   GlueCoder& gc = models.gc;
-  // Per traversal vertex, written as vertices are decoded (st[0 .. trav) are set). Sized for all of them:
+  // Per traversal vertex, appended as vertices are decoded (st.size() == trav). The reservation is all of them:
   // trav_vertices = mesh_vertices + n_dummies + n_glue, checked above against the header's vertex count and the
-  // dummy and glue lists already read; every new traversal id is checked against it.
-  std::vector<VertexState> st(static_cast<std::size_t>(trav_vertices));
+  // dummy and glue lists already read (no reallocation: the state pointers below stay valid).
+  std::vector<VertexState> st;
+  st.reserve(static_cast<std::size_t>(trav_vertices));
   std::uint64_t trav = 0, faces = 0, nfinal = 0;
   std::uint64_t di = 0, gi = 0;
 
@@ -154,9 +161,12 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) __attribute__((always_inline)) -> std::uint32_t {
     ++faces;
     if (a == kDummy || b == kDummy || c == kDummy) return kNone;
-    if (nreal == real_faces) [[unlikely]] {
-      too_many = true;
-      return kNone;
+    if (nreal == filled) [[unlikely]] {
+      if (filled == real_faces) {
+        too_many = true;
+        return kNone;
+      }
+      grow();
     }
     const std::uint32_t c0 = static_cast<std::uint32_t>(3 * nreal++);
     cp[c0] = VertexId(a), cp[c0 + 1] = VertexId(b), cp[c0 + 2] = VertexId(c);
@@ -179,7 +189,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     const std::uint32_t v0 = visit(false), v1 = visit(false), v2 = visit(false);  // a seed face is a real face
     if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex();
     for (const std::uint32_t k : {0u, 1u, 2u})
-      st[t0 + k] = {val.decode(conn, (k == 0 ? v0 : k == 1 ? v1 : v2) == kDummy, ValenceCoder::seed_context()), 1, 1};
+      st.push_back({val.decode(conn, (k == 0 ? v0 : k == 1 ? v1 : v2) == kDummy, ValenceCoder::seed_context()), 1, 1});
     const std::uint32_t f0 = emit(v0, v1, v2);
     // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
     const std::uint32_t n0 = pool.make(v0, t0, corner(f0, 2), t0 + 2), n1 = pool.make(v1, t0 + 1, corner(f0, 0), t0),
@@ -221,7 +231,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           const ValenceContext ctx =
               ValenceCoder::context(xp->valence, sa.valence, sb.valence, xm2->valence, st[pool[n].ot].valence,
                                     st[pool[p].ot].valence, st[pool[m].ot].valence, a == kDummy || b == kDummy);
-          st[tv] = {val.decode(conn, v == kDummy, ctx), 1, 1};
+          st.push_back({val.decode(conn, v == kDummy, ctx), 1, 1});
           const std::uint32_t t = emit(b, a, v);
           link(pool[n].oc, corner(t, 2));
           const std::uint32_t w = pool.make(v, tv, corner(t, 1), pool[n].tv);
@@ -375,7 +385,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     if (conn.overrun()) return truncated("connectivity");
     for (auto x : id)
       if (x >= limits.num_vertices) return corrupt("connectivity", "degenerate face references a missing vertex");
-    for (int k = 0; k < 3; ++k) cp[3 * (real_faces + i) + k] = VertexId(id[k]);
+    for (auto x : id) corners.push_back(VertexId(x));
   }
   if (conn.overrun()) return truncated("connectivity");
   return out;
