@@ -141,9 +141,16 @@ inline void split(Topo& m, std::uint32_t v, const Ring& r, std::uint32_t a, std:
   m.add_face(u, r.v[b], v);
 }
 
-// Context of a vertex's split bit: its degree and how far it sits from the plane of its ring (flat regions
-// are simplified first, so they are split late and often).
-inline std::uint32_t split_context(const Topo& m, std::uint32_t v, const Ring& r) {
+// Context of a vertex's split bit: its degree, how far it sits from the plane of its ring (flat regions are
+// simplified first, so they are split late and often), how far the ring's centroid lies from it in the tangent
+// plane over the mean edge length (a vertex that absorbed a collapse has a ring elongated towards the lost
+// vertex: < 0.1, < 0.25, more) and how many of its ring vertices the batch has already excluded, i.e. that are
+// neighbours of an earlier split of the batch (0, 1, 2+: the collapses of a pass cluster, so a split has split
+// vertices two rings away). `excluded_ring` is that count. Measured (split bits, fandisk / bunny00, adaptive
+// estimate): degree x flatness 12890 / 69835; + excluded 12265 / 65645; + elongation 12207 / 65181; + the
+// ring vertices not yet decided 12240 / 65265.
+constexpr std::uint32_t kSplitContexts = 32 * 9;
+inline std::uint32_t split_context(const Topo& m, std::uint32_t v, const Ring& r, std::uint32_t excluded_ring) {
   const std::uint32_t dctx = std::min<std::uint32_t>(r.k, 10) - 3;  // 0..7
   double cx = 0, cy = 0, cz = 0;
   for (std::uint32_t i = 0; i < r.k; ++i) {
@@ -166,32 +173,52 @@ inline std::uint32_t split_context(const Topo& m, std::uint32_t v, const Ring& r
     len += std::sqrt(ex * ex + ey * ey + ez * ez);
   }
   const double nn = std::sqrt(nx * nx + ny * ny + nz * nz);
-  std::uint32_t fctx = 3;
+  std::uint32_t fctx = 3, ectx = 0;
   if (nn > 0 && len > 0) {
-    const double h = std::fabs((m.q[v][0] - cx) * nx + (m.q[v][1] - cy) * ny + (m.q[v][2] - cz) * nz) / nn;
-    const double rel = h / (len * inv);
+    const double dx = cx - m.q[v][0], dy = cy - m.q[v][1], dz = cz - m.q[v][2];
+    const double dn = dx * nx + dy * ny + dz * nz;
+    const double rel = std::fabs(dn) / nn / (len * inv);
     fctx = rel < 0.02 ? 0 : rel < 0.06 ? 1 : rel < 0.15 ? 2 : 3;
+    const double w = dn / (nn * nn);
+    const double tx = dx - w * nx, ty = dy - w * ny, tz = dz - w * nz;
+    const double el = std::sqrt(tx * tx + ty * ty + tz * tz) / (len * inv);
+    ectx = el < 0.1 ? 0 : el < 0.25 ? 1 : 2;
   }
-  return dctx * 4 + fctx;
+  return ((dctx * 4 + fctx) * 3 + std::min<std::uint32_t>(excluded_ring, 2)) * 3 + ectx;
 }
 
-// Predicted start of a split's cut given its span: after a half-edge collapse u -> v the faces u had are
-// stretched to v, so the ring vertices that were u's neighbours sit farther from v than v's own. The arc
-// [a, a + delta] with the largest sum of distances to v (end points weighted 1/2) wins; ties go to the lower a.
-inline std::uint32_t predict_start(const Topo& m, std::uint32_t v, const Ring& r, std::uint32_t delta) {
-  double len[kMaxRing];
+// The starts of a split's cut given its span, most likely first: after a half-edge collapse u -> v the faces u
+// had are stretched to v, so the ring vertices that were only u's neighbours sit farther from v than v's own,
+// while the two cut vertices (the apexes of the collapsed faces, neighbours of both) sit closer than either. The
+// arc [a, a + delta] scores the sum of the distances to v of its inner vertices plus kCutEndWeight times those of
+// its two ends; `order` gets the k starts by decreasing score, ties to the lower a. The stream codes the rank of
+// the true start in that order. Measured (cut start bits per split, fandisk / bunny00): offset from the best arc
+// with end weight +1/2 (the former coding) 2.43 / 2.04; rank instead of offset 2.31; rank with end weight 0 /
+// -1/4 / -1/2 / -3/4 / -1: 2.04 / 1.99 / 1.99 / 2.00 / 2.04 (fandisk), 1.65 (bunny00, -1/2 and -3/4).
+constexpr double kCutEndWeight = -0.5;
+inline void start_order(const Topo& m, std::uint32_t v, const Ring& r, std::uint32_t delta,
+                        std::uint32_t order[kMaxRing]) {
+  double len[kMaxRing], score[kMaxRing];
   for (std::uint32_t i = 0; i < r.k; ++i) {
     const double dx = m.q[r.v[i]][0] - m.q[v][0], dy = m.q[r.v[i]][1] - m.q[v][1], dz = m.q[r.v[i]][2] - m.q[v][2];
     len[i] = std::sqrt(dx * dx + dy * dy + dz * dz);
   }
-  std::uint32_t best = 0;
-  double best_score = -1;
   for (std::uint32_t a = 0; a < r.k; ++a) {
-    double s = 0.5 * (len[a] + len[(a + delta) % r.k]);
+    double s = kCutEndWeight * (len[a] + len[(a + delta) % r.k]);
     for (std::uint32_t j = 1; j < delta; ++j) s += len[(a + j) % r.k];
-    if (s > best_score) best_score = s, best = a;
+    score[a] = s;
+    order[a] = a;
   }
-  return best;
+  // Insertion sort (k <= 32), stable: equal scores keep the lower start first.
+  for (std::uint32_t i = 1; i < r.k; ++i) {
+    const std::uint32_t x = order[i];
+    std::uint32_t j = i;
+    while (j > 0 && score[order[j - 1]] < score[x]) {
+      order[j] = order[j - 1];
+      --j;
+    }
+    order[j] = x;
+  }
 }
 
 // Geometry of a new vertex u (both methods), exact in integers on both sides. From u's ring (all decoded):
@@ -728,21 +755,10 @@ inline void attribute_batch_bytes(std::uint64_t batch_bytes, double side_conn, d
   geom_bytes += batch_bytes - std::min(c, batch_bytes);
 }
 
-// The start offset off in [0, k) as a folded signed value: 0, -1, +1, -2, +2, ... (z in [0, k)), so that the
-// predicted start and its neighbours get the small codes whatever k is.
-inline std::uint32_t fold_offset(std::uint32_t off, std::uint32_t k) {
-  const std::int32_t s = off < (k + 1) / 2 ? static_cast<std::int32_t>(off) : static_cast<std::int32_t>(off) - static_cast<std::int32_t>(k);
-  return s > 0 ? static_cast<std::uint32_t>(2 * s) : static_cast<std::uint32_t>(-2 * s - (s < 0 ? 1 : 0));
-}
-inline std::uint32_t unfold_offset(std::uint32_t z, std::uint32_t k) {
-  const std::int64_t s = (z & 1u) ? -static_cast<std::int64_t>((z + 1) / 2) : static_cast<std::int64_t>(z / 2);
-  return static_cast<std::uint32_t>((s % static_cast<std::int64_t>(k) + k) % k);
-}
-
 struct Models {
-  entropy::BitModel sel[32];
-  entropy::SymbolModel<5> start[12];  // by min(span, 11)
-  entropy::SymbolModel<5> span[kMaxRing + 1];
+  entropy::WarmBitModel sel[kSplitContexts];  // split bit, by split_context
+  entropy::SymbolModel<5, entropy::WarmBitModel> start[12];  // rank of the cut's start in start_order, by min(span, 11)
+  entropy::SymbolModel<5, entropy::WarmBitModel> span[kMaxRing + 1];
   PositionModels res;  // ring-position coder
   RefineModels refine;
 };

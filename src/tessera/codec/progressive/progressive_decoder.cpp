@@ -235,7 +235,9 @@ Status decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quan
   Ring r;
   for (std::uint32_t v = 0; v < n; ++v) {
     if (excluded[v] || !ring_of(m, v, r)) continue;
-    if (!cd.decode(models.sel[split_context(m, v, r)])) continue;
+    std::uint32_t ex = 0;
+    for (std::uint32_t i = 0; i < r.k; ++i) ex += excluded[r.v[i]];
+    if (!cd.decode(models.sel[split_context(m, v, r, ex)])) continue;
     if (chosen.size() == new_vertices)
       return make_error(ErrorCode::kCorrupt, "batch: more vertex splits than the LOD table announces");
     chosen.push_back(v);
@@ -257,9 +259,11 @@ Status decode_batch(std::span<const std::uint8_t> payload, const Quantizer& quan
                                                          delta, r.k));
     const std::uint32_t z = models.start[std::min<std::uint32_t>(delta, 11)].decode(cd);
     if (z >= r.k)
-      return make_error(ErrorCode::kCorrupt, fmt::format("batch: split of vertex {} starts at offset code {} of {}",
+      return make_error(ErrorCode::kCorrupt, fmt::format("batch: split of vertex {} starts at rank {} of {}",
                                                          v, z, r.k));
-    const std::uint32_t a = (predict_start(m, v, r, delta) + unfold_offset(z, r.k)) % r.k;
+    std::uint32_t order[kMaxRing];
+    start_order(m, v, r, delta, order);
+    const std::uint32_t a = order[z];
     const auto u = static_cast<std::uint32_t>(m.q.size());
     m.q.push_back({0, 0, 0});
     m.vf.emplace_back();

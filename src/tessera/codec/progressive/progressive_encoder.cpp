@@ -489,8 +489,11 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
           if (is_split) return make_error(ErrorCode::kInternal, "progressive: a split vertex is not eligible");
           continue;
         }
-        ce.encode(models.sel[codec::prog::split_context(mirror, v, r)], is_split);
-        side_se.encode(side_models.sel[codec::prog::split_context(mirror, v, r)], is_split);
+        std::uint32_t ex = 0;
+        for (std::uint32_t i = 0; i < r.k; ++i) ex += excluded[r.v[i]] == stamp ? 1u : 0u;
+        const std::uint32_t sctx = codec::prog::split_context(mirror, v, r, ex);
+        ce.encode(models.sel[sctx], is_split);
+        side_se.encode(side_models.sel[sctx], is_split);
         if (!is_split) continue;
         chosen.push_back(v);
         for (std::uint32_t i = 0; i < r.k; ++i) excluded[r.v[i]] = stamp;
@@ -505,11 +508,14 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
         }
         if (a == r.k || b == r.k || a == b) return make_error(ErrorCode::kInternal, "progressive: cut edges not in ring");
         const std::uint32_t delta = (b + r.k - a) % r.k;
-        const std::uint32_t a_pred = codec::prog::predict_start(mirror, v, r, delta);
+        std::uint32_t order[kMaxRing];
+        codec::prog::start_order(mirror, v, r, delta, order);
+        std::uint32_t rank = 0;
+        while (order[rank] != a) ++rank;
         models.span[r.k].encode(ce, delta);
-        models.start[std::min<std::uint32_t>(delta, 11)].encode(ce, codec::prog::fold_offset((a + r.k - a_pred) % r.k, r.k));
+        models.start[std::min<std::uint32_t>(delta, 11)].encode(ce, rank);
         side_models.span[r.k].encode(side_ce, delta);
-        side_models.start[std::min<std::uint32_t>(delta, 11)].encode(side_ce, codec::prog::fold_offset((a + r.k - a_pred) % r.k, r.k));
+        side_models.start[std::min<std::uint32_t>(delta, 11)].encode(side_ce, rank);
         const auto u = static_cast<std::uint32_t>(mirror.q.size());
         mirror.q.push_back(q_in[c.u]);
         mirror.vf.emplace_back();

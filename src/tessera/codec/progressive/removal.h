@@ -25,8 +25,8 @@ constexpr std::uint32_t kRemovalMaxDegree = 8;  // the bound b: only vertices of
 constexpr std::uint32_t kRemovalPreferredDegree = 6;
 
 struct RemovalModels {
-  entropy::BitModel select[72];                 // selection bit of a coarse triangle, by select_context
-  entropy::BitModel swap[kRemovalMaxDegree + 1][3][12];  // swap bit by v's degree, queue position, swap_shape x big
+  entropy::WarmBitModel select[72];                // selection bit of a coarse triangle, by select_context
+  entropy::WarmBitModel swap[kRemovalMaxDegree + 1][3][12];  // swap bit by v's degree, queue position, swap_shape x big
   PositionModels res;                           // ring-position coder, as the collapse method
   RefineModels refine;                          // precision refinements (progressive_common.h)
 };
