@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -221,6 +222,62 @@ TEST(Progressive, RingParallelogramsAreExactOnAPlanarLattice) {
   codec::prog::Topo m2 = m;
   const codec::prog::RingFrame fb = codec::prog::ring_frame(m2, rb);
   EXPECT_LT(fb.npg, 6);
+}
+
+TEST(Progressive, CutStartOrderRanksTheCollapsedArcFirst) {
+  // A planar, nearly equilateral triangular lattice (all valence 6 inside, edges 40 / 40.3 units) with the
+  // half-edge collapse u -> v done by hand: u's faces go to v,
+  // the two faces on the edge vanish. v's merged ring has 8 vertices; the split that undoes the collapse moves
+  // the 4 faces between the two apexes on u's side. start_order must be a permutation of the 8 starts for every
+  // span and put that arc first for the true span: u's former neighbours sit farther from v, the apexes closer.
+  const int n = 7;
+  auto id = [&](int i, int j) { return static_cast<std::uint32_t>(i * n + j); };
+  std::vector<std::array<std::uint32_t, 3>> faces;
+  for (int i = 0; i + 1 < n; ++i)
+    for (int j = 0; j + 1 < n; ++j) {
+      faces.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      faces.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  const std::uint32_t v = id(3, 3), u = id(4, 3);
+  codec::prog::Topo m;
+  m.q.resize(n * n);
+  m.vf.resize(n * n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) m.q[id(i, j)] = {1000 + 40 * i - 20 * j, 1000 + 35 * j, 1000};
+  for (auto f : faces) {
+    const bool hu = f[0] == u || f[1] == u || f[2] == u, hv = f[0] == v || f[1] == v || f[2] == v;
+    if (hu && hv) continue;
+    for (auto& x : f)
+      if (x == u) x = v;
+    m.add_face(f[0], f[1], f[2]);
+  }
+  codec::prog::Ring r;
+  ASSERT_TRUE(codec::prog::ring_of(m, v, r));
+  ASSERT_EQ(r.k, 8u);
+  // The apexes of the collapsed faces and u's other neighbours.
+  const std::uint32_t apex[2] = {id(4, 4), id(3, 2)};
+  const std::uint32_t inner[3] = {id(5, 3), id(5, 4), id(4, 2)};
+  auto is_in = [](std::uint32_t x, const std::uint32_t* l, int c) { return std::find(l, l + c, x) != l + c; };
+  const std::uint32_t delta = 4;
+  std::uint32_t a = r.k;
+  for (std::uint32_t s = 0; s < r.k; ++s) {
+    bool ok = is_in(r.v[s], apex, 2) && is_in(r.v[(s + delta) % r.k], apex, 2);
+    for (std::uint32_t j = 1; j < delta; ++j) ok = ok && is_in(r.v[(s + j) % r.k], inner, 3);
+    if (ok) a = s;
+  }
+  ASSERT_LT(a, r.k);
+  for (std::uint32_t d = 1; d < r.k; ++d) {
+    std::uint32_t order[codec::prog::kMaxRing];
+    codec::prog::start_order(m, v, r, d, order);
+    std::vector<std::uint32_t> sorted(order, order + r.k);
+    std::sort(sorted.begin(), sorted.end());
+    for (std::uint32_t s = 0; s < r.k; ++s) EXPECT_EQ(sorted[s], s) << "span " << d;
+    if (d == delta) {
+      EXPECT_EQ(order[0], a);
+    }
+  }
+  // The split context stays inside the model array whatever the excluded count.
+  for (std::uint32_t ex = 0; ex <= r.k; ++ex) EXPECT_LT(codec::prog::split_context(m, v, r, ex), codec::prog::kSplitContexts);
 }
 
 TEST(Progressive, SnapFlagRoundTripsBothMethods) {

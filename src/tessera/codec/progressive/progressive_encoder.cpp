@@ -14,8 +14,9 @@
 // decoder will and replays the passes in reverse, coding each split against that replica, so vertex ids, rings
 // and contexts are the decoder's by construction; (5) each LOD is measured against the full mesh.
 // Departures from CPM: half-edge collapses (positions stay exact, no split offsets); cut edges coded as ring
-// positions with adaptive models per ring size instead of CPM's fixed-length codes; the split bit's context is
-// the vertex's degree and flatness. Coarse LODs are coded at reduced precision (the grid of p_k <= Q bits per LOD,
+// positions with adaptive models per ring size instead of CPM's fixed-length codes (the start as its rank in a
+// geometric order of the candidate arcs, start_order); the split bit's context is the vertex's degree, flatness,
+// ring elongation and already excluded ring vertices (split_context). Coarse LODs are coded at reduced precision (the grid of p_k <= Q bits per LOD,
 // chosen from a first full-precision pass's Hausdorff distances; refinement records add the missing bits when p
 // rises), after Lee, Lavoue & Dupont (2012, "Rate-distortion optimization for progressive compression of 3D mesh
 // with color attributes"), whose quantization precision is adapted to each intermediate mesh; departures: the
