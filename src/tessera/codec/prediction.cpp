@@ -62,6 +62,14 @@
 //   learned online at rate 2^-16, lpaq-style) 163337 (-0.36 %) but decode +20 % instructions on bunny, +28 % on
 //   bones; its weights also per spread class 163509; the partner's weight growing with its count (0, 1/4, 1/2)
 //   -27; half-bit spread classes -28; fan-size classes from 3 instead of 0 +26.
+//   Measured in session 7 from 162529 and not landed (decode speed is the weaker target): SSE (an adaptive
+//   probability map, Mahoney's lpaq1 2007) refining the mixed length decisions 2..11, a 64-entry row per slot
+//   kind x fan size x position indexed by the quantised stretch of p, output the mean: 162341 (-0.12 %) at
+//   +3.8 % decode instructions on bunny00 (+6.6 % in the geometry functions); lpaq's interpolated 33-entry form
+//   162226 (-0.19 %) at +10 %; all positions 0..11 162304. Bias cancellation (error feedback, Wu & Memon's
+//   CALIC 1997, the LOCO-I bias correction) of the normal slot, a running mean per blend class x sign class
+//   subtracted from the prediction: 164380..165681 (lost: the per-class blend already removes the mean
+//   overshoot and the sign context the local skew); a LOCO-I-like median tracker 163071..163957.
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 // - Priors: every model starts from a trained probability and update count (geometry_priors.h, per frame and
 //   model; a partner's prior is shared by its fan-size classes), like the context initialisation tables of
