@@ -12,8 +12,12 @@
 // bytes) is compared with the best Draco file of at most that many bytes.
 //
 // Writes DIR/rd_<mesh>.csv (both curves), DIR/rd.md (the table) and, when gnuplot is on PATH, DIR/rd_<mesh>.png.
-// Usage: bench_rd [DATA_DIR] [--meshes bunny00,fandisk] [--bits Q] [--coarse F] [--out DIR]
-// (--coarse: ProgressiveOptions::coarse_step_fraction, 0 = every LOD at full precision)
+// Usage: bench_rd [DATA_DIR] [--meshes bunny00,fandisk] [--bits Q] [--coarse F] [--coarse-small F] [--small-share S]
+//                 [--quantile F] [--batches N] [--peer-cache DIR] [--out DIR]
+// (--coarse: ProgressiveOptions::coarse_step_fraction, 0 = every LOD at full precision; --coarse-small /
+// --small-share: coarse_small_fraction / small_lod_share; --quantile: cost_quantile; --batches: max_batches;
+// --peer-cache: read the Draco points from DIR/peers_<mesh>.csv when it exists, else compute and write them there,
+// so that runs comparing tessera settings measure the peers once)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -167,11 +171,8 @@ const Point* best_within(const std::vector<Point>& pts, double bytes) {
 }
 
 // tessera's curve: one point per level of detail of the progressive stream.
-bool tessera_points(const Mesh& mesh, int bits, double coarse, std::vector<Point>& pts, double& total_bytes,
+bool tessera_points(const Mesh& mesh, const ProgressiveOptions& opt, std::vector<Point>& pts, double& total_bytes,
                     std::string& err) {
-  ProgressiveOptions opt;
-  opt.bits = bits;
-  if (coarse >= 0) opt.coarse_step_fraction = coarse;
   auto enc = progressive_encode(mesh, opt);
   if (!enc) {
     err = enc.error().message;
@@ -196,6 +197,33 @@ bool tessera_points(const Mesh& mesh, int bits, double coarse, std::vector<Point
   return true;
 }
 
+// The peers' points through a cache file (what,bytes,faces,hausdorff_rel per line); empty `cache`: computed.
+std::vector<Point> cached_peer_points(const Mesh& mesh, const std::string& cache) {
+  if (!cache.empty()) {
+    std::ifstream in(cache);
+    std::vector<Point> pts;
+    for (std::string line; std::getline(in, line);) {
+      std::stringstream ss(line);
+      Point p;
+      std::string b, f, d;
+      if (std::getline(ss, p.what, ',') && std::getline(ss, b, ',') && std::getline(ss, f, ',') && std::getline(ss, d)) {
+        p.bytes = std::atof(b.c_str());
+        p.faces = std::strtoull(f.c_str(), nullptr, 10);
+        p.distance = std::atof(d.c_str());
+        pts.push_back(p);
+      }
+    }
+    if (!pts.empty()) return pts;
+  }
+  std::vector<Point> pts = peer_points(mesh);
+  if (!cache.empty()) {
+    std::ofstream out(cache);
+    out.precision(17);
+    for (const Point& p : pts) out << p.what << ',' << p.bytes << ',' << p.faces << ',' << p.distance << '\n';
+  }
+  return pts;
+}
+
 std::string fmt_g(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4g", v);
@@ -207,8 +235,8 @@ std::string fmt_g(double v) {
 int main(int argc, char** argv) {
   std::string dir = TESSERA_DATA_DIR, out_dir = "bench-rd";
   std::vector<std::string> names = {"bunny00", "fandisk", "mannequin-devil", "knot1"};
-  int bits = 12;
-  double coarse = -1;  // ProgressiveOptions::coarse_step_fraction (-1: the default)
+  ProgressiveOptions opt;  // the defaults but for the options given
+  std::string peer_cache;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -223,19 +251,32 @@ int main(int argc, char** argv) {
       std::stringstream ss(next());
       for (std::string n; std::getline(ss, n, ',');) names.push_back(n);
     } else if (a == "--bits") {
-      bits = std::atoi(next().c_str());
+      opt.bits = std::atoi(next().c_str());
     } else if (a == "--coarse") {
-      coarse = std::atof(next().c_str());
+      opt.coarse_step_fraction = std::atof(next().c_str());
+    } else if (a == "--quantile") {
+      opt.cost_quantile = std::atof(next().c_str());
+    } else if (a == "--coarse-small") {
+      opt.coarse_small_fraction = std::atof(next().c_str());
+    } else if (a == "--small-share") {
+      opt.small_lod_share = std::atof(next().c_str());
+    } else if (a == "--batches") {
+      opt.max_batches = static_cast<std::uint32_t>(std::atoi(next().c_str()));
+    } else if (a == "--peer-cache") {
+      peer_cache = next();
     } else if (a == "--out") {
       out_dir = next();
     } else if (a == "-h" || a == "--help") {
-      std::puts("usage: bench_rd [DATA_DIR] [--meshes a,b] [--bits Q] [--coarse F] [--out DIR]");
+      std::puts("usage: bench_rd [DATA_DIR] [--meshes a,b] [--bits Q] [--coarse F] [--coarse-small F] [--small-share S] "
+                "[--quantile F] [--batches N] "
+                "[--peer-cache DIR] [--out DIR]");
       return 0;
     } else {
       dir = a;
     }
   }
   fs::create_directories(out_dir);
+  if (!peer_cache.empty()) fs::create_directories(peer_cache);
   const bool have_gnuplot = std::system("command -v gnuplot >/dev/null 2>&1") == 0;
   std::string md = "| mesh | stream bytes | share | prefix bytes | tessera faces | tessera Hausdorff | best Draco file "
                    "≤ bytes | Draco bytes | Draco Hausdorff | tessera better |\n|---|---:|---:|---:|---:|---:|---|---:|---:|---|\n";
@@ -247,12 +288,13 @@ int main(int argc, char** argv) {
       continue;
     }
     std::fprintf(stderr, "bench_rd: %s (%zu faces): peers...\n", name.c_str(), mesh->num_faces());
-    const std::vector<Point> peers = peer_points(*mesh);
+    const std::vector<Point> peers =
+        cached_peer_points(*mesh, peer_cache.empty() ? std::string() : peer_cache + "/peers_" + name + ".csv");
     std::fprintf(stderr, "bench_rd: %s: tessera progressive...\n", name.c_str());
     std::vector<Point> ours;
     double total = 0;
     std::string err;
-    if (!tessera_points(*mesh, bits, coarse, ours, total, err)) {
+    if (!tessera_points(*mesh, opt, ours, total, err)) {
       std::fprintf(stderr, "bench_rd: %s: tessera: %s\n", name.c_str(), err.c_str());
       continue;
     }

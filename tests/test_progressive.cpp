@@ -300,15 +300,24 @@ TEST(Progressive, ActuallyProgressive) {
   EXPECT_EQ(h->num_vertices, m.num_vertices());
 }
 
-// The LOD table entry: payload bytes, added vertices (faces implied), a 16-bit Hausdorff code; the CRCs are in the
-// payloads. The Hausdorff code never stores less than the measured value and at most 0.07 % more.
+// The LOD table entry: payload bytes, added vertices (faces implied), the Hausdorff code as a zigzag fall from the
+// previous LOD's; the checksums are in the payloads. The Hausdorff code never stores less than the measured value
+// and at most 0.55 % more.
 TEST(Progressive, CompactLodTableAndHausdorffCode) {
   const Mesh m = gen::icosphere(4);
   Encoded e = encode(m, 12, 0);
   auto h = progressive_lods(as_bytes(e.bytes));
   ASSERT_TRUE(h.ok()) << h.error().message;
-  // Every entry fits in 6 bytes here (payloads < 16 KiB, batches < 16384 vertices).
-  EXPECT_LE(h->header_bytes, 48 + 6 * h->lods.size());
+  // Entries: payloads < 16 KiB and batches < 8192 vertices (2 + 2 bytes), a rise byte at some LODs, the
+  // Hausdorff fall in one byte at all but LOD 0 and the last (0 after a positive code: two bytes).
+  std::size_t bound = 48;
+  for (std::size_t k = 0; k < h->lods.size(); ++k) {
+    const std::uint64_t size = h->lods[k].end_offset - h->lods[k].begin_offset;
+    const std::uint64_t added = k == 0 ? h->lods[0].vertices : h->lods[k].vertices - h->lods[k - 1].vertices;
+    bound += (size < 128 ? 1 : 2) + (2 * added + 1 < 128 ? 1 : 2) + (k > 0 && h->lods[k].bits != h->lods[k - 1].bits) +
+             (k == 0 ? 3 : 0) + (k == 0 || k + 1 == h->lods.size() ? 2 : 1);
+  }
+  EXPECT_LE(h->header_bytes, bound);
   EXPECT_EQ(h->lods[0].begin_offset, h->header_bytes);
   std::mt19937_64 rng(5);
   for (const float diag : {1.0f, 0.01f, 345.6f}) {
@@ -319,7 +328,7 @@ TEST(Progressive, CompactLodTableAndHausdorffCode) {
       const std::uint16_t c = codec::prog::hausdorff_code(hd, diag);
       const float back = codec::prog::hausdorff_from_code(c, diag);
       ASSERT_GE(back, hd) << diag << " " << hd;
-      ASSERT_LE(back, hd * 1.0008f) << diag << " " << hd;
+      ASSERT_LE(back, hd * 1.0055f) << diag << " " << hd;
       if (c > 1) {
         ASSERT_LT(codec::prog::hausdorff_from_code(static_cast<std::uint16_t>(c - 1), diag), hd);
       }
@@ -422,6 +431,31 @@ TEST(ProgressiveSafety, EveryPrefixDecodesToALodOrFailsCleanly) {
       o.verify_checksum = verify;
       EXPECT_EQ(decode_mesh(bytes.subspan(0, n), o).ok(), n == bytes.size()) << n;
     }
+  }
+}
+
+// LODs of at most 256 bytes carry a CRC-16 (CCITT), larger ones a CRC-32: either detects every burst of at most
+// 16 bits, so every value of every single byte anywhere in the stream is rejected.
+TEST(ProgressiveSafety, EverySingleByteChangeIsRejected) {
+  const std::string check = "123456789";
+  EXPECT_EQ(codec::prog::crc16(reinterpret_cast<const std::uint8_t*>(check.data()), check.size()), 0x29B1);
+  EXPECT_EQ(codec::prog::lod_crc_bytes(256), 2u);
+  EXPECT_EQ(codec::prog::lod_crc_bytes(257), 4u);
+  for (std::uint64_t p = 250; p < 260; ++p)
+    EXPECT_EQ(codec::prog::lod_crc_bytes(p + codec::prog::lod_crc_bytes_for_payload(p)),
+              codec::prog::lod_crc_bytes_for_payload(p)) << p;
+  const Mesh m = gen::icosphere(3);
+  Encoded e = encode(m, 12, 200);
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok()) << h.error().message;
+  int small = 0;
+  for (const LodInfo& l : h->lods) small += l.end_offset - l.begin_offset <= codec::prog::kSmallLod;
+  EXPECT_GE(small, 2);
+  const std::uint8_t masks[] = {0x01, 0x80, 0xFF, 0x5A};
+  for (std::size_t i = 0; i < e.bytes.size(); ++i) {
+    std::string b = e.bytes;
+    b[i] = static_cast<char>(static_cast<std::uint8_t>(b[i]) ^ masks[i % 4]);
+    EXPECT_FALSE(progressive_decode(as_bytes(b)).ok()) << "byte " << i;
   }
 }
 

@@ -59,6 +59,9 @@ struct ProgressiveOptions {
   // precision; with hausdorff_samples = 0 estimated from its mean edge length), never below LOD k-1's; the last
   // LOD has `bits`. 0: every LOD at `bits`.
   double coarse_step_fraction = 0.25;
+  // The same rule with this fraction (when > 0) at the LODs of at most small_lod_share x the full mesh's vertices.
+  double coarse_small_fraction = 0;
+  double small_lod_share = 0.05;
   // Snap of the new vertices' positions to their ring's coordinates (header flags bit 0; docs/progressive.md
   // "Snap"): -1 = the encoder's choice (codes the positions both ways in the first of its two passes and keeps
   // the smaller by 1 %; off when there is a single pass), 0 = off, 1 = on.

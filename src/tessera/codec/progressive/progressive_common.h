@@ -17,6 +17,7 @@
 #include "tessera/codec/progressive/progressive.h"
 #include "tessera/core/mesh.h"
 #include "tessera/core/result.h"
+#include "tessera/entropy/bytes.h"
 #include "tessera/entropy/range_coder.h"
 #include "tessera/metric/bvh.h"
 
@@ -32,14 +33,34 @@ constexpr double kSplitVertexExtraWeight = 3.0;
 constexpr std::size_t kFixedHeader = 40;
 constexpr std::size_t kTableHead = 8;  // u32 number of LODs, f32 diagonal
 constexpr std::uint32_t kMaxLods = 4096;
-constexpr std::size_t kLodCrcBytes = 4;  // every LOD payload opens with the CRC-32 of the rest of it
+// Every LOD payload opens with a checksum of the rest of it: CRC-16 (CCITT polynomial 0x1021, init 0xFFFF) when the
+// LOD (checksum included) is at most kSmallLod bytes, else CRC-32. Both detect every error burst of at most 16
+// bits, so every single flipped byte; the size, read from the LOD table, says which.
+constexpr std::size_t kSmallLod = 256;
+inline std::size_t lod_crc_bytes(std::uint64_t lod_size) { return lod_size <= kSmallLod ? 2 : 4; }
+// Checksum bytes for a payload of `payload` bytes (then lod_crc_bytes(payload + result) == result).
+inline std::size_t lod_crc_bytes_for_payload(std::uint64_t payload) { return payload + 2 <= kSmallLod ? 2 : 4; }
+inline std::uint16_t crc16(const std::uint8_t* p, std::size_t n) {
+  std::uint32_t c = 0xFFFF;
+  for (std::size_t i = 0; i < n; ++i) {
+    c ^= static_cast<std::uint32_t>(p[i]) << 8;
+    for (int b = 0; b < 8; ++b) c = (c & 0x8000u) ? ((c << 1) ^ 0x1021u) & 0xFFFFu : (c << 1) & 0xFFFFu;
+  }
+  return static_cast<std::uint16_t>(c);
+}
+inline std::uint32_t lod_checksum(const std::uint8_t* p, std::size_t n, std::size_t crc_bytes) {
+  return crc_bytes == 2 ? crc16(p, n) : entropy::crc32(p, n);
+}
 
-// LOD table Hausdorff code (u16): 0 = exactly 0 (or no diagonal); c >= 1 stands for
-// diagonal * 2^((c - 1) / kHausdorffSteps - kHausdorffLog2Min), steps of 2^(1/1024) (0.07 %) from 2^-48 to 2^16
-// times the diagonal. The encoder stores the smallest code whose value is >= the measured distance, so the
-// stored value never understates it (decode --max-error stays conservative).
-constexpr double kHausdorffSteps = 1024.0;
+// LOD table Hausdorff code: 0 = exactly 0 (or no diagonal); c >= 1 stands for
+// diagonal * 2^((c - 1) / kHausdorffSteps - kHausdorffLog2Min), steps of 2^(1/128) (0.54 %) from 2^-48 to 2^16
+// times the diagonal (c <= kHausdorffMaxCode). The encoder stores the smallest code whose value is >= the measured
+// distance, so the stored value never understates it (decode --max-error stays conservative). The table stores
+// LOD 0's code as a varint and every later one as a zigzag varint of the fall from the previous LOD's code (one
+// byte while the distance falls by less than half an octave per LOD).
+constexpr double kHausdorffSteps = 128.0;
 constexpr double kHausdorffLog2Min = 48.0;
+constexpr std::uint16_t kHausdorffMaxCode = 64 * 128 + 1;
 inline float hausdorff_from_code(std::uint16_t code, float diagonal) {
   if (code == 0 || !(diagonal > 0)) return 0.0f;
   return static_cast<float>(static_cast<double>(diagonal) *
@@ -49,11 +70,15 @@ inline std::uint16_t hausdorff_code(float h, float diagonal) {
   if (!(h > 0) || !(diagonal > 0)) return 0;
   const double rel = static_cast<double>(h) / static_cast<double>(diagonal);
   double c = std::ceil((std::log2(rel) + kHausdorffLog2Min) * kHausdorffSteps) + 1;
-  c = std::clamp(c, 1.0, 65535.0);
+  c = std::clamp(c, 1.0, static_cast<double>(kHausdorffMaxCode));
   auto code = static_cast<std::uint16_t>(c);
-  while (code < 65535 && hausdorff_from_code(code, diagonal) < h) ++code;
+  while (code < kHausdorffMaxCode && hausdorff_from_code(code, diagonal) < h) ++code;
   while (code > 1 && hausdorff_from_code(static_cast<std::uint16_t>(code - 1), diagonal) >= h) --code;
   return code;
+}
+inline std::uint64_t zigzag_fall(int prev_code, int code) {
+  const int d = prev_code - code;
+  return d >= 0 ? 2 * static_cast<std::uint64_t>(d) : 2 * static_cast<std::uint64_t>(-static_cast<std::int64_t>(d)) - 1;
 }
 
 // Faces never die in the decoder; the encoder's simplifier removes faces by taking them out of `vf`.
@@ -836,11 +861,17 @@ inline int precision_for(const Quantizer& quant, double target_step, int floor_b
 
 // The two-pass rule: per LOD of a full-precision pass (Hausdorff distances measured), the smallest precision whose
 // half step is at most frac x the distance, never below the previous LOD's; the last LOD at quant.bits.
-inline std::vector<int> precision_plan(const Quantizer& quant, const std::vector<LodInfo>& lods, double frac) {
+// LODs of at most small_share x the full mesh's vertices use frac_small instead (when > 0): their vertices are few,
+// so the bits a coarser grid saves at birth come back later as refinement bits on few vertices, while the
+// prefixes that end there are the cheapest.
+inline std::vector<int> precision_plan(const Quantizer& quant, const std::vector<LodInfo>& lods, double frac,
+                                       double frac_small = 0, double small_share = 0) {
   std::vector<int> plan;
   int prev = 1;
+  const double small_vertices = lods.empty() ? 0.0 : small_share * static_cast<double>(lods.back().vertices);
   for (std::size_t k = 0; k < lods.size(); ++k) {
-    prev = k + 1 == lods.size() ? quant.bits : precision_for(quant, 2 * frac * lods[k].hausdorff, prev);
+    const double f = frac_small > 0 && static_cast<double>(lods[k].vertices) <= small_vertices ? frac_small : frac;
+    prev = k + 1 == lods.size() ? quant.bits : precision_for(quant, 2 * f * lods[k].hausdorff, prev);
     plan.push_back(prev);
   }
   return plan;
@@ -851,11 +882,12 @@ inline std::vector<int> precision_plan(const Quantizer& quant, const std::vector
 // full precision (at most 1000 samples per direction) gives the distances the plan is made from.
 template <class Pass>
 Status code_with_precision_plan(Pass&& code_pass, const std::vector<LodInfo>& lods, const Quantizer& quant,
-                                double frac, std::uint64_t samples, std::size_t batches) {
+                                const ProgressiveOptions& options, std::uint64_t samples, std::size_t batches) {
   std::vector<int> plan;
+  const double frac = options.coarse_step_fraction;
   if (frac > 0 && samples > 0 && batches > 0) {
     TESSERA_TRY(code_pass(std::vector<int>(batches + 1, quant.bits), std::min<std::uint64_t>(samples, 1000)));
-    plan = precision_plan(quant, lods, frac);
+    plan = precision_plan(quant, lods, frac, options.coarse_small_fraction, options.small_lod_share);
   }
   return code_pass(plan, samples);
 }

@@ -107,6 +107,7 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
   std::vector<Raw> raw(nlods);
   h.lods.resize(nlods);
   std::size_t pos = kFixedHeader + kTableHead;
+  std::int64_t prev_code = 0;
   for (std::uint32_t i = 0; i < nlods; ++i) {
     Raw& e = raw[i];
     e.at = pos;
@@ -130,7 +131,7 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
       e.dv >>= 1;
       e.df = 2 * e.dv;
     }
-    if (bytes.size() - pos < (has_rise ? 3u : 2u))
+    if (bytes.size() - pos < (has_rise ? 2u : 1u))
       return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside LOD {}'s entry", i));
     if (has_rise) {
       const int p = bytes[pos++];
@@ -142,11 +143,28 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
     } else {
       h.lods[i].bits = h.lods[i - 1].bits;
     }
-    const auto code = static_cast<std::uint16_t>(bytes[pos] | bytes[pos + 1] << 8);
-    h.lods[i].hausdorff = hausdorff_from_code(code, diag);
+    // Hausdorff code: LOD 0's as a varint, later ones as the zigzag fall from the previous code.
+    const std::size_t code_at = pos;
+    std::uint64_t field = 0;
+    if (!read_varint(bytes, pos, field)) {
+      if (pos >= bytes.size() && bytes.size() - code_at < 10)
+        return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside LOD {}'s entry", i));
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: bad varint", code_at));
+    }
+    std::int64_t code = static_cast<std::int64_t>(field);
+    if (i > 0) {
+      if (field > 2 * static_cast<std::uint64_t>(kHausdorffMaxCode))
+        return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff step {} too large", code_at, field));
+      const auto fall = static_cast<std::int64_t>(field / 2);
+      code = prev_code - ((field & 1u) ? -(fall + 1) : fall);
+    }
+    if (code < 0 || code > kHausdorffMaxCode)
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff code {} not in 0..{}", code_at,
+                                                         code, kHausdorffMaxCode));
+    prev_code = code;
+    h.lods[i].hausdorff = hausdorff_from_code(static_cast<std::uint16_t>(code), diag);
     if (!std::isfinite(h.lods[i].hausdorff))
-      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff code {} overflows", pos, code));
-    pos += 2;
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff code {} overflows", code_at, code));
   }
   const std::size_t header_end = pos;
   if (verify_checksum && header_crc(bytes, header_end) != crc)
@@ -158,7 +176,7 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
     const Raw& e = raw[i];
     l.begin_offset = begin;
     l.end_offset = begin + e.size;
-    if (e.size < kLodCrcBytes || l.end_offset >= 0xFFFFFFFFu)
+    if (e.size < lod_crc_bytes(e.size) || l.end_offset >= 0xFFFFFFFFu)
       return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} has {} bytes", e.at, i, e.size));
     if (i == 0) {
       l.vertices = static_cast<std::uint32_t>(e.dv);
@@ -328,12 +346,13 @@ struct ProgressiveDecoder::State {
       const LodInfo& l = header.lods[static_cast<std::size_t>(done_lods)];
       if (bytes.size() < l.end_offset) break;
       const auto lod_bytes = bytes.subspan(l.begin_offset, l.end_offset - l.begin_offset);
+      const std::size_t crc_bytes = codec::prog::lod_crc_bytes(lod_bytes.size());
       std::uint32_t crc = 0;
-      for (std::size_t k = 0; k < codec::prog::kLodCrcBytes; ++k) crc |= static_cast<std::uint32_t>(lod_bytes[k]) << (8 * k);
-      const auto payload = lod_bytes.subspan(codec::prog::kLodCrcBytes);
-      if (verify && entropy::crc32(payload.data(), payload.size()) != crc)
-        return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} (bytes {}..{}): CRC-32 mismatch", done_lods,
-                                                           l.begin_offset, l.end_offset));
+      for (std::size_t k = 0; k < crc_bytes; ++k) crc |= static_cast<std::uint32_t>(lod_bytes[k]) << (8 * k);
+      const auto payload = lod_bytes.subspan(crc_bytes);
+      if (verify && codec::prog::lod_checksum(payload.data(), payload.size(), crc_bytes) != crc)
+        return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} (bytes {}..{}): CRC-{} mismatch", done_lods,
+                                                           l.begin_offset, l.end_offset, 8 * crc_bytes));
       Status s;
       if (done_lods == 0) {
         s = codec::prog::decode_base(payload, quant, l.vertices, l.faces, topo, l.bits);

@@ -326,10 +326,13 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
         (i + 1 == lods.size() && lods[i].bits != bits))
       return make_error(ErrorCode::kInternal, "progressive: LOD precisions not rising to the stream's bits");
   std::string table;
+  std::vector<std::size_t> crc_bytes(lods.size());
   {
     entropy::ByteWriter tw(table);
+    int prev_code = 0;
     for (std::size_t i = 0; i < lods.size(); ++i) {
-      tw.varint(kLodCrcBytes + payloads[i].size());
+      crc_bytes[i] = codec::prog::lod_crc_bytes_for_payload(payloads[i].size());
+      tw.varint(crc_bytes[i] + payloads[i].size());
       if (i == 0) {
         tw.varint(lods[i].vertices);
         tw.varint(lods[i].faces);
@@ -343,8 +346,10 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
         tw.varint(2 * static_cast<std::uint64_t>(lods[i].vertices - lods[i - 1].vertices) + (rise > 0));
         if (rise > 0) tw.u8(static_cast<std::uint8_t>(rise));
       }
+      // Hausdorff code: LOD 0's as a varint, then the zigzag fall from the previous LOD's.
       const std::uint16_t code = hausdorff_code(lods[i].hausdorff, diagonal);
-      tw.u16(code);
+      tw.varint(i == 0 ? code : codec::prog::zigzag_fall(prev_code, code));
+      prev_code = code;
       lods[i].hausdorff = hausdorff_from_code(code, diagonal);
     }
   }
@@ -352,7 +357,7 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
   std::uint64_t offset = header_end;
   for (std::size_t i = 0; i < lods.size(); ++i) {
     lods[i].begin_offset = offset;
-    offset += kLodCrcBytes + payloads[i].size();
+    offset += crc_bytes[i] + payloads[i].size();
     lods[i].end_offset = offset;
   }
   if (offset >= 0xFFFFFFFFu) return make_error(ErrorCode::kLimit, "progressive stream exceeds 4 GiB");
@@ -379,8 +384,14 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
   const std::uint32_t crc =
       codec::prog::header_crc({reinterpret_cast<const std::uint8_t*>(out.data()), out.size()}, header_end);
   for (int i = 0; i < 4; ++i) out[36 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
-  for (const auto& p : payloads) {
-    w.u32(entropy::crc32(p.data(), p.size()));
+  for (std::size_t i = 0; i < payloads.size(); ++i) {
+    const auto& p = payloads[i];
+    const std::uint32_t c =
+        codec::prog::lod_checksum(reinterpret_cast<const std::uint8_t*>(p.data()), p.size(), crc_bytes[i]);
+    if (crc_bytes[i] == 2)
+      w.u16(static_cast<std::uint16_t>(c));
+    else
+      w.u32(c);
     out += p;
   }
 
@@ -545,7 +556,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   // then LOD k gets the smallest precision whose half step is at most coarse_step_fraction x its distance
   // (never below LOD k-1's; the last LOD full). Without a measure (hausdorff_samples = 0) the distance is
   // estimated as kEdgeToHausdorff x the LOD's mean edge length, in the same single pass.
-  TESSERA_TRY(codec::prog::code_with_precision_plan(code_pass, lods, quant, frac, options.hausdorff_samples, batches.size()));
+  TESSERA_TRY(codec::prog::code_with_precision_plan(code_pass, lods, quant, options, options.hausdorff_samples, batches.size()));
 
   // (5) stream
   std::size_t header_end = 0;

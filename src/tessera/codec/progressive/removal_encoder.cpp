@@ -425,7 +425,7 @@ Result<std::string> removal_encode(const Mesh& mesh, const ProgressiveOptions& o
     measure_seconds += meter.seconds();
     return {};
   };
-  TESSERA_TRY(code_with_precision_plan(code_pass, lods, quant, frac, options.hausdorff_samples, batches.size()));
+  TESSERA_TRY(code_with_precision_plan(code_pass, lods, quant, options, options.hausdorff_samples, batches.size()));
 
   // (5) stream
   std::size_t header_end = 0;
