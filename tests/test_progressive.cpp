@@ -308,15 +308,14 @@ TEST(Progressive, CompactLodTableAndHausdorffCode) {
   Encoded e = encode(m, 12, 0);
   auto h = progressive_lods(as_bytes(e.bytes));
   ASSERT_TRUE(h.ok()) << h.error().message;
-  // Entries: payloads < 16 KiB and batches < 8192 vertices (2 + 2 bytes), a rise byte at some LODs, the
-  // Hausdorff fall in one byte at all but LOD 0 and the last (0 after a positive code: two bytes).
-  std::size_t bound = 48;
-  for (std::size_t k = 0; k < h->lods.size(); ++k) {
-    const std::uint64_t size = h->lods[k].end_offset - h->lods[k].begin_offset;
-    const std::uint64_t added = k == 0 ? h->lods[0].vertices : h->lods[k].vertices - h->lods[k - 1].vertices;
-    bound += (size < 128 ? 1 : 2) + (2 * added + 1 < 128 ? 1 : 2) + (k > 0 && h->lods[k].bits != h->lods[k - 1].bits) +
-             (k == 0 ? 3 : 0) + (k == 0 || k + 1 == h->lods.size() ? 2 : 1);
-  }
+  // The table: the stream length (< 2 MiB: 3 bytes), LOD 0's precision and Hausdorff code (1 + 2), then per LOD
+  // the Hausdorff fall with the rise flag in one byte (two at the last LOD: its code 0), a rise byte where the
+  // precision rises. Sizes and counts open each LOD's record, not the header.
+  std::size_t bound = 48 + 3 + 3;
+  for (std::size_t k = 1; k < h->lods.size(); ++k)
+    bound += 1 + (h->lods[k].bits != h->lods[k - 1].bits) + (k + 1 == h->lods.size());
+  EXPECT_EQ(h->known_lods, h->lods.size());
+  EXPECT_EQ(h->stream_bytes, e.bytes.size());
   EXPECT_LE(h->header_bytes, bound);
   EXPECT_EQ(h->lods[0].begin_offset, h->header_bytes);
   std::mt19937_64 rng(5);

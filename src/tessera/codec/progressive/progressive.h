@@ -13,12 +13,12 @@
 //   Positions of the coarse levels are exact input positions (a half-edge collapse moves nothing).
 //   options.method == kRemoval (removal.h): vertex removals instead, only of clean vertices of degree <= 8 whose
 //   hole has a retriangulation with new edges only (same guarantees: topology kept, positions exact).
-//   The LOD table (payload bytes, vertices, Hausdorff distance to the full decoded mesh measured with
-//   metric::measure_distance at encode time) is stored at the front of the stream; each LOD's CRC-32 opens its
-//   payload.
+//   The LOD table (stream length, per LOD its precision and Hausdorff distance to the full decoded mesh measured
+//   with metric::measure_distance at encode time) is stored at the front of the stream; each LOD's record opens
+//   with its size, its checksum (CRC-16 up to 256 bytes, else CRC-32) and its vertex counts.
 //   Cost: O(F log F) for the simplification plus one sampled Hausdorff measure per LOD.
-// - progressive_lods: reads only the header and the LOD table (validated: offsets increasing, counts
-//   consistent); no decoding. O(number of LODs).
+// - progressive_lods: reads the header, the LOD table and the size and counts at the start of every LOD record
+//   the bytes hold (validated: within the stream, counts consistent); no decoding. O(number of LODs).
 // - progressive_decode: decodes LOD `lod` (0 = base mesh, lods-1 = full mesh; -1 = the finest LOD the bytes
 //   hold). A stream cut inside LOD k+1 decodes to LOD k (info->truncated = true); a stream cut before the end of
 //   the base mesh is kTruncated; a byte flip is kCorrupt (header and per-LOD CRC-32 unless verify_checksum is false, then
@@ -69,8 +69,11 @@ struct ProgressiveOptions {
 };
 
 struct LodInfo {
-  std::uint64_t begin_offset = 0;  // first byte of this LOD's payload
-  std::uint64_t end_offset = 0;    // bytes needed to decode this LOD (prefix length)
+  // Known only for the LODs whose record starts within the bytes read (ProgressiveHeader::known_lods: each LOD's
+  // size and counts open its record); for the others begin_offset = end_offset = stream_bytes, counts 0.
+  std::uint64_t begin_offset = 0;    // first byte of this LOD's record
+  std::uint64_t end_offset = 0;      // bytes needed to decode this LOD (prefix length)
+  std::uint64_t payload_offset = 0;  // first byte of its coded payload (after size, checksum and counts)
   std::uint32_t vertices = 0, faces = 0;
   // Precision of the positions at this LOD (<= ProgressiveHeader::bits; the last LOD's is bits): the vertices
   // this LOD adds are coded on that grid, and those decoded before are refined to it.
@@ -90,6 +93,8 @@ struct ProgressiveHeader {
   double diagonal = 0;   // bounding-box diagonal of the full decoded mesh (for relative errors); 0 if unknown
   std::vector<LodInfo> lods;  // lods[0] = base mesh
   std::size_t header_bytes = 0;  // fixed header + LOD table
+  std::uint64_t stream_bytes = 0;  // length of the whole stream (from the header)
+  std::size_t known_lods = 0;      // LODs whose offsets and counts the bytes read give (all for a whole stream)
 };
 
 struct ProgressiveStats {

@@ -812,6 +812,11 @@ inline Status close_batch(entropy::RangeEncoder& enc, std::string& payload, std:
 // progressive_decoder.cpp; the encoder uses them to replay exactly what the decoder will see.
 Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool verify_checksum);
 std::uint32_t header_crc(std::span<const std::uint8_t> bytes, std::size_t header_end);
+// Reads the size and counts of the LOD records after h.known_lods that `bytes` holds (kCorrupt when inconsistent;
+// OK and fewer known LODs when the bytes end first). A complete walk ends exactly at h.stream_bytes.
+Status walk_lods(std::span<const std::uint8_t> bytes, ProgressiveHeader& h);
+// The checksum of a complete LOD record l (kCorrupt on a mismatch).
+Status check_lod(std::span<const std::uint8_t> bytes, const LodInfo& l, int index);
 // The base mesh on the grid of `bits` <= quant.bits (cell centres of the Q grid in `out`).
 Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant, std::uint32_t nv, std::uint32_t nf,
                    Topo& out, int bits);

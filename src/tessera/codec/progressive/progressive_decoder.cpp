@@ -98,66 +98,61 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
     return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte 40: {} LODs (1..{} allowed)", nlods, kMaxLods));
   h.bits = bits;
   h.diagonal = diag;
-  // Raw entries first (the table has variable length: kTruncated while it is incomplete), then the CRC, then the
-  // semantic checks.
-  struct Raw {
-    std::uint64_t size = 0, dv = 0, df = 0;
-    std::size_t at = 0;
-  };
-  std::vector<Raw> raw(nlods);
+  // The table has variable length (kTruncated while it is incomplete); then the CRC, then the LOD records the
+  // bytes hold (walk_lods).
   h.lods.resize(nlods);
   std::size_t pos = kFixedHeader + kTableHead;
+  auto truncated = [&](const char* what) {
+    return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside {}", what));
+  };
+  {
+    const std::size_t start = pos;
+    std::uint64_t total = 0;
+    if (!read_varint(bytes, pos, total)) {
+      if (pos >= bytes.size() && bytes.size() - start < 10) return truncated("the stream length");
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: bad varint", start));
+    }
+    if (total >= 0xFFFFFFFFu)
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: stream length {} too large", start, total));
+    h.stream_bytes = total;
+  }
   std::int64_t prev_code = 0;
   for (std::uint32_t i = 0; i < nlods; ++i) {
-    Raw& e = raw[i];
-    e.at = pos;
-    // LOD 0: payload bytes, vertices, faces; LOD k > 0: payload bytes, added vertices (faces: twice that).
-    std::uint64_t* fields[3] = {&e.size, &e.dv, &e.df};
-    for (int fi = 0; fi < (i == 0 ? 3 : 2); ++fi) {
-      std::uint64_t* f = fields[fi];
-      const std::size_t start = pos;
-      if (!read_varint(bytes, pos, *f)) {
-        if (pos >= bytes.size() && bytes.size() - start < 10)
-          return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside LOD {}'s entry", i));
-        return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: bad varint", start));
-      }
-      if (*f > 0xFFFFFFFFu)
-        return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: value {} exceeds 32 bits", start, *f));
+    // LOD 0: u8 precision, varint Hausdorff code; LOD k > 0: varint 2 x (zigzag fall of the code) + r, then if r
+    // a u8 rise of the precision.
+    int lod_bits = 0;
+    if (i == 0) {
+      if (pos >= bytes.size()) return truncated("LOD 0's entry");
+      lod_bits = bytes[pos++];
+      if (lod_bits < 1 || lod_bits > bits)
+        return make_error(ErrorCode::kCorrupt,
+                          fmt::format("LOD table byte {}: LOD 0 precision {} not in 1..{}", pos - 1, lod_bits, bits));
     }
-    // Precision: LOD 0 a byte; LOD k > 0 the low bit of the vertex field says whether a byte with the rise follows.
-    bool has_rise = i == 0;
-    if (i > 0) {
-      has_rise = (e.dv & 1u) != 0;
-      e.dv >>= 1;
-      e.df = 2 * e.dv;
-    }
-    if (bytes.size() - pos < (has_rise ? 2u : 1u))
-      return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside LOD {}'s entry", i));
-    if (has_rise) {
-      const int p = bytes[pos++];
-      const int prev = i == 0 ? 0 : h.lods[i - 1].bits;
-      if (p < 1 || prev + p > bits)
-        return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} precision {} + {} not in 1..{}",
-                                                           pos - 1, i, prev, p, bits));
-      h.lods[i].bits = prev + p;
-    } else {
-      h.lods[i].bits = h.lods[i - 1].bits;
-    }
-    // Hausdorff code: LOD 0's as a varint, later ones as the zigzag fall from the previous code.
     const std::size_t code_at = pos;
     std::uint64_t field = 0;
     if (!read_varint(bytes, pos, field)) {
-      if (pos >= bytes.size() && bytes.size() - code_at < 10)
-        return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside LOD {}'s entry", i));
+      if (pos >= bytes.size() && bytes.size() - code_at < 10) return truncated("an entry");
       return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: bad varint", code_at));
     }
     std::int64_t code = static_cast<std::int64_t>(field);
     if (i > 0) {
+      const bool rise = (field & 1u) != 0;
+      field >>= 1;
       if (field > 2 * static_cast<std::uint64_t>(kHausdorffMaxCode))
         return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff step {} too large", code_at, field));
       const auto fall = static_cast<std::int64_t>(field / 2);
       code = prev_code - ((field & 1u) ? -(fall + 1) : fall);
+      lod_bits = h.lods[i - 1].bits;
+      if (rise) {
+        if (pos >= bytes.size()) return truncated("an entry");
+        const int p = bytes[pos++];
+        if (p < 1 || lod_bits + p > bits)
+          return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} precision {} + {} not in 1..{}",
+                                                             pos - 1, i, lod_bits, p, bits));
+        lod_bits += p;
+      }
     }
+    h.lods[i].bits = lod_bits;
     if (code < 0 || code > kHausdorffMaxCode)
       return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff code {} not in 0..{}", code_at,
                                                          code, kHausdorffMaxCode));
@@ -170,36 +165,94 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
   if (verify_checksum && header_crc(bytes, header_end) != crc)
     return make_error(ErrorCode::kCorrupt, "header byte 36: CRC-32 of the header and LOD table does not match");
   h.header_bytes = header_end;
-  std::uint64_t begin = header_end;
-  for (std::uint32_t i = 0; i < nlods; ++i) {
-    LodInfo& l = h.lods[i];
-    const Raw& e = raw[i];
-    l.begin_offset = begin;
-    l.end_offset = begin + e.size;
-    if (e.size < lod_crc_bytes(e.size) || l.end_offset >= 0xFFFFFFFFu)
-      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} has {} bytes", e.at, i, e.size));
-    if (i == 0) {
-      l.vertices = static_cast<std::uint32_t>(e.dv);
-      l.faces = static_cast<std::uint32_t>(e.df);
-    } else {
-      const LodInfo& p = h.lods[i - 1];
-      if (e.dv == 0 || e.dv > p.vertices || e.dv > justified(e.size) / 11 || e.df != 2 * e.dv ||
-          p.faces + e.df > 0xFFFFFFFFu)
-        return make_error(ErrorCode::kCorrupt,
-                          fmt::format("LOD table byte {}: LOD {} adds {} vertices and {} faces to LOD {} ({} vertices) "
-                                      "in {} bytes: impossible",
-                                      e.at, i, e.dv, e.df, i - 1, p.vertices, e.size));
-      l.vertices = static_cast<std::uint32_t>(p.vertices + e.dv);
-      l.faces = static_cast<std::uint32_t>(p.faces + e.df);
-    }
-    begin = l.end_offset;
-  }
-  if (h.lods.back().vertices != h.num_vertices || h.lods.back().faces != h.num_faces)
-    return make_error(ErrorCode::kCorrupt, "LOD table: the last LOD's counts differ from the header's");
+  if (h.stream_bytes < header_end)
+    return make_error(ErrorCode::kCorrupt, fmt::format("LOD table: stream length {} inside the header", h.stream_bytes));
   if (h.lods.back().bits != h.bits)
     return make_error(ErrorCode::kCorrupt, fmt::format("LOD table: the last LOD's precision {} is not the stream's {}",
                                                        h.lods.back().bits, h.bits));
+  for (LodInfo& l : h.lods) l.begin_offset = l.end_offset = h.stream_bytes;
+  TESSERA_TRY(walk_lods(bytes, h));
   return h;
+}
+
+Status check_lod(std::span<const std::uint8_t> bytes, const LodInfo& l, int index) {
+  // Record: varint size, checksum of the rest, counts (read by walk_lods), payload.
+  std::size_t sp = static_cast<std::size_t>(l.begin_offset);
+  std::uint64_t size = 0;
+  if (l.end_offset > bytes.size() || !read_varint(bytes, sp, size) || sp + size != l.end_offset)
+    return make_error(ErrorCode::kInternal, "progressive: LOD record lost");
+  const std::size_t cb = lod_crc_bytes(size);
+  std::uint32_t crc = 0;
+  for (std::size_t k = 0; k < cb; ++k) crc |= static_cast<std::uint32_t>(bytes[sp + k]) << (8 * k);
+  const auto checked = bytes.subspan(sp + cb, static_cast<std::size_t>(l.end_offset) - sp - cb);
+  if (lod_checksum(checked.data(), checked.size(), cb) != crc)
+    return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} (bytes {}..{}): CRC-{} mismatch", index, l.begin_offset,
+                                                       l.end_offset, 8 * cb));
+  return {};
+}
+
+Status walk_lods(std::span<const std::uint8_t> bytes, ProgressiveHeader& h) {
+  const auto nlods = h.lods.size();
+  std::uint64_t pos = h.known_lods == 0 ? h.header_bytes : h.lods[h.known_lods - 1].end_offset;
+  while (h.known_lods < nlods) {
+    const std::size_t i = h.known_lods;
+    const std::uint64_t at = pos;
+    if (at >= h.stream_bytes)
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} would start at byte {}, the stream ends at {}", i, at,
+                                                         h.stream_bytes));
+    if (at >= bytes.size()) return {};
+    std::size_t p = static_cast<std::size_t>(at);
+    std::uint64_t size = 0;
+    if (!read_varint(bytes, p, size)) {
+      if (p >= bytes.size() && bytes.size() - at < 10 && bytes.size() < h.stream_bytes) return {};  // more bytes needed
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} byte {}: bad varint", i, at));
+    }
+    const std::uint64_t end = p + size;
+    if (size > h.stream_bytes || end > h.stream_bytes)
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} byte {}: {} bytes run past the stream's end ({})", i, at,
+                                                         size, h.stream_bytes));
+    const std::size_t cb = lod_crc_bytes(size);
+    if (size < cb + 1)
+      return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} byte {}: {} bytes", i, at, size));
+    // The counts follow the checksum.
+    std::size_t q = p + cb;
+    std::uint64_t counts[2] = {0, 0};
+    for (int fi = 0; fi < (i == 0 ? 2 : 1); ++fi) {
+      const std::size_t start = q;
+      if (q >= bytes.size() || !read_varint(bytes, q, counts[fi])) {
+        if (q >= bytes.size() && bytes.size() < end) return {};  // more bytes needed
+        return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} byte {}: bad count", i, start));
+      }
+      if (q > end || counts[fi] > 0xFFFFFFFFu)
+        return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} byte {}: bad count", i, start));
+    }
+    LodInfo& l = h.lods[i];
+    l.begin_offset = at;
+    l.end_offset = end;
+    l.payload_offset = q;
+    if (i == 0) {
+      l.vertices = static_cast<std::uint32_t>(counts[0]);
+      l.faces = static_cast<std::uint32_t>(counts[1]);
+    } else {
+      const LodInfo& pl = h.lods[i - 1];
+      const std::uint64_t dv = counts[0];
+      if (dv == 0 || dv > pl.vertices || dv > justified(static_cast<std::size_t>(size)) / 11 ||
+          pl.faces + 2 * dv > 0xFFFFFFFFu)
+        return make_error(ErrorCode::kCorrupt,
+                          fmt::format("LOD {} byte {}: adds {} vertices to LOD {} ({} vertices) in {} bytes: impossible",
+                                      i, at, dv, i - 1, pl.vertices, size));
+      l.vertices = static_cast<std::uint32_t>(pl.vertices + dv);
+      l.faces = static_cast<std::uint32_t>(pl.faces + 2 * dv);
+    }
+    ++h.known_lods;
+    pos = end;
+  }
+  if (pos != h.stream_bytes)
+    return make_error(ErrorCode::kCorrupt, fmt::format("the last LOD ends at byte {}, the header says {}", pos,
+                                                       h.stream_bytes));
+  if (h.lods.back().vertices != h.num_vertices || h.lods.back().faces != h.num_faces)
+    return make_error(ErrorCode::kCorrupt, "LOD table: the last LOD's counts differ from the header's");
+  return {};
 }
 
 Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant, std::uint32_t nv, std::uint32_t nf,
@@ -339,20 +392,16 @@ struct ProgressiveDecoder::State {
       quant.side = header.side;
       quant.bits = header.bits;
     }
-    if (bytes.size() > header.lods.back().end_offset)
+    if (bytes.size() > header.stream_bytes)
       return make_error(ErrorCode::kCorrupt, fmt::format("{} bytes after the last LOD",
-                                                         bytes.size() - header.lods.back().end_offset));
-    while (done_lods < static_cast<int>(header.lods.size()) && (stop_after < 0 || done_lods < stop_after)) {
+                                                         bytes.size() - header.stream_bytes));
+    TESSERA_TRY(codec::prog::walk_lods(bytes, header));
+    while (done_lods < static_cast<int>(header.known_lods) && (stop_after < 0 || done_lods < stop_after)) {
       const LodInfo& l = header.lods[static_cast<std::size_t>(done_lods)];
       if (bytes.size() < l.end_offset) break;
-      const auto lod_bytes = bytes.subspan(l.begin_offset, l.end_offset - l.begin_offset);
-      const std::size_t crc_bytes = codec::prog::lod_crc_bytes(lod_bytes.size());
-      std::uint32_t crc = 0;
-      for (std::size_t k = 0; k < crc_bytes; ++k) crc |= static_cast<std::uint32_t>(lod_bytes[k]) << (8 * k);
-      const auto payload = lod_bytes.subspan(crc_bytes);
-      if (verify && codec::prog::lod_checksum(payload.data(), payload.size(), crc_bytes) != crc)
-        return make_error(ErrorCode::kCorrupt, fmt::format("LOD {} (bytes {}..{}): CRC-{} mismatch", done_lods,
-                                                           l.begin_offset, l.end_offset, 8 * crc_bytes));
+      if (verify) TESSERA_TRY(codec::prog::check_lod(bytes, l, done_lods));
+      const auto rest_at = static_cast<std::size_t>(l.payload_offset);
+      const auto payload = bytes.subspan(rest_at, static_cast<std::size_t>(l.end_offset) - rest_at);
       Status s;
       if (done_lods == 0) {
         s = codec::prog::decode_base(payload, quant, l.vertices, l.faces, topo, l.bits);
@@ -385,7 +434,7 @@ Status ProgressiveDecoder::feed(std::span<const std::uint8_t> bytes) {
   if (s_->failed) return s_->error;
   s_->buf.insert(s_->buf.end(), bytes.begin(), bytes.end());
   // Nothing new can complete until the next boundary: skip the work (the header is re-parsed only while short).
-  if (s_->have_header && s_->done_lods < static_cast<int>(s_->header.lods.size()) &&
+  if (s_->have_header && s_->done_lods < static_cast<int>(s_->header.known_lods) &&
       s_->buf.size() < s_->header.lods[static_cast<std::size_t>(s_->done_lods)].end_offset)
     return {};
   return s_->advance(s_->buf);

@@ -325,41 +325,66 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
     if (lods[i].bits < 1 || lods[i].bits > bits || (i > 0 && lods[i].bits < lods[i - 1].bits) ||
         (i + 1 == lods.size() && lods[i].bits != bits))
       return make_error(ErrorCode::kInternal, "progressive: LOD precisions not rising to the stream's bits");
+  // The table: per LOD its precision and Hausdorff code (LOD 0: u8 precision, varint code; LOD k > 0: varint
+  // 2 x zigzag fall + r, r = 1: a u8 rise of the precision follows).
   std::string table;
-  std::vector<std::size_t> crc_bytes(lods.size());
   {
     entropy::ByteWriter tw(table);
     int prev_code = 0;
     for (std::size_t i = 0; i < lods.size(); ++i) {
-      crc_bytes[i] = codec::prog::lod_crc_bytes_for_payload(payloads[i].size());
-      tw.varint(crc_bytes[i] + payloads[i].size());
+      const std::uint16_t code = hausdorff_code(lods[i].hausdorff, diagonal);
       if (i == 0) {
-        tw.varint(lods[i].vertices);
-        tw.varint(lods[i].faces);
         tw.u8(static_cast<std::uint8_t>(lods[i].bits));
+        tw.varint(code);
       } else {
-        // Both methods add exactly two faces per new vertex: the faces are implied. The low bit says whether
-        // the precision rises (then a byte with the increase follows).
-        if (lods[i].faces - lods[i - 1].faces != 2 * (lods[i].vertices - lods[i - 1].vertices))
-          return make_error(ErrorCode::kInternal, "progressive: a batch does not add two faces per vertex");
         const int rise = lods[i].bits - lods[i - 1].bits;
-        tw.varint(2 * static_cast<std::uint64_t>(lods[i].vertices - lods[i - 1].vertices) + (rise > 0));
+        tw.varint(2 * codec::prog::zigzag_fall(prev_code, code) + (rise > 0));
         if (rise > 0) tw.u8(static_cast<std::uint8_t>(rise));
       }
-      // Hausdorff code: LOD 0's as a varint, then the zigzag fall from the previous LOD's.
-      const std::uint16_t code = hausdorff_code(lods[i].hausdorff, diagonal);
-      tw.varint(i == 0 ? code : codec::prog::zigzag_fall(prev_code, code));
       prev_code = code;
       lods[i].hausdorff = hausdorff_from_code(code, diagonal);
     }
   }
-  header_end = codec::prog::kFixedHeader + codec::prog::kTableHead + table.size();
+  // The LOD records: varint S (bytes after it), the checksum of the rest, the counts (LOD 0: vertices, faces;
+  // LOD k > 0: added vertices, faces implied: two per vertex), the payload.
+  std::vector<std::string> records(lods.size());
+  std::uint64_t body = 0;
+  for (std::size_t i = 0; i < lods.size(); ++i) {
+    std::string rest;
+    entropy::ByteWriter rw(rest);
+    if (i == 0) {
+      rw.varint(lods[i].vertices);
+      rw.varint(lods[i].faces);
+    } else {
+      if (lods[i].faces - lods[i - 1].faces != 2 * (lods[i].vertices - lods[i - 1].vertices))
+        return make_error(ErrorCode::kInternal, "progressive: a batch does not add two faces per vertex");
+      rw.varint(lods[i].vertices - lods[i - 1].vertices);
+    }
+    rest += payloads[i];
+    const std::size_t cb = codec::prog::lod_crc_bytes_for_payload(rest.size());
+    const std::uint32_t c = codec::prog::lod_checksum(reinterpret_cast<const std::uint8_t*>(rest.data()), rest.size(), cb);
+    std::string& rec = records[i];
+    entropy::ByteWriter w(rec);
+    w.varint(cb + rest.size());
+    if (cb == 2)
+      w.u16(static_cast<std::uint16_t>(c));
+    else
+      w.u32(c);
+    rec += rest;
+    body += rec.size();
+  }
+  // The stream's total length T is a varint at the start of the table (its own length counts).
+  const std::uint64_t fixed = codec::prog::kFixedHeader + codec::prog::kTableHead + table.size();
+  std::uint64_t total = fixed + body;
+  while (fixed + varint(total).size() + body != total) total = fixed + varint(total).size() + body;
+  header_end = fixed + varint(total).size();
   std::uint64_t offset = header_end;
   for (std::size_t i = 0; i < lods.size(); ++i) {
     lods[i].begin_offset = offset;
-    offset += crc_bytes[i] + payloads[i].size();
+    offset += records[i].size();
     lods[i].end_offset = offset;
   }
+  if (offset != total) return make_error(ErrorCode::kInternal, "progressive: stream length mismatch");
   if (offset >= 0xFFFFFFFFu) return make_error(ErrorCode::kLimit, "progressive stream exceeds 4 GiB");
   std::string out;
   out.reserve(offset);
@@ -380,21 +405,12 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
   w.u32(0);  // CRC, patched below
   w.u32(static_cast<std::uint32_t>(lods.size()));
   w.f32(diagonal);
+  w.varint(total);
   out += table;
   const std::uint32_t crc =
       codec::prog::header_crc({reinterpret_cast<const std::uint8_t*>(out.data()), out.size()}, header_end);
   for (int i = 0; i < 4; ++i) out[36 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
-  for (std::size_t i = 0; i < payloads.size(); ++i) {
-    const auto& p = payloads[i];
-    const std::uint32_t c =
-        codec::prog::lod_checksum(reinterpret_cast<const std::uint8_t*>(p.data()), p.size(), crc_bytes[i]);
-    if (crc_bytes[i] == 2)
-      w.u16(static_cast<std::uint16_t>(c));
-    else
-      w.u32(c);
-    out += p;
-  }
-
+  for (const auto& r : records) out += r;
   return out;
 }
 
