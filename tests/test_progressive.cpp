@@ -302,7 +302,7 @@ TEST(Progressive, ActuallyProgressive) {
 
 // The LOD table entry: payload bytes, added vertices (faces implied), the Hausdorff code as a zigzag fall from the
 // previous LOD's; the checksums are in the payloads. The Hausdorff code never stores less than the measured value
-// and at most 0.55 % more.
+// and at most 2.2 % more.
 TEST(Progressive, CompactLodTableAndHausdorffCode) {
   const Mesh m = gen::icosphere(4);
   Encoded e = encode(m, 12, 0);
@@ -327,7 +327,7 @@ TEST(Progressive, CompactLodTableAndHausdorffCode) {
       const std::uint16_t c = codec::prog::hausdorff_code(hd, diag);
       const float back = codec::prog::hausdorff_from_code(c, diag);
       ASSERT_GE(back, hd) << diag << " " << hd;
-      ASSERT_LE(back, hd * 1.0055f) << diag << " " << hd;
+      ASSERT_LE(back, hd * 1.0222f) << diag << " " << hd;
       if (c > 1) {
         ASSERT_LT(codec::prog::hausdorff_from_code(static_cast<std::uint16_t>(c - 1), diag), hd);
       }

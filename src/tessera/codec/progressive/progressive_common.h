@@ -53,14 +53,14 @@ inline std::uint32_t lod_checksum(const std::uint8_t* p, std::size_t n, std::siz
 }
 
 // LOD table Hausdorff code: 0 = exactly 0 (or no diagonal); c >= 1 stands for
-// diagonal * 2^((c - 1) / kHausdorffSteps - kHausdorffLog2Min), steps of 2^(1/128) (0.54 %) from 2^-48 to 2^16
+// diagonal * 2^((c - 1) / kHausdorffSteps - kHausdorffLog2Min), steps of 2^(1/32) (2.2 %) from 2^-48 to 2^16
 // times the diagonal (c <= kHausdorffMaxCode). The encoder stores the smallest code whose value is >= the measured
 // distance, so the stored value never understates it (decode --max-error stays conservative). The table stores
-// LOD 0's code as a varint and every later one as a zigzag varint of the fall from the previous LOD's code (one
-// byte while the distance falls by less than half an octave per LOD).
-constexpr double kHausdorffSteps = 128.0;
+// LOD 0's code as a varint and every later one as a zigzag fall from the previous LOD's code (with the precision
+// rise flag: one byte while the distance falls by less than an octave per LOD).
+constexpr double kHausdorffSteps = 32.0;
 constexpr double kHausdorffLog2Min = 48.0;
-constexpr std::uint16_t kHausdorffMaxCode = 64 * 128 + 1;
+constexpr std::uint16_t kHausdorffMaxCode = 64 * 32 + 1;
 inline float hausdorff_from_code(std::uint16_t code, float diagonal) {
   if (code == 0 || !(diagonal > 0)) return 0.0f;
   return static_cast<float>(static_cast<double>(diagonal) *
