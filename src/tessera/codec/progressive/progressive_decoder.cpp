@@ -6,10 +6,11 @@
 // the grid of the table's precision p_k (cell centres of the Q grid); a batch whose precision rises opens with a
 // refinement record for every vertex decoded before it.
 //
-// Safety: the LOD table is validated as a whole before anything is allocated: offsets strictly increasing and
-// inside 32 bits, vertex growth per batch at most the previous count and at most what the batch's connectivity
-// bytes can justify (a range-coded binary decision costs >= ~1/640 bit, a split needs >= 11 decisions), faces
-// growing by exactly two per split. Every decoded split is checked against the ring it refers to, every
+// Safety: the LOD table (stream length T, per LOD precision and Hausdorff code) is validated as a whole; each LOD
+// record's size and counts (at its start, walk_lods) before anything is allocated for it: inside T, vertex
+// growth per batch at most the previous count and at most what the record's bytes can justify (a range-coded
+// binary decision costs >= ~1/640 bit, a split needs >= 11 decisions), faces growing by exactly two per split,
+// the last record ending exactly at T. Every decoded split is checked against the ring it refers to, every
 // coordinate against the grid; a decoded batch must announce exactly the table's counts. A split can only
 // produce a valid mesh (it is applied to a clean vertex only), so any accepted stream is a valid mesh.
 #include <algorithm>
