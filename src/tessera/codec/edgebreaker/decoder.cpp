@@ -33,40 +33,27 @@ Error truncated(const char* section) {
   return make_error(ErrorCode::kTruncated, fmt::format("{} section: stream ends early", section));
 }
 
-// The loop nodes as one record each (the six fields of a node are read together: one cache line per node
-// rather than one per field array); freed nodes are chained through their next links and reused first.
-struct Node {
-  // final id, traversal id, links, opposite corner, traversal id of the vertex opposite the node's outgoing edge
-  std::uint32_t vtx, tv, next, prev, oc, ot;
-};
 struct Pool {
-  std::vector<Node> nodes;
-  std::uint32_t free_head = kNone;
-  Node& operator[](std::uint32_t i) { return nodes[i]; }
-  void release(std::uint32_t n) { nodes[n].next = free_head, free_head = n; }
+  // final id, traversal id, links, opposite corner, traversal id of the vertex opposite the node's outgoing edge
+  std::vector<std::uint32_t> vtx, tv, next, prev, oc, ot;
+  std::vector<std::uint32_t> free_list;
   std::uint32_t make(std::uint32_t v, std::uint32_t t, std::uint32_t o, std::uint32_t opp_tv) {
-    if (free_head != kNone) {
-      const std::uint32_t n = free_head;
-      Node& x = nodes[n];
-      free_head = x.next;
-      x.vtx = v, x.tv = t, x.oc = o, x.ot = opp_tv;
+    if (!free_list.empty()) {
+      const std::uint32_t n = free_list.back();
+      free_list.pop_back();
+      vtx[n] = v;
+      tv[n] = t;
+      oc[n] = o;
+      ot[n] = opp_tv;
       return n;
     }
-    nodes.push_back({v, t, 0, 0, o, opp_tv});
-    return static_cast<std::uint32_t>(nodes.size() - 1);
-  }
-  // OffsetCoder::half_candidates on the node records: the split candidates among `len` nodes from x on, along
-  // the next (dir 0) or prev (dir 1) links; kUnbounded beyond kHalfCap nodes.
-  template <class Cand>
-  std::uint64_t half_candidates(std::uint32_t x, int dir, std::uint64_t len, Cand cand) const {
-    if (len > OffsetCoder::kHalfCap) return OffsetCoder::kUnbounded;
-    std::uint64_t c = 0;
-    for (std::uint64_t i = 0; i < len; ++i) {
-      const Node& nd = nodes[x];
-      c += cand(nd) ? 1u : 0u;
-      x = dir ? nd.prev : nd.next;
-    }
-    return c;
+    vtx.push_back(v);
+    tv.push_back(t);
+    oc.push_back(o);
+    ot.push_back(opp_tv);
+    next.push_back(0);
+    prev.push_back(0);
+    return static_cast<std::uint32_t>(vtx.size() - 1);
   }
 };
 
@@ -107,20 +94,9 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   Connectivity out;
   out.num_vertices = limits.num_vertices;
   auto& corners = out.corners;
-  // Both arrays are reserved for the header's counts (bounded above) and written through pointers: appends had
-  // become an out-of-line call per corner. Their sizes grow in doubling steps within the reservation (no
-  // reallocation, the pointers stay valid), so a corrupt stream touches memory in proportion to the faces it
-  // actually decodes. A new corner starts without an opposite (a cut or a hole) until a gluing links it.
   corners.reserve(static_cast<std::size_t>(3 * limits.num_faces));
   out.opposite.reserve(static_cast<std::size_t>(3 * real_faces));
-  VertexId* const cp = corners.data();
-  std::uint32_t* const opp = out.opposite.data();
-  std::uint64_t filled = 0;  // faces both arrays are sized for
-  auto grow = [&] {
-    filled = std::min<std::uint64_t>(real_faces, std::max<std::uint64_t>(1024, 2 * filled));
-    corners.resize(static_cast<std::size_t>(3 * filled));
-    out.opposite.resize(static_cast<std::size_t>(3 * filled), kNone);
-  };
+  auto& opp = out.opposite;
 
   ConnModels models;
   apply_priors(models);
@@ -130,7 +106,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   GlueCoder& gc = models.gc;
   // Per traversal vertex, appended as vertices are decoded (st.size() == trav). The reservation is all of them:
   // trav_vertices = mesh_vertices + n_dummies + n_glue, checked above against the header's vertex count and the
-  // dummy and glue lists already read (no reallocation: the state pointers below stay valid).
+  // dummy and glue lists already read (meshes with holes no longer reallocate near the end).
   std::vector<VertexState> st;
   st.reserve(static_cast<std::size_t>(trav_vertices));
   std::uint64_t trav = 0, faces = 0, nfinal = 0;
@@ -139,7 +115,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   // Next vertex in traversal order: its final id, kDummy, or kNone if the stream contradicts the counts.
   // `dummy`: the connectivity stream says the vertex is a hole's dummy vertex; a real vertex reads its glue flag
   // (and representative) while glued copies remain.
-  auto visit = [&](bool dummy) __attribute__((always_inline)) -> std::uint32_t {
+  auto visit = [&](bool dummy) -> std::uint32_t {
     ++trav;
     if (dummy) {
       if (di >= n_dummies) return kNone;
@@ -154,22 +130,13 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
     if (nfinal >= mesh_vertices) return kNone;
     return static_cast<std::uint32_t>(nfinal++);
   };
-  // Appends triangle (a, b, c) if real; returns its first corner or kNone. A real face beyond the header's
-  // count is not stored: it sets too_many, which ends the decode at the next symbol or after the traversal.
-  std::uint64_t nreal = 0;
-  bool too_many = false;
-  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) __attribute__((always_inline)) -> std::uint32_t {
+  // Appends triangle (a, b, c) if real; returns its first corner or kNone.
+  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) -> std::uint32_t {
     ++faces;
     if (a == kDummy || b == kDummy || c == kDummy) return kNone;
-    if (nreal == filled) [[unlikely]] {
-      if (filled == real_faces) {
-        too_many = true;
-        return kNone;
-      }
-      grow();
-    }
-    const std::uint32_t c0 = static_cast<std::uint32_t>(3 * nreal++);
-    cp[c0] = VertexId(a), cp[c0 + 1] = VertexId(b), cp[c0 + 2] = VertexId(c);
+    const std::uint32_t c0 = static_cast<std::uint32_t>(opp.size());
+    corners.push_back(VertexId(a)), corners.push_back(VertexId(b)), corners.push_back(VertexId(c));
+    opp.push_back(kNone), opp.push_back(kNone), opp.push_back(kNone);
     return c0;
   };
   auto link = [&](std::uint32_t x, std::uint32_t y) {
@@ -183,42 +150,42 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   Pool pool;
   std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
   // Components follow each other until the header's faces are decoded.
-  while (nreal < real_faces && !too_many) {
+  while (corners.size() / 3 < real_faces) {
     if (trav + 3 > trav_vertices || faces >= max_faces) return corrupt("connectivity", "too many components");
     const std::uint32_t t0 = static_cast<std::uint32_t>(trav);
     const std::uint32_t v0 = visit(false), v1 = visit(false), v2 = visit(false);  // a seed face is a real face
     if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex();
-    for (const std::uint32_t k : {0u, 1u, 2u})
-      st.push_back({val.decode(conn, (k == 0 ? v0 : k == 1 ? v1 : v2) == kDummy, ValenceCoder::seed_context()), 1, 1});
+    for (const std::uint32_t v : {v0, v1, v2})
+      st.push_back({val.decode(conn, v == kDummy, ValenceCoder::seed_context()), 1, 1});
     const std::uint32_t f0 = emit(v0, v1, v2);
     // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
     const std::uint32_t n0 = pool.make(v0, t0, corner(f0, 2), t0 + 2), n1 = pool.make(v1, t0 + 1, corner(f0, 0), t0),
                         n2 = pool.make(v2, t0 + 2, corner(f0, 1), t0 + 1);
-    pool[n0].next = n1, pool[n1].next = n2, pool[n2].next = n0;
-    pool[n0].prev = n2, pool[n1].prev = n0, pool[n2].prev = n1;
+    pool.next[n0] = n1, pool.next[n1] = n2, pool.next[n2] = n0;
+    pool.prev[n0] = n2, pool.prev[n1] = n0, pool.prev[n2] = n1;
     std::uint32_t gate = n0;
     std::uint64_t size = 3;
     stack.clear();
     for (;;) {
       // (The last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an error.)
-      if (faces >= max_faces || too_many)
+      if (faces >= max_faces || corners.size() / 3 > real_faces)
         return corrupt("connectivity", "more faces than the header announces");
       // ear_gate (edgebreaker.h) unrolled so that the four loop nodes around the gate are looked up once.
-      std::uint32_t n = gate, m = pool[n].next, p = pool[n].prev, m2 = pool[m].next;
-      VertexState *xp = &st[pool[p].tv], *xa = &st[pool[n].tv], *xb = &st[pool[m].tv], *xm2 = &st[pool[m2].tv];
+      std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n], m2 = pool.next[m];
+      VertexState *xp = &st[pool.tv[p]], *xa = &st[pool.tv[n]], *xb = &st[pool.tv[m]], *xm2 = &st[pool.tv[m2]];
       if (is_ear(*xm2)) {
-        p = n, n = m, m = m2, m2 = pool[m2].next;
-        xp = xa, xa = xb, xb = xm2, xm2 = &st[pool[m2].tv];
+        p = n, n = m, m = m2, m2 = pool.next[m2];
+        xp = xa, xa = xb, xb = xm2, xm2 = &st[pool.tv[m2]];
       } else if (is_ear(*xp)) {
-        m2 = m, m = n, n = p, p = pool[p].prev;
-        xm2 = xb, xb = xa, xa = xp, xp = &st[pool[p].tv];
+        m2 = m, m = n, n = p, p = pool.prev[p];
+        xm2 = xb, xb = xa, xa = xp, xp = &st[pool.tv[p]];
       }
       gate = n;
       VertexState& sa = *xa;
       VertexState& sb = *xb;
       const std::uint32_t s = sym.decode(conn, symbol_context(*xp, sa, sb, *xm2, size, stack.size()));
       if (conn.overrun()) return truncated("connectivity");
-      const std::uint32_t a = pool[n].vtx, b = pool[m].vtx;
+      const std::uint32_t a = pool.vtx[n], b = pool.vtx[m];
       ++sa.done, ++sb.done;  // T = (b, a, x): the third vertex's count is added per case
       // T = (b, a, v): corner 0 = b (opposite edge a->v), 1 = a (opposite v->b), 2 = v (opposite the gate).
       switch (s) {
@@ -229,60 +196,60 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
           const std::uint32_t v = visit(hole);
           if (v == kNone) return bad_vertex();
           const ValenceContext ctx =
-              ValenceCoder::context(xp->valence, sa.valence, sb.valence, xm2->valence, st[pool[n].ot].valence,
-                                    st[pool[p].ot].valence, st[pool[m].ot].valence, a == kDummy || b == kDummy);
-          st.push_back({val.decode(conn, v == kDummy, ctx), 1, 1});
+              ValenceCoder::context(xp->valence, sa.valence, sb.valence, xm2->valence, st[pool.ot[n]].valence,
+                                    st[pool.ot[p]].valence, st[pool.ot[m]].valence, a == kDummy || b == kDummy);
+          st.push_back({val.decode(conn, v == kDummy, ctx), 1, 1});  // sa, sb, xp, xm2 may dangle from here on
           const std::uint32_t t = emit(b, a, v);
-          link(pool[n].oc, corner(t, 2));
-          const std::uint32_t w = pool.make(v, tv, corner(t, 1), pool[n].tv);
-          pool[n].oc = corner(t, 0);
-          pool[n].ot = pool[m].tv;
-          pool[n].next = w, pool[w].prev = n, pool[w].next = m, pool[m].prev = w;
+          link(pool.oc[n], corner(t, 2));
+          const std::uint32_t w = pool.make(v, tv, corner(t, 1), pool.tv[n]);
+          pool.oc[n] = corner(t, 0);
+          pool.ot[n] = pool.tv[m];
+          pool.next[n] = w, pool.prev[w] = n, pool.next[w] = m, pool.prev[m] = w;
           ++size;
           gate = w;
           break;
         }
         case kL: {
           if (size < 3) return corrupt("connectivity", "L on a loop of two");
-          const std::uint32_t t = emit(b, a, pool[p].vtx);
-          link(pool[n].oc, corner(t, 2));
-          link(pool[p].oc, corner(t, 0));
-          pool[p].oc = corner(t, 1);
-          pool[p].ot = pool[n].tv;
-          ++st[pool[p].tv].done;
+          const std::uint32_t t = emit(b, a, pool.vtx[p]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[p], corner(t, 0));
+          pool.oc[p] = corner(t, 1);
+          pool.ot[p] = pool.tv[n];
+          ++st[pool.tv[p]].done;
           --sa.occ;
-          pool[p].next = m, pool[m].prev = p;
-          pool.release(n);
+          pool.next[p] = m, pool.prev[m] = p;
+          pool.free_list.push_back(n);
           --size;
           gate = p;
           break;
         }
         case kR: {
           if (size < 3) return corrupt("connectivity", "R on a loop of two");
-          const std::uint32_t mm = pool[m].next;
-          const std::uint32_t t = emit(b, a, pool[mm].vtx);
-          link(pool[n].oc, corner(t, 2));
-          link(pool[m].oc, corner(t, 1));
-          pool[n].oc = corner(t, 0);
-          pool[n].ot = pool[m].tv;
-          ++st[pool[mm].tv].done;
+          const std::uint32_t mm = pool.next[m];
+          const std::uint32_t t = emit(b, a, pool.vtx[mm]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[m], corner(t, 1));
+          pool.oc[n] = corner(t, 0);
+          pool.ot[n] = pool.tv[m];
+          ++st[pool.tv[mm]].done;
           --sb.occ;
-          pool[n].next = mm, pool[mm].prev = n;
-          pool.release(m);
+          pool.next[n] = mm, pool.prev[mm] = n;
+          pool.free_list.push_back(m);
           --size;
           gate = n;
           break;
         }
         case kE: {
           if (size != 3) return corrupt("connectivity", "E on a loop that is not a triangle");
-          const std::uint32_t t = emit(b, a, pool[p].vtx);
-          link(pool[n].oc, corner(t, 2));
-          link(pool[p].oc, corner(t, 0));
-          link(pool[m].oc, corner(t, 1));
-          VertexState& sp = st[pool[p].tv];
+          const std::uint32_t t = emit(b, a, pool.vtx[p]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[p], corner(t, 0));
+          link(pool.oc[m], corner(t, 1));
+          VertexState& sp = st[pool.tv[p]];
           ++sp.done;
           --sa.occ, --sb.occ, --sp.occ;
-          pool.release(n), pool.release(m), pool.release(p);
+          pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
           size = 0;
           break;
         }
@@ -295,20 +262,20 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
             if (size < 3) return corrupt("connectivity", "split on a loop of two");
             // The halves' candidates (edgebreaker.h, OffsetCoder): (size - 1) / 2 nodes after b, (size - 2) / 2
             // before a.
-            auto cand = [&](const Node& x) { return split_candidate(st[x.tv]); };
-            const std::uint64_t nf = pool.half_candidates(pool[m].next, 0, (size - 1) / 2, cand);
-            const std::uint64_t nb = pool.half_candidates(pool[n].prev, 1, (size - 2) / 2, cand);
+            auto cand = [&](std::uint32_t x) { return split_candidate(st[pool.tv[x]]); };
+            const std::uint64_t nf = OffsetCoder::half_candidates(pool.next[m], pool.next.data(), (size - 1) / 2, cand);
+            const std::uint64_t nb = OffsetCoder::half_candidates(pool.prev[n], pool.prev.data(), (size - 2) / 2, cand);
             if (nf == 0 && nb == 0) return corrupt("connectivity", "split without a candidate");
             const int dir = nf == 0 ? 1 : nb == 0 ? 0 : conn.decode(off.dir(size));
             const std::uint64_t j = OffsetCoder::decode_offset(conn, off.offset(size), dir ? nb : nf);
             if (conn.overrun()) return truncated("connectivity");
             // w: the j-th split candidate (0-based) after b (before a), at most size - 2 nodes away.
             std::uint64_t k = 1, seen = 0;
-            w = dir ? pool[n].prev : pool[m].next;
+            w = dir ? pool.prev[n] : pool.next[m];
             for (;;) {
-              if (split_candidate(st[pool[w].tv]) && seen++ == j) break;
+              if (split_candidate(st[pool.tv[w]]) && seen++ == j) break;
               if (++k > size - 2) return corrupt("connectivity", "split offset outside the loop");
-              w = dir ? pool[w].prev : pool[w].next;
+              w = dir ? pool.prev[w] : pool.next[w];
             }
             // After the splice: B = {w2, m .. prev(w)}, A = {n, w .. p}.
             const std::uint64_t size_b = dir ? size - k : k + 1, size_a = size + 1 - size_b;
@@ -324,9 +291,9 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
             const std::uint32_t g = stack[idx].first;
             const std::uint64_t s2 = stack[idx].second;
             // The halves: s2 / 2 + 1 nodes from g on, (s2 - 1) / 2 before g.
-            auto cand = [&](const Node& x) { return split_candidate(st[x.tv]); };
-            const std::uint64_t nf = pool.half_candidates(g, 0, s2 / 2 + 1, cand);
-            const std::uint64_t nb = pool.half_candidates(pool[g].prev, 1, (s2 - 1) / 2, cand);
+            auto cand = [&](std::uint32_t x) { return split_candidate(st[pool.tv[x]]); };
+            const std::uint64_t nf = OffsetCoder::half_candidates(g, pool.next.data(), s2 / 2 + 1, cand);
+            const std::uint64_t nb = OffsetCoder::half_candidates(pool.prev[g], pool.prev.data(), (s2 - 1) / 2, cand);
             if (nf == 0 && nb == 0) return corrupt("connectivity", "merge without a candidate");
             const int dir = nf == 0 ? 1 : nb == 0 ? 0 : conn.decode(off.dir(s2));
             const std::uint64_t jw = OffsetCoder::decode_offset(conn, off.offset(s2), dir ? nb : nf);
@@ -335,26 +302,26 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
             // nodes away.
             std::uint64_t k = dir ? 1 : 0, seen = 0;
             if (k >= s2) return corrupt("connectivity", "merge offset outside the loop");
-            w = dir ? pool[g].prev : g;
+            w = dir ? pool.prev[g] : g;
             for (;;) {
-              if (split_candidate(st[pool[w].tv]) && seen++ == jw) break;
+              if (split_candidate(st[pool.tv[w]]) && seen++ == jw) break;
               if (++k >= s2) return corrupt("connectivity", "merge offset outside the loop");
-              w = dir ? pool[w].prev : pool[w].next;
+              w = dir ? pool.prev[w] : pool.next[w];
             }
             stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(idx));
             new_size = size + s2 + 1;
           }
-          const std::uint32_t v = pool[w].vtx;
-          VertexState& sv = st[pool[w].tv];
+          const std::uint32_t v = pool.vtx[w];
+          VertexState& sv = st[pool.tv[w]];
           ++sv.done, ++sv.occ;
           const std::uint32_t t = emit(b, a, v);
-          link(pool[n].oc, corner(t, 2));
-          const std::uint32_t w2 = pool.make(v, pool[w].tv, corner(t, 1), pool[n].tv);
-          pool[n].oc = corner(t, 0);
-          pool[n].ot = pool[m].tv;
-          const std::uint32_t pw = pool[w].prev;
-          pool[n].next = w, pool[w].prev = n, pool[pw].next = w2, pool[w2].prev = pw;
-          pool[w2].next = m, pool[m].prev = w2;
+          link(pool.oc[n], corner(t, 2));
+          const std::uint32_t w2 = pool.make(v, pool.tv[w], corner(t, 1), pool.tv[n]);
+          pool.oc[n] = corner(t, 0);
+          pool.ot[n] = pool.tv[m];
+          const std::uint32_t pw = pool.prev[w];
+          pool.next[n] = w, pool.prev[w] = n, pool.next[pw] = w2, pool.prev[w2] = pw;
+          pool.next[w2] = m, pool.prev[m] = w2;
           size = new_size;
           gate = w2;
           if (split) {
@@ -372,10 +339,9 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
       }
     }
   }
-  if (too_many) return corrupt("connectivity", "more faces than the header announces");
   if (trav != trav_vertices || di != n_dummies || gi != n_glue || nfinal != mesh_vertices)
     return corrupt("connectivity", "decoded counts differ from the stream's counts");
-  out.manifold_faces = nreal;
+  out.manifold_faces = corners.size() / 3;
   if (out.manifold_faces != real_faces)
     return corrupt("connectivity", fmt::format("{} faces decoded, header says {}", out.manifold_faces + n_degenerate,
                                                limits.num_faces));
@@ -409,12 +375,8 @@ Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uin
                                     dec, pos));
   c->opposite.clear();
   c->opposite.shrink_to_fit();
-  // Quantizer::dequantize with its step (a division) and origin hoisted: the same double operations per value.
-  const double step = quant.step();
-  const double org[3] = {quant.origin[0], quant.origin[1], quant.origin[2]};
   for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k)
-      pos[i][k] = static_cast<float>(org[k] + static_cast<double>(std::bit_cast<std::uint32_t>(pos[i][k]) & 0xFFFFFFu) * step);
+    for (int k = 0; k < 3; ++k) pos[i][k] = quant.dequantize(std::bit_cast<std::uint32_t>(pos[i][k]) & 0xFFFFFFu, k);
   mesh.assign_triangles(std::move(c->corners));
   return mesh;
 }

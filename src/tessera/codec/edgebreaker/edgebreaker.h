@@ -82,16 +82,10 @@ struct MixedBit {
   }
   void update(int bit) {
     const std::int32_t err = ((bit ? 0 : 1) << 12) - p12;
-    // The weights first, then the models (separate memory: the same values as one interleaved loop). The clamp
-    // (no overflow whatever the bits) as a rarely taken branch: a step moves a weight by at most 4094.
     for (int i = 0; i < N; ++i) {
-      const std::int32_t nw = w[i] + ((x[i] * err) >> 11);
-      if (static_cast<std::uint32_t>(nw + kMaxWeight) > 2u * kMaxWeight) [[unlikely]]
-        w[i] = nw < 0 ? -kMaxWeight : kMaxWeight;
-      else
-        w[i] = nw;
+      w[i] = std::clamp(w[i] + ((x[i] * err) >> 11), -kMaxWeight, kMaxWeight);  // no overflow whatever the bits
+      m[i]->update(bit);
     }
-    for (int i = 0; i < N; ++i) m[i]->update(bit);
   }
 };
 
