@@ -148,6 +148,23 @@ TEST(Codec, IsolatedDuplicateAndDegenerateFaces) {
   round_trip(m);
 }
 
+// An Edgebreaker file's meta and connectivity sections and the decode limits from its header.
+struct ConnSections {
+  Result<codec::ParsedContainer> pc = make_error(ErrorCode::kInternal, "not parsed");
+  const codec::SectionView* meta = nullptr;
+  const codec::SectionView* conn = nullptr;
+  codec::eb::DecodeLimits limits;
+  bool parse(const std::string& file) {
+    pc = codec::parse_container(as_bytes(file));
+    if (!pc.ok()) return false;
+    meta = pc->find(codec::kSectionMeta);
+    conn = pc->find(codec::kSectionConnectivity);
+    limits.num_vertices = pc->header.num_vertices;
+    limits.num_faces = pc->header.num_faces;
+    return meta && conn;
+  }
+};
+
 // Edgebreaker's counts open the connectivity section (format.md §5): the meta section is empty, a non-empty one
 // is rejected, and the counts decode to the exact face split (degenerate faces after the traversal's).
 TEST(Codec, EdgebreakerCountsInConnectivitySection) {
@@ -155,15 +172,12 @@ TEST(Codec, EdgebreakerCountsInConnectivitySection) {
   m.add_triangle(0, 0, 1);
   auto enc = encode_mesh(m);
   ASSERT_TRUE(enc.ok());
-  auto pc = codec::parse_container(as_bytes(*enc));
-  ASSERT_TRUE(pc.ok());
-  const auto* meta = pc->find(codec::kSectionMeta);
-  const auto* conn = pc->find(codec::kSectionConnectivity);
-  ASSERT_TRUE(meta && conn);
+  ConnSections cs;
+  ASSERT_TRUE(cs.parse(*enc));
+  const auto* meta = cs.meta;
+  const auto* conn = cs.conn;
+  const codec::eb::DecodeLimits& limits = cs.limits;
   EXPECT_EQ(meta->bytes.size(), 0u);
-  codec::eb::DecodeLimits limits;
-  limits.num_vertices = pc->header.num_vertices;
-  limits.num_faces = pc->header.num_faces;
   auto c = codec::eb::decode_connectivity(meta->bytes, conn->bytes, limits);
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->manifold_faces, m.num_faces() - 1);
@@ -181,14 +195,11 @@ TEST(Codec, EdgebreakerOppositeTableAndWrongCounts) {
   for (const Mesh& m : {gen::torus(12, 8), gen::grid(9, 7), with_isolated(gen::genus_surface(2, 3), 1)}) {
     auto enc = encode_mesh(m);
     ASSERT_TRUE(enc.ok());
-    auto pc = codec::parse_container(as_bytes(*enc));
-    ASSERT_TRUE(pc.ok());
-    const auto* meta = pc->find(codec::kSectionMeta);
-    const auto* conn = pc->find(codec::kSectionConnectivity);
-    ASSERT_TRUE(meta && conn);
-    codec::eb::DecodeLimits limits;
-    limits.num_vertices = pc->header.num_vertices;
-    limits.num_faces = pc->header.num_faces;
+    ConnSections cs;
+    ASSERT_TRUE(cs.parse(*enc));
+    const auto* meta = cs.meta;
+    const auto* conn = cs.conn;
+    codec::eb::DecodeLimits limits = cs.limits;
     auto c = codec::eb::decode_connectivity(meta->bytes, conn->bytes, limits);
     ASSERT_TRUE(c.ok()) << c.error().message;
     ASSERT_EQ(c->opposite.size(), 3 * c->manifold_faces);
