@@ -154,7 +154,11 @@ struct ConnSections {
   const codec::SectionView* meta = nullptr;
   const codec::SectionView* conn = nullptr;
   codec::eb::DecodeLimits limits;
-  bool parse(const std::string& file) {
+  std::string file;
+  bool from_mesh(const Mesh& m) {
+    auto enc = encode_mesh(m);
+    if (!enc.ok()) return false;
+    file = std::move(*enc);
     pc = codec::parse_container(as_bytes(file));
     if (!pc.ok()) return false;
     meta = pc->find(codec::kSectionMeta);
@@ -170,20 +174,15 @@ struct ConnSections {
 TEST(Codec, EdgebreakerCountsInConnectivitySection) {
   Mesh m = with_isolated(gen::fin(), 2);
   m.add_triangle(0, 0, 1);
-  auto enc = encode_mesh(m);
-  ASSERT_TRUE(enc.ok());
   ConnSections cs;
-  ASSERT_TRUE(cs.parse(*enc));
-  const auto* meta = cs.meta;
-  const auto* conn = cs.conn;
-  const codec::eb::DecodeLimits& limits = cs.limits;
-  EXPECT_EQ(meta->bytes.size(), 0u);
-  auto c = codec::eb::decode_connectivity(meta->bytes, conn->bytes, limits);
+  ASSERT_TRUE(cs.from_mesh(m));
+  EXPECT_EQ(cs.meta->bytes.size(), 0u);
+  auto c = codec::eb::decode_connectivity(cs.meta->bytes, cs.conn->bytes, cs.limits);
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->manifold_faces, m.num_faces() - 1);
   EXPECT_EQ(c->corners.size(), 3 * m.num_faces());
   const std::uint8_t one = 0;
-  auto bad = codec::eb::decode_connectivity({&one, 1}, conn->bytes, limits);
+  auto bad = codec::eb::decode_connectivity({&one, 1}, cs.conn->bytes, cs.limits);
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.error().code, ErrorCode::kCorrupt);
 }
@@ -193,13 +192,11 @@ TEST(Codec, EdgebreakerCountsInConnectivitySection) {
 // count that disagrees with the stream (one face or one vertex more or fewer) is an error, never a mesh.
 TEST(Codec, EdgebreakerOppositeTableAndWrongCounts) {
   for (const Mesh& m : {gen::torus(12, 8), gen::grid(9, 7), with_isolated(gen::genus_surface(2, 3), 1)}) {
-    auto enc = encode_mesh(m);
-    ASSERT_TRUE(enc.ok());
     ConnSections cs;
-    ASSERT_TRUE(cs.parse(*enc));
+    ASSERT_TRUE(cs.from_mesh(m));
     const auto* meta = cs.meta;
     const auto* conn = cs.conn;
-    codec::eb::DecodeLimits limits = cs.limits;
+    const codec::eb::DecodeLimits& limits = cs.limits;
     auto c = codec::eb::decode_connectivity(meta->bytes, conn->bytes, limits);
     ASSERT_TRUE(c.ok()) << c.error().message;
     ASSERT_EQ(c->opposite.size(), 3 * c->manifold_faces);
