@@ -98,14 +98,6 @@ inline double degenerate2(const Vec3d& p, const Vec3d& a, const Vec3d& b, const 
   return d;
 }
 
-inline double box_distance2(const float lo[3], const float hi[3], const Vec3d& p) {
-  // Branch-free: the excess over each slab (max of the two signed gaps and zero), squared.
-  const double ex = std::max(std::max(static_cast<double>(lo[0]) - p.x, p.x - static_cast<double>(hi[0])), 0.0);
-  const double ey = std::max(std::max(static_cast<double>(lo[1]) - p.y, p.y - static_cast<double>(hi[1])), 0.0);
-  const double ez = std::max(std::max(static_cast<double>(lo[2]) - p.z, p.z - static_cast<double>(hi[2])), 0.0);
-  return ex * ex + ey * ey + ez * ez;
-}
-
 struct Box {
   float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
                  std::numeric_limits<float>::max()};
