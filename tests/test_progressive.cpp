@@ -494,7 +494,7 @@ TEST(ProgressiveSafety, EveryPrefixDecodesToALodOrFailsCleanly) {
 // 16 bits, so every value of every single byte anywhere in the stream is rejected.
 TEST(ProgressiveSafety, EverySingleByteChangeIsRejected) {
   const std::string check = "123456789";
-  EXPECT_EQ(codec::prog::crc16(reinterpret_cast<const std::uint8_t*>(check.data()), check.size()), 0x29B1);
+  EXPECT_EQ(entropy::crc16_ccitt(check.data(), check.size()), 0x29B1);
   EXPECT_EQ(codec::prog::lod_crc_bytes(256), 2u);
   EXPECT_EQ(codec::prog::lod_crc_bytes(257), 4u);
   for (std::uint64_t p = 250; p < 260; ++p)

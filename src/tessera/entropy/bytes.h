@@ -1,4 +1,5 @@
-// Byte-level I/O for container headers: little-endian fixed-width fields and LEB128 varints, plus CRC-32.
+// Byte-level I/O for container headers: little-endian fixed-width fields and LEB128 varints, plus CRC-32 and
+// CRC-16.
 //
 // ByteReader never reads outside its span: every read returns false (and leaves the output untouched) when the
 // remaining bytes do not suffice, so callers map that to ErrorCode::kTruncated.
@@ -14,6 +15,9 @@ namespace tessera::entropy {
 // CRC-32 (IEEE 802.3 polynomial 0xEDB88320, reflected), as used by zlib/PNG. `crc` chains calls: pass the
 // previous result (0 to start).
 std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc = 0);
+// CRC-16/CCITT-FALSE (polynomial 0x1021, initial value 0xFFFF, not reflected, no final xor; check value 0x29B1
+// for "123456789"), bitwise: it guards the progressive stream's small LOD records (<= 256 bytes).
+std::uint16_t crc16_ccitt(const void* data, std::size_t size);
 
 class ByteWriter {
  public:

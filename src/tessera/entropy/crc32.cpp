@@ -2,6 +2,7 @@
 // Approach to Building High Performance Software-Based CRC Generators", ISCC 2005) over 8-byte blocks, the
 // one-byte Sarwate (1988) step for the head and tail. Same values as the bytewise loop; ~4-5x its speed.
 // The 8 x 256-entry tables are built at compile time, so there is no global mutable state.
+// Also CRC-16/CCITT (bytes.h), bitwise: it only covers records of a few hundred bytes.
 #include <array>
 
 #include "tessera/entropy/bytes.h"
@@ -44,6 +45,16 @@ std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc) {
   }
   for (; i < size; ++i) crc = t[0][(crc ^ p[i]) & 0xFFu] ^ (crc >> 8);
   return ~crc;
+}
+
+std::uint16_t crc16_ccitt(const void* data, std::size_t size) {
+  const auto* p = static_cast<const std::uint8_t*>(data);
+  std::uint32_t c = 0xFFFF;
+  for (std::size_t i = 0; i < size; ++i) {
+    c ^= static_cast<std::uint32_t>(p[i]) << 8;
+    for (int b = 0; b < 8; ++b) c = (c & 0x8000u) ? ((c << 1) ^ 0x1021u) & 0xFFFFu : (c << 1) & 0xFFFFu;
+  }
+  return static_cast<std::uint16_t>(c);
 }
 
 }  // namespace tessera::entropy

@@ -35,21 +35,13 @@ constexpr std::size_t kTableHead = 8;  // u32 number of LODs, f32 diagonal
 constexpr std::uint32_t kMaxLods = 4096;
 // Every LOD payload opens with a checksum of the rest of it: CRC-16 (CCITT polynomial 0x1021, init 0xFFFF) when the
 // LOD (checksum included) is at most kSmallLod bytes, else CRC-32. Both detect every error burst of at most 16
-// bits, so every single flipped byte; the size, read from the LOD table, says which.
+// bits, so every single flipped byte; the record's size, which precedes the checksum, says which.
 constexpr std::size_t kSmallLod = 256;
 inline std::size_t lod_crc_bytes(std::uint64_t lod_size) { return lod_size <= kSmallLod ? 2 : 4; }
 // Checksum bytes for a payload of `payload` bytes (then lod_crc_bytes(payload + result) == result).
 inline std::size_t lod_crc_bytes_for_payload(std::uint64_t payload) { return payload + 2 <= kSmallLod ? 2 : 4; }
-inline std::uint16_t crc16(const std::uint8_t* p, std::size_t n) {
-  std::uint32_t c = 0xFFFF;
-  for (std::size_t i = 0; i < n; ++i) {
-    c ^= static_cast<std::uint32_t>(p[i]) << 8;
-    for (int b = 0; b < 8; ++b) c = (c & 0x8000u) ? ((c << 1) ^ 0x1021u) & 0xFFFFu : (c << 1) & 0xFFFFu;
-  }
-  return static_cast<std::uint16_t>(c);
-}
 inline std::uint32_t lod_checksum(const std::uint8_t* p, std::size_t n, std::size_t crc_bytes) {
-  return crc_bytes == 2 ? crc16(p, n) : entropy::crc32(p, n);
+  return crc_bytes == 2 ? entropy::crc16_ccitt(p, n) : entropy::crc32(p, n);
 }
 
 // LOD table Hausdorff code: 0 = exactly 0 (or no diagonal); c >= 1 stands for
