@@ -13,9 +13,10 @@
 //
 // Writes DIR/rd_<mesh>.csv (both curves), DIR/rd.md (the table) and, when gnuplot is on PATH, DIR/rd_<mesh>.png.
 // Usage: bench_rd [DATA_DIR] [--meshes bunny00,fandisk] [--bits Q] [--coarse F] [--coarse-small F] [--small-share S]
-//                 [--quantile F] [--batches N] [--peer-cache DIR] [--out DIR]
+//                 [--quantile F] [--batches N] [--base-share S] [--peer-cache DIR] [--out DIR]
 // (--coarse: ProgressiveOptions::coarse_step_fraction, 0 = every LOD at full precision; --coarse-small /
 // --small-share: coarse_small_fraction / small_lod_share; --quantile: cost_quantile; --batches: max_batches;
+// --base-share: base_share, 0 = the base is what the simplification leaves;
 // --peer-cache: read the Draco points from DIR/peers_<mesh>.csv when it exists, else compute and write them there,
 // so that runs comparing tessera settings measure the peers once)
 #include <algorithm>
@@ -260,6 +261,10 @@ int main(int argc, char** argv) {
       opt.coarse_small_fraction = std::atof(next().c_str());
     } else if (a == "--small-share") {
       opt.small_lod_share = std::atof(next().c_str());
+    } else if (a == "--base-share") {
+      opt.base_share = std::atof(next().c_str());
+    } else if (a == "--base-drops") {
+      opt.base_precision_drops = std::atoi(next().c_str());
     } else if (a == "--batches") {
       opt.max_batches = static_cast<std::uint32_t>(std::atoi(next().c_str()));
     } else if (a == "--peer-cache") {
@@ -268,7 +273,7 @@ int main(int argc, char** argv) {
       out_dir = next();
     } else if (a == "-h" || a == "--help") {
       std::puts("usage: bench_rd [DATA_DIR] [--meshes a,b] [--bits Q] [--coarse F] [--coarse-small F] [--small-share S] "
-                "[--quantile F] [--batches N] "
+                "[--quantile F] [--batches N] [--base-share S] "
                 "[--peer-cache DIR] [--out DIR]");
       return 0;
     } else {

@@ -62,6 +62,14 @@ struct ProgressiveOptions {
   // The same rule with this fraction (when > 0) at the LODs of at most small_lod_share x the full mesh's vertices.
   double coarse_small_fraction = 0;
   double small_lod_share = 0.05;
+  // kCollapse, with coarse levels and a measure (two passes): the base mesh is the finest LOD of the first pass
+  // whose single-rate (Edgebreaker) coding at its own precision lets header + base record fit in this share of
+  // the estimated stream; the simplification stops there, the coarser LODs are not coded. 0: the base is what
+  // the simplification leaves (every pass coded as a batch).
+  double base_share = 0.01;
+  // That choice also tries the base at 1..base_precision_drops bits below the precision rule's (a finer base in
+  // the same bytes) and keeps the one closest to the full mesh.
+  int base_precision_drops = 2;
   // Snap of the new vertices' positions to their ring's coordinates (header flags bit 0; docs/progressive.md
   // "Snap"): -1 = the encoder's choice (codes the positions both ways in the first of its two passes and keeps
   // the smaller by 1 %; off when there is a single pass), 0 = off, 1 = on.

@@ -876,15 +876,17 @@ inline int precision_for(const Quantizer& quant, double target_step, int floor_b
 // half step is at most frac x the distance, never below the previous LOD's; the last LOD at quant.bits.
 // LODs of at most small_share x the full mesh's vertices use frac_small instead (when > 0): their vertices are few,
 // so the bits a coarser grid saves at birth come back later as refinement bits on few vertices, while the
-// prefixes that end there are the cheapest.
+// prefixes that end there are the cheapest. first_bits > 0: LOD 0's precision (chosen otherwise), the rule after.
 inline std::vector<int> precision_plan(const Quantizer& quant, const std::vector<LodInfo>& lods, double frac,
-                                       double frac_small = 0, double small_share = 0) {
+                                       double frac_small = 0, double small_share = 0, int first_bits = 0) {
   std::vector<int> plan;
   int prev = 1;
   const double small_vertices = lods.empty() ? 0.0 : small_share * static_cast<double>(lods.back().vertices);
   for (std::size_t k = 0; k < lods.size(); ++k) {
     const double f = frac_small > 0 && static_cast<double>(lods[k].vertices) <= small_vertices ? frac_small : frac;
-    prev = k + 1 == lods.size() ? quant.bits : precision_for(quant, 2 * f * lods[k].hausdorff, prev);
+    prev = k + 1 == lods.size()        ? quant.bits
+           : k == 0 && first_bits > 0 ? std::clamp(first_bits, 1, quant.bits)
+                                      : precision_for(quant, 2 * f * lods[k].hausdorff, prev);
     plan.push_back(prev);
   }
   return plan;

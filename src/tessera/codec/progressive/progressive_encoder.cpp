@@ -27,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <cstdlib>
 
 #include <fmt/format.h>
 
@@ -48,6 +49,9 @@ using codec::prog::Ring;
 using codec::prog::Topo;
 
 namespace {
+
+// choose_base's estimate of the final stream from the first pass is within about 0.5 % (corpus).
+constexpr double kBaseShareMargin = 0.995;
 
 struct Collapse {
   std::uint32_t u, v, ra, rb;  // u merges into v; faces (u, v, ra) and (u, rb, v) disappear
@@ -443,10 +447,12 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   // Reference for the LOD distances: the full mesh as the full stream decodes it.
   Mesh reference = codec::prog::to_mesh(work, quant);
 
-  // (2) simplify
-  Simplifier simp(work, options);
-  const std::vector<std::vector<Collapse>> batches = simp.run();
+  // (2) simplify (again, stopping earlier, when the first coding pass picks a finer base: choose_base below)
+  ProgressiveOptions simp_options = options;
+  auto simp = std::make_unique<Simplifier>(work, simp_options);
+  std::vector<std::vector<Collapse>> batches = simp->run();
   const auto t1 = clock::now();
+  double resimplify_seconds = 0;
 
   // (3) base mesh, (4) decoded back as the decoder will decode it, and the batches coded against that replica:
   // one pass at the LOD precisions `plan` (one per LOD; empty: each from the LOD's mean edge length).
@@ -458,9 +464,24 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   double measure_seconds = 0;
   bool snap = options.snap == 1;
   int passes = 0;
+  // The first pass keeps the meshes of its small LODs (exact positions, faces) for choose_base.
+  struct Snapshot {
+    std::vector<IVec3> q;
+    std::vector<std::array<std::uint32_t, 3>> tri;
+  };
+  std::vector<Snapshot> snaps;
+  const std::size_t snap_max_vertices = simp_options.base_share > 0 ? static_cast<std::size_t>(0.2 * nv) : 0;
+  auto keep_snapshot = [&](const Topo& mirror, const std::vector<std::uint32_t>& d2i) {
+    if (passes != 0 || mirror.q.size() > snap_max_vertices) return;  // LOD k is snaps[k]
+    Snapshot sn;
+    sn.q.reserve(mirror.q.size());
+    for (std::size_t i = 0; i < mirror.q.size(); ++i) sn.q.push_back(q_in[d2i[i]]);
+    sn.tri = mirror.tri;
+    snaps.push_back(std::move(sn));
+  };
   auto code_pass = [&](const std::vector<int>& plan, std::uint64_t samples) -> Status {
     int base_bits = bits;
-    auto coded_base = codec::prog::encode_pass_base(work, q_in, simp.dead(), simp.alive_faces(), quant, plan, frac,
+    auto coded_base = codec::prog::encode_pass_base(work, q_in, simp->dead(), simp->alive_faces(), quant, plan, frac,
                                                     !batches.empty(), base_bits);
     if (!coded_base.ok()) return coded_base.take_error();
     payloads.clear();
@@ -473,6 +494,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     codec::prog::LodMeter meter(reference, quant, static_cast<int>(samples));
     std::vector<LodInfo>& mlods = meter.lods();
     TESSERA_TRY(meter.add(mirror, !batches.empty(), base_bits));
+    keep_snapshot(mirror, dec2in);
     codec::prog::Models models;
     // The same split bits and cut records coded again into two side streams (never written), only to report how
     // the connectivity bits divide between them.
@@ -559,6 +581,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
       }
       TESSERA_TRY(codec::prog::close_batch(ce, payload, recs.size(), batch_bytes, payloads));
       TESSERA_TRY(meter.add(mirror, bi > 0, lod_bits));
+      keep_snapshot(mirror, dec2in);
     }
     side_se.finish();
     side_ce.finish();
@@ -579,12 +602,92 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   // then LOD k gets the smallest precision whose half step is at most coarse_step_fraction x its distance
   // (never below LOD k-1's; the last LOD full). Without a measure (hausdorff_samples = 0) the distance is
   // estimated as kEdgeToHausdorff x the LOD's mean edge length, in the same single pass.
-  TESSERA_TRY(codec::prog::code_with_precision_plan(code_pass, lods, quant, options, options.hausdorff_samples, batches.size()));
+  // With base_share, between the two passes: choose_base picks the finest first-pass LOD K that can be the base
+  // (its single-rate record and the header within base_share of the estimated stream); the simplification is run
+  // again for the passes above K only, and the plan is made from LODs K.. as if K were LOD 0.
+  const float diagonal = static_cast<float>(reference.bounding_box().diagonal());
+  const std::uint64_t samples = options.hausdorff_samples;
+  std::vector<int> plan;
+  if (frac > 0 && samples > 0 && !batches.empty()) {
+    TESSERA_TRY(code_pass(std::vector<int>(batches.size() + 1, quant.bits), std::min<std::uint64_t>(samples, 1000)));
+    std::size_t first_lod = 0;
+    int first_bits = 0;
+    if (simp_options.base_share > 0 && snaps.size() > 1) {
+      std::vector<LodInfo> l1 = lods;
+      std::size_t h1 = 0;
+      auto s1 = codec::prog::assemble_stream(nv, nf, quant, diagonal, ProgressiveMethod::kCollapse, snap, l1, payloads, h1);
+      if (!s1.ok()) return s1.take_error();
+      const auto t1_bytes = static_cast<double>(s1->size());
+      // The finest LOD k >= 1 that fits at precision fixed_p (0: the rule's p_k), with its coded base (best_k = 0
+      // when none fits).
+      auto fit = [&](int fixed_p, std::size_t& best_k, int& best_p) -> Result<codec::prog::EncodedBase> {
+        codec::prog::EncodedBase best;
+        best_k = 0;
+        for (std::size_t k = 1; k < snaps.size() && k + 1 < lods.size(); ++k) {
+          const Snapshot& sn = snaps[k];
+          Topo t;
+          t.tri = sn.tri;
+          const std::vector<std::uint8_t> dead(sn.q.size(), 0), alive(sn.tri.size(), 1);
+          const int p = fixed_p > 0 ? fixed_p : codec::prog::precision_for(quant, 2 * frac * lods[k].hausdorff, 1);
+          auto eb = codec::prog::encode_base(t, sn.q, dead, alive, quant, p);
+          if (!eb.ok()) return eb.take_error();
+          const std::size_t rest = varint(sn.q.size()).size() + varint(sn.tri.size()).size() + eb->payload.size();
+          const std::size_t cb = codec::prog::lod_crc_bytes_for_payload(rest);
+          const double record = static_cast<double>(varint(cb + rest).size() + cb + rest);
+          // One table entry (~1 byte) per LOD left out, one byte per precision rise of the final plan.
+          const std::vector<LodInfo> tail(lods.begin() + static_cast<std::ptrdiff_t>(k), lods.end());
+          const std::vector<int> pl = codec::prog::precision_plan(quant, tail, frac, options.coarse_small_fraction,
+                                                                  options.small_lod_share, p);
+          std::size_t rises = 0;
+          for (std::size_t i = 1; i < pl.size(); ++i) rises += pl[i] > pl[i - 1] ? 1 : 0;
+          const double header = static_cast<double>(h1 - k + rises);
+          const double total = header + record + (t1_bytes - static_cast<double>(l1[k].end_offset));
+          if (header + record > simp_options.base_share * kBaseShareMargin * total) break;
+          best_k = k;
+          best_p = p;
+          best = std::move(*eb);
+        }
+        return best;
+      };
+      // The rule's precisions, then 1..base_precision_drops bits below the precision that gives (or LOD 1's):
+      // each gives the finest base that fits; the one whose decoded mesh is closest to the full mesh is taken.
+      codec::prog::LodMeter probe(reference, quant, static_cast<int>(samples));
+      double best_h = 0;
+      int rule_p = codec::prog::precision_for(quant, 2 * frac * lods[1].hausdorff, 1);
+      for (int drop = 0; drop <= options.base_precision_drops; ++drop) {
+        if (drop > 0 && rule_p - drop < 1) break;
+        std::size_t k = 0;
+        int p = 0;
+        auto eb = fit(drop == 0 ? 0 : rule_p - drop, k, p);
+        if (!eb.ok()) return eb.take_error();
+        if (k == 0) continue;
+        TESSERA_TRY(probe.add(eb->mirror, true, p));
+        const double h = probe.lods().back().hausdorff;
+        if (drop == 0) rule_p = p;
+        if (first_lod == 0 || h < best_h) first_lod = k, first_bits = p, best_h = h;
+      }
+      measure_seconds += probe.seconds();
+    }
+    if (first_lod > 0) {
+      simp_options.max_batches = static_cast<std::uint32_t>(batches.size() - first_lod);
+      work = codec::prog::quantized_topo(mesh, quant);
+      simp = std::make_unique<Simplifier>(work, simp_options);
+      const auto r0 = clock::now();
+      batches = simp->run();
+      resimplify_seconds = std::chrono::duration<double>(clock::now() - r0).count();
+      if (batches.size() != simp_options.max_batches)
+        return make_error(ErrorCode::kInternal, "progressive: the shorter simplification differs");
+    }
+    const std::vector<LodInfo> tail(lods.begin() + static_cast<std::ptrdiff_t>(first_lod), lods.end());
+    plan = codec::prog::precision_plan(quant, tail, frac, options.coarse_small_fraction, options.small_lod_share,
+                                        first_bits);
+  }
+  TESSERA_TRY(code_pass(plan, samples));
 
   // (5) stream
   std::size_t header_end = 0;
-  auto assembled = codec::prog::assemble_stream(nv, nf, quant, static_cast<float>(reference.bounding_box().diagonal()),
-                                                ProgressiveMethod::kCollapse, snap, lods, payloads, header_end);
+  auto assembled = codec::prog::assemble_stream(nv, nf, quant, diagonal, ProgressiveMethod::kCollapse, snap, lods,
+                                                payloads, header_end);
   if (!assembled.ok()) return assembled.take_error();
   std::string out = std::move(*assembled);
 
@@ -605,7 +708,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     stats->extra.emplace_back("base_bytes", static_cast<double>(payloads[0].size()));
     stats->extra.emplace_back("split_bits", static_cast<double>(8 * side_sel_bytes));
     stats->extra.emplace_back("cut_bits", static_cast<double>(8 * side_cut_bytes));
-    stats->extra.emplace_back("simplify_seconds", std::chrono::duration<double>(t1 - t0).count());
+    stats->extra.emplace_back("simplify_seconds", std::chrono::duration<double>(t1 - t0).count() + resimplify_seconds);
     stats->extra.emplace_back("measure_seconds", measure_seconds);
   }
   if (pstats) {
@@ -617,9 +720,9 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     pstats->batches = static_cast<std::uint32_t>(batches.size());
     pstats->split_bits = 8 * side_sel_bytes;
     pstats->cut_bits = 8 * side_cut_bytes;
-    pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count();
+    pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count() + resimplify_seconds;
     pstats->measure_seconds = measure_seconds;
-    pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - measure_seconds;
+    pstats->code_seconds = std::chrono::duration<double>(t2 - t1).count() - measure_seconds - resimplify_seconds;
   }
   return out;
 }
