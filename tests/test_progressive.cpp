@@ -298,7 +298,7 @@ TEST(Progressive, SnapFlagRoundTripsBothMethods) {
         const std::string& b = *r;
         ASSERT_GT(b.size(), 8u);
         EXPECT_EQ(static_cast<std::uint8_t>(b[6]), snap);
-        EXPECT_EQ(static_cast<std::uint8_t>(b[7]), 0);
+        EXPECT_EQ(static_cast<std::uint8_t>(b[7]), static_cast<std::uint8_t>(method));  // method byte
         auto dec = decode_mesh(as_bytes(b));
         ASSERT_TRUE(dec.ok()) << dec.error().message;
         auto check = codec::verify_round_trip(m, *dec, st.decoded_to_input, st.bits);
@@ -365,10 +365,12 @@ TEST(Progressive, CompactLodTableAndHausdorffCode) {
   Encoded e = encode(m, 12, 0);
   auto h = progressive_lods(as_bytes(e.bytes));
   ASSERT_TRUE(h.ok()) << h.error().message;
-  // The table: the stream length (< 2 MiB: 3 bytes), LOD 0's precision and Hausdorff code (1 + 2), then per LOD
-  // the Hausdorff fall with the rise flag in one byte (two at the last LOD: its code 0), a rise byte where the
-  // precision rises. Sizes and counts open each LOD's record, not the header.
-  std::size_t bound = 48 + 3 + 3;
+  // The 31 fixed bytes, the counts (2562 vertices, 5120 faces: 2 + 2 bytes, < 128 LODs: 1), the stream length
+  // (< 2 MiB: 3 bytes), LOD 0's precision and Hausdorff code (1 + 2), then per LOD the Hausdorff fall with the
+  // rise flag in one byte (two at the last LOD: its code 0), a rise byte where the precision rises. Sizes and
+  // counts open each LOD's record, not the header.
+  ASSERT_LT(h->lods.size(), 128u);
+  std::size_t bound = 31 + 5 + 3 + 3;
   for (std::size_t k = 1; k < h->lods.size(); ++k)
     bound += 1 + (h->lods[k].bits != h->lods[k - 1].bits) + (k + 1 == h->lods.size());
   EXPECT_EQ(h->known_lods, h->lods.size());
@@ -653,7 +655,7 @@ TEST(ProgressiveRemoval, GeneratedMeshesRoundTrip) {
                         gen::two_parts_one_vertex(), gen::fin(), gen::triangle_soup(64, 9), awkward()}) {
     Encoded e = round_trip(m, 12, 0, kRemoval);
     ASSERT_FALSE(e.bytes.empty());
-    EXPECT_EQ(static_cast<std::uint8_t>(e.bytes[17]), 1u) << "method byte";
+    EXPECT_EQ(static_cast<std::uint8_t>(e.bytes[7]), 1u) << "method byte";
     auto h = progressive_lods(as_bytes(e.bytes));
     ASSERT_TRUE(h.ok()) << h.error().message;
     EXPECT_EQ(h->method, kRemoval);

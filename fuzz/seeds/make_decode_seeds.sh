@@ -30,7 +30,7 @@ printf 'OFF\n12 20 0\n-1 1.61803 0\n1 1.61803 0\n-1 -1.61803 0\n1 -1.61803 0\n0 
 for m in ico torus tetra fin open bowtie; do
   "$bin" encode "$tmp/$m.off" -o "$dir/progressive_$m.tess" --bits 10 --progressive >/dev/null
 done
-# The vertex-removal method (header byte 17 = 1): batches of triangle selections + edge-swap bits.
+# The vertex-removal method (header byte 7 = 1): batches of triangle selections + edge-swap bits.
 for m in ico torus tetra bowtie; do
   "$bin" encode "$tmp/$m.off" -o "$dir/progressive_removal_$m.tess" --bits 10 --progressive --method removal >/dev/null
 done

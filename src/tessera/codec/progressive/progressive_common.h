@@ -30,8 +30,10 @@ constexpr std::uint32_t kNoVertex = 0xFFFFFFFFu;
 // with the plain centroid prediction; with the fitted blend of ring_frame: extra 0.5 / 1 / 2 / 3 / 4 / 7 ->
 // 255970 / 255345 / 254536 / 254029 / 254407 / 260667 B.
 constexpr double kSplitVertexExtraWeight = 3.0;
-constexpr std::size_t kFixedHeader = 40;
-constexpr std::size_t kTableHead = 8;  // u32 number of LODs, f32 diagonal
+// Fixed header: magic, version, codec, flags, method, bits, origin, side, diagonal, CRC-16 at bytes 29-30; the
+// varint counts (vertices, faces, LODs), the stream length and the LOD table follow (docs/progressive.md).
+constexpr std::size_t kFixedHeader = 31;
+constexpr std::size_t kHeaderCrcAt = 29;
 constexpr std::uint32_t kMaxLods = 4096;
 // Every LOD payload opens with a checksum of the rest of it: CRC-16 (CCITT polynomial 0x1021, init 0xFFFF) when the
 // LOD (checksum included) is at most kSmallLod bytes, else CRC-32. Both detect every error burst of at most 16
@@ -819,7 +821,8 @@ inline Status close_batch(entropy::RangeEncoder& enc, std::string& payload, std:
 
 // progressive_decoder.cpp; the encoder uses them to replay exactly what the decoder will see.
 Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool verify_checksum);
-std::uint32_t header_crc(std::span<const std::uint8_t> bytes, std::size_t header_end);
+// CRC-16/CCITT of bytes 0 .. kHeaderCrcAt-1 followed by kFixedHeader .. header_end-1.
+std::uint16_t header_crc(std::span<const std::uint8_t> bytes, std::size_t header_end);
 // Reads the size and counts of the LOD records after h.known_lods that `bytes` holds (kCorrupt when inconsistent;
 // OK and fewer known LODs when the bytes end first). A complete walk ends exactly at h.stream_bytes.
 Status walk_lods(std::span<const std::uint8_t> bytes, ProgressiveHeader& h);

@@ -48,40 +48,37 @@ bool read_varint(std::span<const std::uint8_t> b, std::size_t& pos, std::uint64_
 }
 }  // namespace
 
-std::uint32_t header_crc(std::span<const std::uint8_t> b, std::size_t header_end) {
-  const std::uint32_t c = entropy::crc32(b.data(), 36);
-  return entropy::crc32(b.data() + kFixedHeader, header_end - kFixedHeader, c);
+std::uint16_t header_crc(std::span<const std::uint8_t> b, std::size_t header_end) {
+  std::vector<std::uint8_t> covered(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(kHeaderCrcAt));
+  covered.insert(covered.end(), b.begin() + static_cast<std::ptrdiff_t>(kFixedHeader),
+                 b.begin() + static_cast<std::ptrdiff_t>(header_end));
+  return entropy::crc16_ccitt(covered.data(), covered.size());
 }
 
 // Parses the fixed header and the LOD table. kTruncated when `bytes` ends inside them.
 Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool verify_checksum) {
   if (std::memcmp(bytes.data(), kMagic, std::min<std::size_t>(4, bytes.size())) != 0)
     return make_error(ErrorCode::kParse, "not a .tess file (bad magic)");
-  if (bytes.size() < kFixedHeader + kTableHead)
-    return make_error(ErrorCode::kTruncated, fmt::format("progressive header: {} bytes, need {}", bytes.size(),
-                                                         kFixedHeader + kTableHead));
+  if (bytes.size() < kFixedHeader)
+    return make_error(ErrorCode::kTruncated,
+                      fmt::format("progressive header: {} bytes, need {}", bytes.size(), kFixedHeader));
   entropy::ByteReader r(bytes);
-  std::uint8_t m = 0, version = 0, codec = 0, bits = 0, nsec = 0;
-  std::uint16_t flags = 0, reserved = 0;
-  std::uint32_t crc = 0, nlods = 0;
+  std::uint8_t m = 0, version = 0, codec = 0, flags = 0, method = 0, bits = 0;
+  std::uint16_t crc = 0;
   ProgressiveHeader h;
   float diag = 0;
   (void)r.u8(m), (void)r.u8(m), (void)r.u8(m), (void)r.u8(m);
   (void)r.u8(version);
   (void)r.u8(codec);
-  (void)r.u16(flags);
-  (void)r.u32(h.num_vertices);
-  (void)r.u32(h.num_faces);
+  (void)r.u8(flags);
+  (void)r.u8(method);
   (void)r.u8(bits);
-  (void)r.u8(nsec);
-  (void)r.u16(reserved);
   (void)r.f32(h.origin.x);
   (void)r.f32(h.origin.y);
   (void)r.f32(h.origin.z);
   (void)r.f32(h.side);
-  (void)r.u32(crc);
-  (void)r.u32(nlods);
   (void)r.f32(diag);
+  (void)r.u16(crc);
   if (version != codec::kFormatVersion)
     return make_error(ErrorCode::kUnsupported,
                       fmt::format("header byte 4: format version {} (this build reads {})", version, codec::kFormatVersion));
@@ -89,36 +86,40 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
   if ((flags & ~1u) != 0)
     return make_error(ErrorCode::kUnsupported, fmt::format("header byte 6: unknown flags {:#x}", flags));
   h.snap = (flags & 1u) != 0;
-  if (bits < 1 || bits > 24) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 16: bits {} not in 1..24", bits));
-  if (nsec > 1) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 17: unknown method {}", nsec));
-  if (reserved != 0) return make_error(ErrorCode::kCorrupt, "header byte 18: reserved field is not zero");
-  h.method = static_cast<ProgressiveMethod>(nsec);
+  if (method > 1) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 7: unknown method {}", method));
+  h.method = static_cast<ProgressiveMethod>(method);
+  if (bits < 1 || bits > 24) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 8: bits {} not in 1..24", bits));
   if (!is_finite(h.origin) || !std::isfinite(h.side) || h.side < 0 || !std::isfinite(diag) || diag < 0)
-    return make_error(ErrorCode::kCorrupt, "header byte 20: origin/side/diagonal not finite");
-  if (nlods < 1 || nlods > kMaxLods)
-    return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte 40: {} LODs (1..{} allowed)", nlods, kMaxLods));
+    return make_error(ErrorCode::kCorrupt, "header byte 9: origin/side/diagonal not finite");
   h.bits = bits;
   h.diagonal = diag;
-  // The table has variable length (kTruncated while it is incomplete); then the CRC, then the LOD records the
-  // bytes hold (walk_lods).
-  h.lods.resize(nlods);
-  std::size_t pos = kFixedHeader + kTableHead;
+  // Then varints: vertices, faces, LODs, stream length (kTruncated while incomplete); the table (variable
+  // length); then the CRC and the LOD records the bytes hold (walk_lods).
+  std::size_t pos = kFixedHeader;
   auto truncated = [&](const char* what) {
     return make_error(ErrorCode::kTruncated, fmt::format("LOD table: ends inside {}", what));
   };
-  {
+  auto field = [&](const char* what, std::uint64_t max, std::uint64_t& v) -> Status {
     const std::size_t start = pos;
-    std::uint64_t total = 0;
-    if (!read_varint(bytes, pos, total)) {
-      if (pos >= bytes.size() && bytes.size() - start < 10) return truncated("the stream length");
-      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: bad varint", start));
+    if (!read_varint(bytes, pos, v)) {
+      if (pos >= bytes.size() && bytes.size() - start < 10) return truncated(what);
+      return make_error(ErrorCode::kCorrupt, fmt::format("header byte {}: bad varint ({})", start, what));
     }
-    if (total >= 0xFFFFFFFFu)
-      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: stream length {} too large", start, total));
-    h.stream_bytes = total;
-  }
+    if (v > max) return make_error(ErrorCode::kCorrupt, fmt::format("header byte {}: {} {} above {}", start, what, v, max));
+    return {};
+  };
+  std::uint64_t nv = 0, nf = 0, nlods = 0, total = 0;
+  TESSERA_TRY(field("the vertex count", 0xFFFFFFFFu, nv));
+  TESSERA_TRY(field("the face count", 0xFFFFFFFFu, nf));
+  TESSERA_TRY(field("the LOD count", kMaxLods, nlods));
+  if (nlods < 1) return make_error(ErrorCode::kCorrupt, fmt::format("header: {} LODs (1..{} allowed)", nlods, kMaxLods));
+  TESSERA_TRY(field("the stream length", 0xFFFFFFFEu, total));
+  h.num_vertices = static_cast<std::uint32_t>(nv);
+  h.num_faces = static_cast<std::uint32_t>(nf);
+  h.stream_bytes = total;
+  h.lods.resize(nlods);
   std::int64_t prev_code = 0;
-  for (std::uint32_t i = 0; i < nlods; ++i) {
+  for (std::size_t i = 0; i < nlods; ++i) {
     // LOD 0: u8 precision, varint Hausdorff code; LOD k > 0: varint 2 x (zigzag fall of the code) + r, then if r
     // a u8 rise of the precision.
     int lod_bits = 0;
@@ -164,7 +165,7 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
   }
   const std::size_t header_end = pos;
   if (verify_checksum && header_crc(bytes, header_end) != crc)
-    return make_error(ErrorCode::kCorrupt, "header byte 36: CRC-32 of the header and LOD table does not match");
+    return make_error(ErrorCode::kCorrupt, "header byte 29: CRC-16 of the header and LOD table does not match");
   h.header_bytes = header_end;
   if (h.stream_bytes < header_end)
     return make_error(ErrorCode::kCorrupt, fmt::format("LOD table: stream length {} inside the header", h.stream_bytes));

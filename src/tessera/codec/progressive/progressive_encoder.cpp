@@ -378,8 +378,10 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
     rec += rest;
     body += rec.size();
   }
-  // The stream's total length T is a varint at the start of the table (its own length counts).
-  const std::uint64_t fixed = codec::prog::kFixedHeader + codec::prog::kTableHead + table.size();
+  // The counts (vertices, faces, LODs) and the stream's total length T are varints before the table (T's own
+  // length counts).
+  const std::string counts = varint(nv) + varint(nf) + varint(lods.size());
+  const std::uint64_t fixed = codec::prog::kFixedHeader + counts.size() + table.size();
   std::uint64_t total = fixed + body;
   while (fixed + varint(total).size() + body != total) total = fixed + varint(total).size() + body;
   header_end = fixed + varint(total).size();
@@ -397,24 +399,23 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
   for (char c : {'T', 'E', 'S', 'S'}) w.u8(static_cast<std::uint8_t>(c));
   w.u8(codec::kFormatVersion);
   w.u8(static_cast<std::uint8_t>(CodecId::kProgressive));
-  w.u16(snap ? 1 : 0);  // flags: bit 0 snap
-  w.u32(nv);
-  w.u32(nf);
+  w.u8(snap ? 1 : 0);                        // byte 6: flags, bit 0 snap
+  w.u8(static_cast<std::uint8_t>(method));  // byte 7: method
   w.u8(static_cast<std::uint8_t>(bits));
-  w.u8(static_cast<std::uint8_t>(method));  // byte 17: method
-  w.u16(0);
   w.f32(quant.origin.x);
   w.f32(quant.origin.y);
   w.f32(quant.origin.z);
   w.f32(quant.side);
-  w.u32(0);  // CRC, patched below
-  w.u32(static_cast<std::uint32_t>(lods.size()));
   w.f32(diagonal);
+  w.u16(0);  // CRC-16, patched below
+  out += counts;
   w.varint(total);
   out += table;
-  const std::uint32_t crc =
+  if (out.size() != header_end) return make_error(ErrorCode::kInternal, "progressive: header length mismatch");
+  const std::uint16_t crc =
       codec::prog::header_crc({reinterpret_cast<const std::uint8_t*>(out.data()), out.size()}, header_end);
-  for (int i = 0; i < 4; ++i) out[36 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
+  for (int i = 0; i < 2; ++i)
+    out[codec::prog::kHeaderCrcAt + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
   for (const auto& r : records) out += r;
   return out;
 }
