@@ -123,8 +123,9 @@ class Simplifier {
       const double q = std::clamp(opt_.cost_quantile, 0.0, 1.0);
       const double cut = cand[std::min(cand.size() - 1, static_cast<std::size_t>(q * static_cast<double>(cand.size())))].cost;
       std::vector<Collapse> done;
+      const bool capped = pass == opt_.max_batches;
       for (const Cand& c : cand) {
-        if (c.cost > cut) break;
+        if (c.cost > cut || (capped && done.size() >= last_cap_)) break;
         if (lock_[c.u] == pass || lock_[c.v] == pass || dead_[c.u] || dead_[c.v]) continue;
         Collapse col;
         if (!try_collapse(c.u, c.v, pass, col)) continue;
@@ -138,6 +139,10 @@ class Simplifier {
     }
     return batches;
   }
+
+  // The last pass (number max_batches) performs at most this many collapses: its cheapest `cap`, the same as
+  // without the cap, so the result lies between the meshes after the last two passes.
+  void cap_last_pass(std::size_t cap) { last_cap_ = cap; }
 
   const std::vector<std::uint8_t>& dead() const { return dead_; }
   const std::vector<std::uint8_t>& alive_faces() const { return alive_face_; }
@@ -218,6 +223,7 @@ class Simplifier {
   std::vector<std::uint32_t> lock_, mark_, slot_;
   std::uint32_t stamp_ = 0;
   std::size_t alive_vertices_ = 0;
+  std::size_t last_cap_ = SIZE_MAX;
 };
 
 std::string varint(std::uint64_t v) {
@@ -611,7 +617,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   std::vector<int> plan;
   if (frac > 0 && samples > 0 && !batches.empty()) {
     TESSERA_TRY(code_pass(std::vector<int>(batches.size() + 1, quant.bits), std::min<std::uint64_t>(samples, 1000)));
-    std::size_t first_lod = 0;
+    std::size_t first_lod = 0, capped_last = SIZE_MAX;
     int first_bits = 0;
     if (simp_options.base_share > 0 && snaps.size() > 1) {
       std::vector<LodInfo> l1 = lods;
@@ -621,29 +627,40 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
       const auto t1_bytes = static_cast<double>(s1->size());
       // The finest LOD k >= 1 that fits at precision fixed_p (0: the rule's p_k), with its coded base (best_k = 0
       // when none fits).
+      // Whether a base of `payload` bytes (v vertices, f faces) in place of LODs 0..k at precision p fits; `rest`:
+      // the first-pass bytes of the records that follow it.
+      auto fits = [&](std::size_t k, int p, std::size_t payload, std::size_t v, std::size_t f, double rest) {
+        const std::size_t body = varint(v).size() + varint(f).size() + payload;
+        const std::size_t cb = codec::prog::lod_crc_bytes_for_payload(body);
+        const double record = static_cast<double>(varint(cb + body).size() + cb + body);
+        // One table entry (~1 byte) per LOD left out, one byte per precision rise of the final plan.
+        const std::vector<LodInfo> tail(lods.begin() + static_cast<std::ptrdiff_t>(k), lods.end());
+        const std::vector<int> pl = codec::prog::precision_plan(quant, tail, frac, options.coarse_small_fraction,
+                                                                options.small_lod_share, p);
+        std::size_t rises = 0;
+        for (std::size_t i = 1; i < pl.size(); ++i) rises += pl[i] > pl[i - 1] ? 1 : 0;
+        const double header = static_cast<double>(h1 - k + rises);
+        return header + record <= simp_options.base_share * kBaseShareMargin * (header + record + rest);
+      };
+      auto encode_snapshot = [&](std::size_t k, int p) {
+        const Snapshot& sn = snaps[k];
+        Topo t;
+        t.tri = sn.tri;
+        const std::vector<std::uint8_t> dead(sn.q.size(), 0), alive(sn.tri.size(), 1);
+        return codec::prog::encode_base(t, sn.q, dead, alive, quant, p);
+      };
+      // The finest LOD k >= 1 that fits at precision fixed_p (0: the rule's p_k), with its coded base (best_k = 0
+      // when none fits).
       auto fit = [&](int fixed_p, std::size_t& best_k, int& best_p) -> Result<codec::prog::EncodedBase> {
         codec::prog::EncodedBase best;
         best_k = 0;
         for (std::size_t k = 1; k < snaps.size() && k + 1 < lods.size(); ++k) {
-          const Snapshot& sn = snaps[k];
-          Topo t;
-          t.tri = sn.tri;
-          const std::vector<std::uint8_t> dead(sn.q.size(), 0), alive(sn.tri.size(), 1);
           const int p = fixed_p > 0 ? fixed_p : codec::prog::precision_for(quant, 2 * frac * lods[k].hausdorff, 1);
-          auto eb = codec::prog::encode_base(t, sn.q, dead, alive, quant, p);
+          auto eb = encode_snapshot(k, p);
           if (!eb.ok()) return eb.take_error();
-          const std::size_t rest = varint(sn.q.size()).size() + varint(sn.tri.size()).size() + eb->payload.size();
-          const std::size_t cb = codec::prog::lod_crc_bytes_for_payload(rest);
-          const double record = static_cast<double>(varint(cb + rest).size() + cb + rest);
-          // One table entry (~1 byte) per LOD left out, one byte per precision rise of the final plan.
-          const std::vector<LodInfo> tail(lods.begin() + static_cast<std::ptrdiff_t>(k), lods.end());
-          const std::vector<int> pl = codec::prog::precision_plan(quant, tail, frac, options.coarse_small_fraction,
-                                                                  options.small_lod_share, p);
-          std::size_t rises = 0;
-          for (std::size_t i = 1; i < pl.size(); ++i) rises += pl[i] > pl[i - 1] ? 1 : 0;
-          const double header = static_cast<double>(h1 - k + rises);
-          const double total = header + record + (t1_bytes - static_cast<double>(l1[k].end_offset));
-          if (header + record > simp_options.base_share * kBaseShareMargin * total) break;
+          if (!fits(k, p, eb->payload.size(), snaps[k].q.size(), snaps[k].tri.size(),
+                    t1_bytes - static_cast<double>(l1[k].end_offset)))
+            break;
           best_k = k;
           best_p = p;
           best = std::move(*eb);
@@ -668,14 +685,63 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
         if (first_lod == 0 || h < best_h) first_lod = k, first_bits = p, best_h = h;
       }
       measure_seconds += probe.seconds();
+      // Between LOD K = first_lod and K + 1 (which does not fit): the pass that leads from K + 1 to K performs
+      // only its cheapest collapses, leaving its costliest `keep` vertices in the base; keep from the sizes of K
+      // and K + 1 by linear interpolation, shrunk until the base fits (at most 3 tries).
+      if (first_lod > 0 && first_lod + 1 < snaps.size() && first_lod + 2 < lods.size()) {
+        auto eb_k = encode_snapshot(first_lod, first_bits);
+        auto eb_k1 = encode_snapshot(first_lod + 1, first_bits);
+        if (!eb_k.ok()) return eb_k.take_error();
+        if (!eb_k1.ok()) return eb_k1.take_error();
+        const std::size_t k = first_lod;
+        const auto n_pass = static_cast<double>(snaps[k + 1].q.size() - snaps[k].q.size());
+        const double s0 = static_cast<double>(eb_k->payload.size()), s1b = static_cast<double>(eb_k1->payload.size());
+        const double rest1 = t1_bytes - static_cast<double>(l1[k + 1].end_offset);
+        const double rec1 = static_cast<double>(l1[k + 1].end_offset - l1[k + 1].begin_offset);
+        // Largest payload that fits, by bisection on the byte count with `fits`.
+        double lo = s0, hi = s1b;
+        for (int it = 0; it < 20; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          const double t = s1b > s0 ? (mid - s0) / (s1b - s0) : 0.0;
+          if (fits(k, first_bits, static_cast<std::size_t>(mid), snaps[k].q.size(), snaps[k].tri.size(),
+                   rest1 + rec1 * (1 - t)))
+            lo = mid;
+          else
+            hi = mid;
+        }
+        auto keep = static_cast<std::size_t>(s1b > s0 ? 0.97 * n_pass * (lo - s0) / (s1b - s0) : 0.0);
+        for (int attempt = 0; attempt < 3 && keep > 0; ++attempt) {
+          const std::size_t cap = static_cast<std::size_t>(n_pass) - keep;
+          ProgressiveOptions o = simp_options;
+          o.max_batches = static_cast<std::uint32_t>(batches.size() - k);
+          Topo w = codec::prog::quantized_topo(mesh, quant);
+          Simplifier sp(w, o);
+          sp.cap_last_pass(cap);
+          const auto r0 = clock::now();
+          auto bs = sp.run();
+          resimplify_seconds += std::chrono::duration<double>(clock::now() - r0).count();
+          if (bs.size() != o.max_batches || bs.back().size() != cap)
+            return make_error(ErrorCode::kInternal, "progressive: the capped simplification differs");
+          auto eb = codec::prog::encode_base(w, q_in, sp.dead(), sp.alive_faces(), quant, first_bits);
+          if (!eb.ok()) return eb.take_error();
+          const double t = static_cast<double>(keep) / n_pass;
+          if (fits(k, first_bits, eb->payload.size(), eb->mirror.q.size(), eb->mirror.tri.size(),
+                   rest1 + rec1 * (1 - t))) {
+            capped_last = cap;
+            break;
+          }
+          keep = keep * 3 / 4;
+        }
+      }
     }
     if (first_lod > 0) {
       simp_options.max_batches = static_cast<std::uint32_t>(batches.size() - first_lod);
       work = codec::prog::quantized_topo(mesh, quant);
       simp = std::make_unique<Simplifier>(work, simp_options);
+      simp->cap_last_pass(capped_last);
       const auto r0 = clock::now();
       batches = simp->run();
-      resimplify_seconds = std::chrono::duration<double>(clock::now() - r0).count();
+      resimplify_seconds += std::chrono::duration<double>(clock::now() - r0).count();
       if (batches.size() != simp_options.max_batches)
         return make_error(ErrorCode::kInternal, "progressive: the shorter simplification differs");
     }
