@@ -265,6 +265,8 @@ int main(int argc, char** argv) {
       opt.base_share = std::atof(next().c_str());
     } else if (a == "--base-drops") {
       opt.base_precision_drops = std::atoi(next().c_str());
+    } else if (a == "--no-budgets") {
+      opt.budget_shares = {0, 0, 0};
     } else if (a == "--batches") {
       opt.max_batches = static_cast<std::uint32_t>(std::atoi(next().c_str()));
     } else if (a == "--peer-cache") {

@@ -577,6 +577,63 @@ TEST(Progressive, DevCorpusRoundTrip) {
   }
 }
 
+// ProgressiveOptions::base_share and budget_shares (docs/progressive.md "Rate-distortion cells"): the base mesh
+// is coded single-rate up to 1 % of the stream (finer than the simplification's own base), a LOD ends near 5 %,
+// the stream stays lossless and every LOD's prefix decodes to it.
+TEST(Progressive, BaseShareAndBudgetLods) {
+  const std::filesystem::path dir = TESSERA_DATA_DIR;
+  if (!std::filesystem::exists(dir / "mannequin-devil.off")) GTEST_SKIP() << "no dev corpus at " << dir;
+  auto m = read_mesh((dir / "mannequin-devil.off").string());
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  auto encode_with = [&](bool shares, EncodeStats* st) {
+    ProgressiveOptions o;
+    o.hausdorff_samples = 1000;
+    if (!shares) {
+      o.base_share = 0;
+      o.budget_shares = {0, 0, 0};
+    }
+    auto r = progressive_encode(*m, o, st);
+    EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+    return r.ok() ? *r : std::string();
+  };
+  EncodeStats st, st_plain;
+  const std::string b = encode_with(true, &st), plain = encode_with(false, &st_plain);
+  ASSERT_FALSE(b.empty());
+  ASSERT_FALSE(plain.empty());
+  auto dec = decode_mesh(as_bytes(b));
+  ASSERT_TRUE(dec.ok()) << dec.error().message;
+  auto check = codec::verify_round_trip(*m, *dec, st.decoded_to_input, st.bits);
+  EXPECT_TRUE(check.ok()) << (check.ok() ? "" : check.error().message);
+  auto h = progressive_lods(as_bytes(b));
+  auto hp = progressive_lods(as_bytes(plain));
+  ASSERT_TRUE(h.ok());
+  ASSERT_TRUE(hp.ok());
+  // The base fills its share, and holds more than the simplification's own base.
+  EXPECT_LE(static_cast<double>(h->lods[0].end_offset), 0.01 * static_cast<double>(b.size()));
+  EXPECT_GT(h->lods[0].vertices, hp->lods[0].vertices);
+  // Within 1 % and 5 % of each stream, the one with the shares holds at least as many vertices.
+  auto finest_within = [](const ProgressiveHeader& hh, double bytes) {
+    std::uint32_t v = 0;
+    for (const LodInfo& l : hh.lods)
+      if (static_cast<double>(l.end_offset) <= bytes) v = l.vertices;
+    return v;
+  };
+  for (const double share : {0.01, 0.05}) {
+    SCOPED_TRACE(share);
+    EXPECT_GE(finest_within(*h, share * static_cast<double>(b.size())),
+              finest_within(*hp, share * static_cast<double>(plain.size())));
+  }
+  // Every LOD's prefix decodes to that LOD (the budget cut a batch in two: both halves are LODs).
+  for (std::size_t k = 0; k < h->lods.size(); ++k) {
+    ProgressiveDecodeInfo info;
+    auto d = progressive_decode(as_bytes(b).subspan(0, h->lods[k].end_offset), -1, &info);
+    ASSERT_TRUE(d.ok()) << k << ": " << d.error().message;
+    EXPECT_EQ(info.lod, static_cast<int>(k));
+    EXPECT_EQ(d->num_vertices(), h->lods[k].vertices);
+    EXPECT_EQ(d->num_faces(), h->lods[k].faces);
+  }
+}
+
 TEST(ProgressiveCli, EncodeListDecode) {
   const std::string tmp = (std::filesystem::temp_directory_path() / ("tessera_prog_" + std::to_string(::getpid()))).string();
   ASSERT_TRUE(write_mesh(tmp + ".off", gen::torus(24, 10)).ok());

@@ -29,6 +29,7 @@
 //   an error every further feed() returns the same error. Feeding the bytes in any chunking gives the same meshes.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -70,6 +71,9 @@ struct ProgressiveOptions {
   // That choice also tries the base at 1..base_precision_drops bits below the precision rule's (a finer base in
   // the same bytes) and keeps the one closest to the full mesh.
   int base_precision_drops = 2;
+  // kCollapse, two passes: a LOD ends just below each of these shares of the stream (the batch spanning it is cut
+  // in two, its costliest collapses first; one more coding pass without measure finds the offsets). 0 = unused.
+  std::array<double, 3> budget_shares = {0.01, 0.05, 0};
   // Snap of the new vertices' positions to their ring's coordinates (header flags bit 0; docs/progressive.md
   // "Snap"): -1 = the encoder's choice (codes the positions both ways in the first of its two passes and keeps
   // the smaller by 1 %; off when there is a single pass), 0 = off, 1 = on.

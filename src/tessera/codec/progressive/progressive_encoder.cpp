@@ -27,6 +27,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <numeric>
 #include <cstdlib>
 
 #include <fmt/format.h>
@@ -38,6 +40,7 @@
 #include "tessera/codec/progressive/quadric.h"
 #include "tessera/codec/progressive/removal.h"
 #include "tessera/entropy/bytes.h"
+#include "tessera/metric/bvh.h"
 #include "tessera/metric/hausdorff.h"
 
 namespace tessera {
@@ -52,9 +55,16 @@ namespace {
 
 // choose_base's estimate of the final stream from the first pass is within about 0.5 % (corpus).
 constexpr double kBaseShareMargin = 0.995;
+// Budget splits: the first part gets this share of the batch's splits per share of its record that fits below the
+// budget, less the slack (its record's size, CRC and count, the header's extra entry); no split when less than
+// kBudgetMinRoom of the record fits.
+constexpr double kBudgetFill = 0.9;
+constexpr double kBudgetSlackBytes = 8;
+constexpr double kBudgetMinRoom = 0.1;
 
 struct Collapse {
   std::uint32_t u, v, ra, rb;  // u merges into v; faces (u, v, ra) and (u, rb, v) disappear
+  double err = 0;              // squared distance (grid units) of u to v's fan just after the collapse
 };
 
 Vec3d pos(const Topo& m, std::uint32_t v) {
@@ -198,7 +208,13 @@ class Simplifier {
     lock_[u] = lock_[v] = pass;
     for (const std::uint32_t f : m_.vf[v])
       for (const std::uint32_t x : m_.tri[f]) lock_[x] = pass;
-    out = {u, v, ra, rb};
+    double err = std::numeric_limits<double>::infinity();
+    const Vec3d pu = pos(m_, u);
+    for (const std::uint32_t f : m_.vf[v]) {
+      const auto& t = m_.tri[f];
+      err = std::min(err, metric::point_triangle_distance2(pu, pos(m_, t[0]), pos(m_, t[1]), pos(m_, t[2])));
+    }
+    out = {u, v, ra, rb, std::isfinite(err) ? err : 0.0};
     return true;
   }
 
@@ -748,6 +764,59 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     const std::vector<LodInfo> tail(lods.begin() + static_cast<std::ptrdiff_t>(first_lod), lods.end());
     plan = codec::prog::precision_plan(quant, tail, frac, options.coarse_small_fraction, options.small_lod_share,
                                         first_bits);
+  }
+  // LODs ending at the budgets (ProgressiveOptions::budget_shares): a pass without measure gives the offsets;
+  // the batch whose record spans a budget B becomes two, its costliest collapses first (the splits of one batch
+  // commute: no split vertex neighbours another's), sized so that the first ends just below B.
+  bool any_budget = false;
+  for (const double b : options.budget_shares) any_budget = any_budget || b > 0;
+  if (any_budget && !plan.empty() && batches.size() + 1 + options.budget_shares.size() <= codec::prog::kMaxLods) {
+    TESSERA_TRY(code_pass(plan, 0));
+    std::vector<LodInfo> l2 = lods;
+    std::size_t h2 = 0;
+    auto s2 = codec::prog::assemble_stream(nv, nf, quant, diagonal, ProgressiveMethod::kCollapse, snap, l2, payloads, h2);
+    if (!s2.ok()) return s2.take_error();
+    const auto total = static_cast<double>(s2->size());
+    const std::size_t nb = batches.size();
+    std::vector<std::size_t> first_part(nb + 1, 0);  // per LOD k >= 1: splits of its batch decoded first, 0 = whole
+    for (const double share : options.budget_shares) {
+      if (!(share > 0)) continue;
+      const double budget = share * total;
+      for (std::size_t k = 1; k < l2.size(); ++k) {
+        if (!(static_cast<double>(l2[k - 1].end_offset) <= budget && budget < static_cast<double>(l2[k].end_offset)))
+          continue;
+        // The first part stays at LOD k-1's precision: the refinement record (about 1 byte per 8 refined bits)
+        // goes with the second.
+        const double refine = static_cast<double>(3 * l2[k - 1].vertices * (plan[k] - plan[k - 1])) / 8.0;
+        const double record = std::max(1.0, static_cast<double>(l2[k].end_offset - l2[k].begin_offset) - refine);
+        const double room = budget - static_cast<double>(l2[k - 1].end_offset) - kBudgetSlackBytes;
+        const std::size_t whole = batches[nb - k].size();
+        const auto m = static_cast<std::size_t>(kBudgetFill * static_cast<double>(whole) * room / record);
+        if (room >= kBudgetMinRoom * record && m >= 1 && m < whole && first_part[k] == 0) first_part[k] = m;
+      }
+    }
+    std::vector<std::vector<Collapse>> coarse_first;  // batches in decoding order
+    std::vector<int> plan2{plan[0]};
+    for (std::size_t k = 1; k <= nb; ++k) {
+      std::vector<Collapse>& b = batches[nb - k];
+      if (const std::size_t m = first_part[k]; m > 0) {
+        // The first part: the m collapses that moved a vertex farthest from the surface left (Collapse::err).
+        std::vector<std::uint32_t> idx(b.size());
+        std::iota(idx.begin(), idx.end(), 0u);
+        std::stable_sort(idx.begin(), idx.end(), [&](std::uint32_t x, std::uint32_t y) { return b[x].err > b[y].err; });
+        std::vector<std::uint8_t> first(b.size(), 0);
+        for (std::size_t i = 0; i < m; ++i) first[idx[i]] = 1;
+        std::vector<Collapse> a, rest;
+        for (std::size_t i = 0; i < b.size(); ++i) (first[i] ? a : rest).push_back(b[i]);
+        coarse_first.push_back(std::move(a));
+        b = std::move(rest);
+        plan2.push_back(plan[k - 1]);
+      }
+      coarse_first.push_back(std::move(b));
+      plan2.push_back(plan[k]);
+    }
+    batches.assign(std::make_move_iterator(coarse_first.rbegin()), std::make_move_iterator(coarse_first.rend()));
+    plan = std::move(plan2);
   }
   TESSERA_TRY(code_pass(plan, samples));
 
