@@ -21,7 +21,7 @@
 //   the bytes hold (validated: within the stream, counts consistent); no decoding. O(number of LODs).
 // - progressive_decode: decodes LOD `lod` (0 = base mesh, lods-1 = full mesh; -1 = the finest LOD the bytes
 //   hold). A stream cut inside LOD k+1 decodes to LOD k (info->truncated = true); a stream cut before the end of
-//   the base mesh is kTruncated; a byte flip is kCorrupt (header and per-LOD CRC-32 unless verify_checksum is false, then
+//   the base mesh is kTruncated; a byte flip is kCorrupt (header CRC-16 and per-LOD CRC-16/32 unless verify_checksum is false, then
 //   the decoder's own checks: never a crash, never an invalid mesh). Allocation is bounded by the LOD table,
 //   whose counts are checked against the bytes each LOD occupies. O(V + F) for the decoded LOD.
 // - ProgressiveDecoder: streaming form of the same decoder. feed() appends bytes as they arrive and decodes every

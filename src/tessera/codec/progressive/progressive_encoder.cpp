@@ -21,7 +21,10 @@
 // rises), after Lee, Lavoue & Dupont (2012, "Rate-distortion optimization for progressive compression of 3D mesh
 // with color attributes"), whose quantization precision is adapted to each intermediate mesh; departures: the
 // precision only rises (never re-coarsened), chosen by a fixed rule from the measured distance rather than an
-// R-D search, and raised by explicit per-vertex refinement bits; the last LOD is exact.
+// R-D search, and raised by explicit per-vertex refinement bits; the last LOD is exact. Between the two passes
+// the base may move up (base_share: the finest first-pass LOD, or a partly undone pass, whose single-rate coding
+// fits 1 % of the stream; the simplification is rerun to stop there), and one more pass without measure finds the
+// batches spanning the budget shares, which are cut in two LODs (budget_shares).
 #include <algorithm>
 #include <memory>
 #include <chrono>
@@ -769,8 +772,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
   // the batch whose record spans a budget B becomes two, its costliest collapses first (the splits of one batch
   // commute: no split vertex neighbours another's), sized so that the first ends just below B.
   bool any_budget = false;
-  for (const double b : options.budget_shares) any_budget = any_budget || b > 0;
-  if (any_budget && !plan.empty() && batches.size() + 1 + options.budget_shares.size() <= codec::prog::kMaxLods) {
+  for (const double b : simp_options.budget_shares) any_budget = any_budget || b > 0;
+  if (any_budget && !plan.empty() && batches.size() + 1 + simp_options.budget_shares.size() <= codec::prog::kMaxLods) {
     TESSERA_TRY(code_pass(plan, 0));
     std::vector<LodInfo> l2 = lods;
     std::size_t h2 = 0;
@@ -779,7 +782,7 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     const auto total = static_cast<double>(s2->size());
     const std::size_t nb = batches.size();
     std::vector<std::size_t> first_part(nb + 1, 0);  // per LOD k >= 1: splits of its batch decoded first, 0 = whole
-    for (const double share : options.budget_shares) {
+    for (const double share : simp_options.budget_shares) {
       if (!(share > 0)) continue;
       const double budget = share * total;
       for (std::size_t k = 1; k < l2.size(); ++k) {
