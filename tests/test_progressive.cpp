@@ -583,6 +583,9 @@ TEST(Progressive, DevCorpusRoundTrip) {
 TEST(Progressive, BaseShareAndBudgetLods) {
   const std::filesystem::path dir = TESSERA_DATA_DIR;
   if (!std::filesystem::exists(dir / "mannequin-devil.off")) GTEST_SKIP() << "no dev corpus at " << dir;
+  // Under sanitizers the same paths run in the smaller tests (encode() measures, so base_share and the budgets
+  // are on there too).
+  if (sanitizer()) GTEST_SKIP() << "26k faces, two encodes";
   auto m = read_mesh((dir / "mannequin-devil.off").string());
   ASSERT_TRUE(m.ok()) << m.error().message;
   auto encode_with = [&](bool shares, EncodeStats* st) {
