@@ -10,6 +10,7 @@
 #include "tessera/codec/container.h"
 #include "tessera/codec/direct/direct_codec.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
+#include "tessera/codec/fast/fast.h"
 #include "tessera/codec/progressive/progressive.h"
 #include "tessera/codec/quantization.h"
 #include "tessera/codec/surgery/surgery.h"
@@ -21,6 +22,7 @@ namespace tessera {
 namespace {
 constexpr CodecInfo kCodecs[] = {
     {CodecId::kEdgebreaker, "edgebreaker", "Edgebreaker CLERS with context-coded symbols (default)"},
+    {CodecId::kFast, "fast", "Edgebreaker + multi-parallelogram on rANS: ~6x the default's decoding speed, ~10 % larger"},
     {CodecId::kStrips, "strips", "generalized triangle strips with a vertex cache"},
     {CodecId::kGtm, "gtm", "Deering's generalized triangle mesh, 16-entry mesh buffer"},
     {CodecId::kShelling, "shelling", "De Floriani-Magillo-Puppo shelling order, 2-bit SKIP/VERTEX/LEFT/RIGHT codes"},
@@ -158,6 +160,13 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
       }
       return out;
     }
+    case CodecId::kFast: {
+      auto encoded = codec::fast::encode(mesh, quant);
+      if (!encoded.ok()) return encoded.take_error();
+      const codec::SectionInput sections[] = {{codec::kSectionConnectivity, encoded->connectivity},
+                                              {codec::kSectionGeometry, encoded->geometry}};
+      return package(mesh, quant, codec::kCodecFast, sections, std::move(encoded->final_to_input), stats);
+    }
     case CodecId::kEdgebreaker: {
       auto encoded = codec::eb::encode(mesh, quant, encode_threads(options));
       if (!encoded.ok()) return encoded.take_error();
@@ -201,6 +210,7 @@ Result<Mesh> decode_two_section(const codec::ParsedContainer& pc) {
   const auto nv = pc.header.num_vertices, nf = pc.header.num_faces;
   switch (pc.header.codec) {
     case codec::kCodecSurgery: return codec::surgery::decode(s->connectivity, s->geometry, q, nv, nf);
+    case codec::kCodecFast: return codec::fast::decode(s->connectivity, s->geometry, q, {nv, nf});
     case codec::kCodecGuided: return codec::guided::decode(s->connectivity, s->geometry, q, nv, nf);
     default: {
       const auto method = pc.header.codec == codec::kCodecGtm        ? codec::direct::Method::kGtm
@@ -247,7 +257,8 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
     case codec::kCodecGtm:
     case codec::kCodecShelling:
     case codec::kCodecSurgery:
-    case codec::kCodecGuided: return decode_two_section(*pc);
+    case codec::kCodecGuided:
+    case codec::kCodecFast: return decode_two_section(*pc);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));

@@ -30,6 +30,7 @@ enum class CodecId : std::uint8_t {
   kSurgery = 5,      // Taubin & Rossignac topological surgery (codec/surgery/surgery.h)
   kGuided = 6,       // geometry-guided connectivity, seed 001 (codec/guided/guided.h)
   kProgressive = 7,  // progressive stream: base mesh + refinement batches (codec/progressive/progressive.h)
+  kFast = 8,         // Edgebreaker + multi-parallelogram on adaptive rANS, for decoding speed (codec/fast/fast.h)
 };
 
 // The codecs `tessera encode --codec` and `tessera compare` offer, with their CLI names, in display order.

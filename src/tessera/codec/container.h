@@ -27,7 +27,8 @@ constexpr std::uint8_t kCodecShelling = 4;
 constexpr std::uint8_t kCodecSurgery = 5;
 constexpr std::uint8_t kCodecGuided = 6;
 constexpr std::uint8_t kCodecProgressive = 7;
-constexpr std::uint8_t kMaxCodecId = 7;  // ids the container accepts; decode_mesh says which this build decodes
+constexpr std::uint8_t kCodecFast = 8;  // codec/fast: rANS Edgebreaker + multi-parallelogram, for decode speed
+constexpr std::uint8_t kMaxCodecId = 8;  // ids the container accepts; decode_mesh says which this build decodes
 constexpr std::size_t kFixedHeaderBytes = 40;
 constexpr std::uint8_t kMaxSections = 16;
 

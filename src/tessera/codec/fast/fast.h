@@ -1,0 +1,45 @@
+// The fast codec (codec id 8, `tessera encode --codec fast`): Edgebreaker connectivity and multi-parallelogram
+// geometry on adaptive rANS, for decoding speed first and size second.
+//
+// Same traversal family as the default codec (codec/edgebreaker: closed manifold pieces, explicit S/M offsets,
+// hole and glue flags, a single forward decoding pass), but every decision is one table-driven rANS symbol
+// (entropy/rans.h) instead of a chain of mixed binary decisions: CLERS(+M) symbols in the context of the previous
+// symbol, no valences; positions in vertex creation order, each predicted by the mean of the parallelograms
+// around it whose three vertices are already decoded (Draco's multi-parallelogram, Cohen-Or et al. 2002), the
+// residual of each coordinate as one symbol (exact below 16, else bit length and next bit) plus raw low bits.
+// Layout of the sections: docs/format.md §9.
+//
+// Contract:
+// - encode: as encode_mesh (codec.h): any triangle mesh (validated, triangles only), connectivity lossless up to a
+//   renumbering of vertices with every face's orientation kept, positions on `quant`'s grid. O(V + F) plus the
+//   S/M offset walks (each at most the loop's length; linear in practice).
+// - decode: never trusts a count, size or offset from the stream (each is checked against what the section sizes
+//   can justify and against the loops it walks); errors are kCorrupt / kTruncated naming the section. Memory:
+//   the output mesh plus an opposite-corner table (12 B per face) and 5 B per vertex.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "tessera/codec/quantization.h"
+#include "tessera/core/mesh.h"
+#include "tessera/core/result.h"
+
+namespace tessera::codec::fast {
+
+struct Encoded {
+  std::string connectivity, geometry;
+  std::vector<std::uint32_t> final_to_input;  // decoded vertex i is input vertex final_to_input[i]
+};
+Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant);
+
+struct Limits {
+  std::uint64_t num_vertices = 0;  // the container header's counts
+  std::uint64_t num_faces = 0;
+};
+Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                    const Quantizer& quant, const Limits& limits);
+
+}  // namespace tessera::codec::fast

@@ -1,0 +1,87 @@
+// The fast codec's shared pieces: the models both sides must update identically, the integer binarisations and
+// the two passes the encoder reuses from the decoder (connectivity decoding, geometry prediction).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "tessera/codec/fast/fast.h"
+#include "tessera/core/mesh.h"
+#include "tessera/entropy/rans.h"
+
+namespace tessera::codec::fast {
+
+enum Symbol : std::uint32_t { kC = 0, kL = 1, kR = 2, kE = 3, kS = 4, kM = 5 };
+constexpr std::uint32_t kNone = 0xFFFFFFFFu;
+constexpr std::uint32_t kDummy = 0xFFFFFFFEu;  // final-id placeholder of a hole's dummy vertex
+
+inline int bit_length(std::uint32_t v) { return v == 0 ? 0 : 32 - __builtin_clz(v); }
+inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
+inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
+
+// Offsets, stack indices: Exp-Golomb, the bit length of j + 1 as a symbol (0..32 -> 1..33) and the bits below
+// its leading one raw.
+using LengthModel = entropy::RansModel<33>;
+inline void put_uint(entropy::RansEncoder& enc, entropy::BitWriter& raw, LengthModel& m, std::uint32_t j) {
+  const std::uint64_t u = static_cast<std::uint64_t>(j) + 1;
+  const int k = u >> 32 ? 33 : bit_length(static_cast<std::uint32_t>(u));
+  enc.put(m, static_cast<std::uint32_t>(k - 1));
+  if (k > 1) {
+    const int low = k - 1;
+    if (low > 32) raw.put(static_cast<std::uint32_t>(u), 32);
+    else raw.put(static_cast<std::uint32_t>(u & ((std::uint64_t{1} << low) - 1)), low);
+  }
+}
+// The inverse, saturating at 2^32 - 1 (callers bound-check it).
+inline std::uint64_t get_uint(entropy::RansDecoder& dec, entropy::BitReader& raw, LengthModel& m) {
+  const int k = static_cast<int>(dec.get(m)) + 1;
+  if (k == 1) return 0;
+  const int low = k - 1;
+  const std::uint64_t bits = low >= 32 ? raw.get(32) : raw.get(low);
+  const std::uint64_t u = (std::uint64_t{1} << low) | bits;
+  return u - 1;
+}
+
+// Connectivity models: the symbol in the context of the previous one, the flags, the offsets by loop size.
+struct ConnModels {
+  entropy::RansModel<6> sym[6];
+  entropy::RansModel<2> hole, glue, dir;
+  LengthModel offset[5], stack_index;
+  ConnModels() {
+    for (auto& m : sym) m.init(6);
+    hole.init(2), glue.init(2), dir.init(2);
+    for (auto& m : offset) m.init(33);
+    stack_index.init(33);
+  }
+  static int size_class(std::uint64_t loop_size) {
+    return bit_length(static_cast<std::uint32_t>(std::min<std::uint64_t>(loop_size, 255))) / 2;
+  }
+};
+
+// Decoded topology: the manifold faces in traversal order (final ids), their opposite-corner table (kNone across
+// a boundary), the first corner of every traversal vertex, then the degenerate faces.
+struct Connectivity {
+  std::vector<VertexId> corners;
+  std::vector<std::uint32_t> opposite;
+  std::vector<std::uint32_t> first_corner;  // per final vertex (kNone for isolated vertices)
+  std::uint64_t num_vertices = 0;           // including isolated vertices (they come last)
+  std::uint64_t isolated = 0;
+  std::uint64_t manifold_faces = 0;
+};
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits);
+
+// Section framing: LEB128 size of the rANS part, the rANS part, the raw bits to the end.
+struct Framed {
+  std::span<const std::uint8_t> prefix;  // the varints before the size (connectivity counts)
+  std::span<const std::uint8_t> rans, raw;
+};
+
+// Geometry: position codes in final-id order over `c` (encode_positions / decode_positions, fast_geometry.cpp).
+std::string encode_positions(const Connectivity& c, std::span<const std::array<std::int32_t, 3>> q, int bits);
+// The decoder writes each code's int32 bit pattern into the float slots of `out` (dequantized in place after).
+Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> bytes, int bits, std::span<Vec3f> out);
+
+}  // namespace tessera::codec::fast

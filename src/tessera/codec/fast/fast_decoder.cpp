@@ -1,0 +1,314 @@
+// Fast codec decoder: one forward pass over the CLERS(+M) symbols (Rossignac 1999, with the explicit S/M offsets
+// and the loop stack of the default codec, codec/edgebreaker/decoder.cpp), then the geometry pass
+// (fast_geometry.cpp) over the corner table it builds.
+//
+// The boundary of the decoded region is a pool of loop nodes (vertex, next, prev, the corner opposite the node's
+// outgoing edge); C/L/R/E are O(1) pointer updates, S and M walk to the coded offset. Each new triangle
+// T = (b, a, x) across the gate a -> b is linked into the opposite-corner table on the edges it shares with the
+// loop. Departures from the default decoder: no valences, so no ear gate and no candidate filtering of the
+// offsets; each symbol is one rANS lookup (entropy/rans.h).
+// Safety: the face and vertex counts are checked against what the section sizes can justify before anything is
+// reserved (a rANS symbol of this stream's models costs at least log2(4096 / 4091) bits), every offset walk
+// against the loop's tracked size, every loop operation against the loop size it needs, every id against the ids
+// decoded so far; the decoder stops at the first read past a section's end (kTruncated).
+#include <algorithm>
+#include <bit>
+
+#include <fmt/format.h>
+
+#include "tessera/codec/fast/fast_common.h"
+#include "tessera/entropy/bytes.h"
+
+namespace tessera::codec::fast {
+namespace {
+
+Error corrupt(const char* section, std::string what) {
+  return make_error(ErrorCode::kCorrupt, fmt::format("{} section: {}", section, what));
+}
+Error truncated(const char* section) {
+  return make_error(ErrorCode::kTruncated, fmt::format("{} section: stream ends early", section));
+}
+
+// Symbols a rANS part of `bytes` bytes can yield when no model has fewer than `active` symbols.
+std::uint64_t justified(std::size_t bytes, int active) {
+  // log2(4096 / (4097 - active)) bits per symbol at the least: 8 / that per byte (rounded up, generous).
+  const std::uint64_t per_byte = active <= 2 ? 22800 : active <= 6 ? 4560 : 1520;
+  return (static_cast<std::uint64_t>(bytes) + 4) * per_byte;
+}
+
+struct Pool {
+  std::vector<std::uint32_t> vtx, next, prev, oc;
+  std::vector<std::uint32_t> free_list;
+  std::uint32_t make(std::uint32_t v, std::uint32_t o) {
+    if (!free_list.empty()) {
+      const std::uint32_t n = free_list.back();
+      free_list.pop_back();
+      vtx[n] = v;
+      oc[n] = o;
+      return n;
+    }
+    vtx.push_back(v);
+    oc.push_back(o);
+    next.push_back(0);
+    prev.push_back(0);
+    return static_cast<std::uint32_t>(vtx.size() - 1);
+  }
+};
+
+}  // namespace
+
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits) {
+  entropy::ByteReader br(bytes);
+  std::uint64_t n_isolated, n_dummies, n_glue, n_degenerate, rans_size;
+  if (!br.varint(n_isolated) || !br.varint(n_dummies) || !br.varint(n_glue) || !br.varint(n_degenerate) ||
+      !br.varint(rans_size))
+    return truncated("connectivity");
+  if (rans_size > br.remaining()) return truncated("connectivity");
+  const std::uint8_t* base = bytes.data() + br.offset();
+  entropy::RansDecoder dec(base, static_cast<std::size_t>(rans_size));
+  entropy::BitReader raw(base + rans_size, br.remaining() - static_cast<std::size_t>(rans_size));
+  const std::uint64_t budget = justified(static_cast<std::size_t>(rans_size), 6);
+
+  if (n_isolated > limits.num_vertices) return corrupt("connectivity", "isolated vertex count exceeds the vertex count");
+  if (n_degenerate > limits.num_faces) return corrupt("connectivity", "degenerate face count exceeds the face count");
+  const std::uint64_t real_faces = limits.num_faces - n_degenerate;
+  if (real_faces > budget)
+    return corrupt("connectivity", fmt::format("{} faces cannot come from {} bytes", real_faces, bytes.size()));
+  const std::uint64_t mesh_vertices = limits.num_vertices - n_isolated;
+  // Every traversal vertex but a piece's first three comes with a C symbol, and dummies and glued copies are
+  // traversal vertices: all of them are bounded by the symbols.
+  if (n_dummies > budget || n_glue > budget || mesh_vertices > 3 * real_faces + 3)
+    return corrupt("connectivity", "more vertices than the stream can hold");
+  const std::uint64_t trav_vertices = mesh_vertices + n_dummies + n_glue;
+  if (trav_vertices > budget + 3 * real_faces) return corrupt("connectivity", "more vertices than the stream can hold");
+  // A hole's fan has one face per boundary edge of a real face, so at most 3 real_faces dummy faces.
+  const std::uint64_t max_faces = 4 * real_faces;
+
+  Connectivity out;
+  out.num_vertices = limits.num_vertices;
+  out.isolated = n_isolated;
+  auto& corners = out.corners;
+  corners.reserve(static_cast<std::size_t>(3 * limits.num_faces));
+  auto& opp = out.opposite;
+  opp.reserve(static_cast<std::size_t>(3 * real_faces));
+  auto& first = out.first_corner;
+  first.assign(static_cast<std::size_t>(limits.num_vertices), kNone);
+
+  ConnModels models;
+  std::uint64_t trav = 0, faces = 0, nfinal = 0, di = 0, gi = 0;
+  // Next traversal vertex: its final id, kDummy, or kNone if the stream contradicts the counts.
+  auto visit = [&](bool dummy) -> std::uint32_t {
+    ++trav;
+    if (dummy) {
+      if (di >= n_dummies) return kNone;
+      ++di;
+      return kDummy;
+    }
+    if (gi < n_glue && dec.get(models.glue)) {
+      ++gi;
+      const std::uint32_t rep = raw.get(bit_length(static_cast<std::uint32_t>(nfinal)));
+      return rep < nfinal ? rep : kNone;
+    }
+    if (nfinal >= mesh_vertices) return kNone;
+    return static_cast<std::uint32_t>(nfinal++);
+  };
+  // Appends triangle (a, b, c) if real; returns its first corner or kNone.
+  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) -> std::uint32_t {
+    ++faces;
+    if (a == kDummy || b == kDummy || c == kDummy) return kNone;
+    const std::uint32_t c0 = static_cast<std::uint32_t>(opp.size());
+    corners.push_back(VertexId(a)), corners.push_back(VertexId(b)), corners.push_back(VertexId(c));
+    opp.push_back(kNone), opp.push_back(kNone), opp.push_back(kNone);
+    if (first[a] == kNone) first[a] = c0;
+    if (first[b] == kNone) first[b] = c0 + 1;
+    if (first[c] == kNone) first[c] = c0 + 2;
+    return c0;
+  };
+  auto link = [&](std::uint32_t x, std::uint32_t y) {
+    if (x != kNone && y != kNone) opp[x] = y, opp[y] = x;
+  };
+  auto corner = [](std::uint32_t c0, std::uint32_t k) { return c0 == kNone ? kNone : c0 + k; };
+  auto bad_vertex = [] { return corrupt("connectivity", "vertex stream disagrees with its counts"); };
+
+  Pool pool;
+  std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
+  while (corners.size() / 3 < real_faces) {
+    if (trav + 3 > trav_vertices || faces >= max_faces) return corrupt("connectivity", "too many components");
+    const std::uint32_t v0 = visit(false), v1 = visit(false), v2 = visit(false);  // a seed face is a real face
+    if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex();
+    const std::uint32_t f0 = emit(v0, v1, v2);
+    // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
+    const std::uint32_t n0 = pool.make(v0, corner(f0, 2)), n1 = pool.make(v1, corner(f0, 0)),
+                        n2 = pool.make(v2, corner(f0, 1));
+    pool.next[n0] = n1, pool.next[n1] = n2, pool.next[n2] = n0;
+    pool.prev[n0] = n2, pool.prev[n1] = n0, pool.prev[n2] = n1;
+    std::uint32_t gate = n0, last = kC;
+    std::uint64_t size = 3;
+    stack.clear();
+    for (;;) {
+      if (faces >= max_faces || corners.size() / 3 > real_faces)
+        return corrupt("connectivity", "more faces than the header announces");
+      const std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n];
+      const std::uint32_t s = dec.get(models.sym[last]);
+      if (dec.overrun()) return truncated("connectivity");
+      if (s > kM) return corrupt("connectivity", "symbol out of range");
+      last = s;
+      const std::uint32_t a = pool.vtx[n], b = pool.vtx[m];
+      // T = (b, a, x): corner 0 = b (opposite edge a->x), 1 = a (opposite x->b), 2 = x (opposite the gate).
+      switch (s) {
+        case kC: {
+          if (trav >= trav_vertices) return corrupt("connectivity", "more vertices than announced");
+          const bool hole = di < n_dummies && a != kDummy && b != kDummy && dec.get(models.hole);
+          const std::uint32_t v = visit(hole);
+          if (v == kNone) return bad_vertex();
+          const std::uint32_t t = emit(b, a, v);
+          link(pool.oc[n], corner(t, 2));
+          const std::uint32_t w = pool.make(v, corner(t, 1));
+          pool.oc[n] = corner(t, 0);
+          pool.next[n] = w, pool.prev[w] = n, pool.next[w] = m, pool.prev[m] = w;
+          ++size;
+          gate = w;
+          break;
+        }
+        case kL: {
+          if (size < 3) return corrupt("connectivity", "L on a loop of two");
+          const std::uint32_t t = emit(b, a, pool.vtx[p]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[p], corner(t, 0));
+          pool.oc[p] = corner(t, 1);
+          pool.next[p] = m, pool.prev[m] = p;
+          pool.free_list.push_back(n);
+          --size;
+          gate = p;
+          break;
+        }
+        case kR: {
+          if (size < 3) return corrupt("connectivity", "R on a loop of two");
+          const std::uint32_t mm = pool.next[m];
+          const std::uint32_t t = emit(b, a, pool.vtx[mm]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[m], corner(t, 1));
+          pool.oc[n] = corner(t, 0);
+          pool.next[n] = mm, pool.prev[mm] = n;
+          pool.free_list.push_back(m);
+          --size;
+          gate = n;
+          break;
+        }
+        case kE: {
+          if (size != 3) return corrupt("connectivity", "E on a loop that is not a triangle");
+          const std::uint32_t t = emit(b, a, pool.vtx[p]);
+          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[p], corner(t, 0));
+          link(pool.oc[m], corner(t, 1));
+          pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
+          size = 0;
+          break;
+        }
+        default: {  // S or M
+          std::uint32_t w;
+          std::uint64_t new_size, pushed_size = 0;
+          bool swap_loops = false;
+          if (s == kS) {
+            if (size < 4) return corrupt("connectivity", "split on a loop of three or fewer");
+            const std::uint32_t dir = dec.get(models.dir);
+            const std::uint64_t j = get_uint(dec, raw, models.offset[ConnModels::size_class(size)]);
+            if (dec.overrun()) return truncated("connectivity");
+            // w: j + 1 nodes after b (before a), at most size - 2 away.
+            const std::uint64_t k = j + 1;
+            if (k > size - 2) return corrupt("connectivity", "split offset outside the loop");
+            w = dir ? p : pool.next[m];
+            for (std::uint64_t i = 1; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
+            // After the splice: B = {w2, m .. prev(w)}, A = {n, w .. p}.
+            const std::uint64_t size_b = dir ? size - k : k + 1, size_a = size + 1 - size_b;
+            swap_loops = size_b > size_a;
+            new_size = swap_loops ? size_a : size_b;
+            pushed_size = swap_loops ? size_b : size_a;
+          } else {
+            if (stack.empty()) return corrupt("connectivity", "merge with a loop that does not exist");
+            const std::uint64_t j = get_uint(dec, raw, models.stack_index);
+            const std::uint32_t dir = dec.get(models.dir);
+            if (dec.overrun()) return truncated("connectivity");
+            if (j >= stack.size()) return corrupt("connectivity", "merge with a loop that does not exist");
+            const std::size_t idx = stack.size() - 1 - static_cast<std::size_t>(j);
+            const std::uint32_t g = stack[idx].first;
+            const std::uint64_t s2 = stack[idx].second;
+            const std::uint64_t jw = get_uint(dec, raw, models.offset[ConnModels::size_class(s2)]);
+            if (dec.overrun()) return truncated("connectivity");
+            // w: jw nodes from g forward, or jw + 1 nodes back from g; fewer than s2 away.
+            const std::uint64_t k = dir ? jw + 1 : jw;
+            if (k >= s2) return corrupt("connectivity", "merge offset outside the loop");
+            w = g;
+            for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
+            stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(idx));
+            new_size = size + s2 + 1;
+          }
+          const std::uint32_t v = pool.vtx[w];
+          const std::uint32_t t = emit(b, a, v);
+          link(pool.oc[n], corner(t, 2));
+          const std::uint32_t w2 = pool.make(v, corner(t, 1));
+          pool.oc[n] = corner(t, 0);
+          const std::uint32_t pw = pool.prev[w];
+          pool.next[n] = w, pool.prev[w] = n, pool.next[pw] = w2, pool.prev[w2] = pw;
+          pool.next[w2] = m, pool.prev[m] = w2;
+          size = new_size;
+          gate = w2;
+          if (s == kS) {
+            stack.emplace_back(swap_loops ? w2 : n, pushed_size);
+            if (swap_loops) gate = n;
+          }
+          break;
+        }
+      }
+      if (s == kE) {
+        if (stack.empty()) break;
+        gate = stack.back().first;
+        size = stack.back().second;
+        stack.pop_back();
+      }
+    }
+  }
+  if (trav != trav_vertices || di != n_dummies || gi != n_glue || nfinal != mesh_vertices)
+    return corrupt("connectivity", "decoded counts differ from the stream's counts");
+  out.manifold_faces = corners.size() / 3;
+  if (out.manifold_faces != real_faces)
+    return corrupt("connectivity", fmt::format("{} faces decoded, header says {}", out.manifold_faces + n_degenerate,
+                                               limits.num_faces));
+  const int id_bits = bit_length(static_cast<std::uint32_t>(limits.num_vertices ? limits.num_vertices - 1 : 0));
+  for (std::uint64_t i = 0; i < n_degenerate; ++i) {
+    std::uint32_t id[3];
+    for (auto& x : id) x = raw.get(id_bits);
+    if (raw.overrun()) return truncated("connectivity");
+    for (auto x : id)
+      if (x >= limits.num_vertices) return corrupt("connectivity", "degenerate face references a missing vertex");
+    for (auto x : id) corners.push_back(VertexId(x));
+  }
+  if (dec.overrun() || raw.overrun()) return truncated("connectivity");
+  return out;
+}
+
+Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                    const Quantizer& quant, const Limits& limits) {
+  auto c = decode_connectivity(connectivity, limits);
+  if (!c.ok()) return c.take_error();
+  const std::size_t n = static_cast<std::size_t>(c->num_vertices);
+  // Three symbols of a model with at least 16 active symbols per vertex.
+  if (n > justified(geometry.size(), 16) / 3 + 1) return corrupt("geometry", "too short for the announced vertex count");
+  // The codes are decoded into the output's position array (int32 bit patterns in the float slots) and
+  // dequantized in place: no second position array at the decoder's peak.
+  Mesh mesh;
+  auto& pos = mesh.mutable_positions();
+  pos.resize(n);
+  TESSERA_TRY(decode_positions(*c, geometry, quant.bits, pos));
+  std::vector<std::uint32_t>().swap(c->opposite);
+  std::vector<std::uint32_t>().swap(c->first_corner);
+  const double step = quant.step();
+  const double o[3] = {quant.origin[0], quant.origin[1], quant.origin[2]};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k)
+      pos[i][k] = static_cast<float>(o[k] + static_cast<double>(std::bit_cast<std::int32_t>(pos[i][k])) * step);
+  mesh.assign_triangles(std::move(c->corners));
+  return mesh;
+}
+
+}  // namespace tessera::codec::fast

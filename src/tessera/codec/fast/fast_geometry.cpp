@@ -1,0 +1,202 @@
+// Fast codec geometry: multi-parallelogram prediction in vertex creation order, residuals as rANS symbols.
+//
+// Vertex v (final ids follow the traversal's creation order) is predicted from every triangle (v, x, y) around it
+// whose neighbour across the edge x-y, (x, y, z), has x, y, z < v: the mean of the parallelograms x + y - z, as
+// in Touma & Gotsman (1998) for one parallelogram and Cohen-Or, Cohen & Irony ("Multi-way geometry encoding",
+// 2002) / Draco's multi-parallelogram for several; without one, the mean of v's decoded neighbours, else the
+// previous vertex. The fan is walked through the opposite-corner table from the vertex's first corner (both ways
+// at a boundary, at most kMaxFan corners each way). Each coordinate's residual r is zigzagged to z and coded as
+// one symbol of an adaptive rANS model (z itself below 16, else its bit length and the bit after the leading one)
+// plus the bits below those, raw. The model is chosen by the number of parallelograms (0, 1, 2+) and the mean
+// activity (bit length of the largest residual) of the vertices the prediction used, a cheap form of the
+// neighbour-magnitude contexts of the default codec (prediction.cpp). Departures from that codec, for speed: no
+// greedy coding order, no parallelogram selection, no rotated frame or blend, no mixing.
+#include <algorithm>
+#include <bit>
+
+#include <fmt/format.h>
+
+#include "tessera/codec/fast/fast_common.h"
+#include "tessera/entropy/bytes.h"
+
+namespace tessera::codec::fast {
+namespace {
+
+using IVec3 = std::array<std::int32_t, 3>;
+constexpr int kMaxFan = 32;
+constexpr int kAct = 12;          // activity classes 0..11
+constexpr int kCtx = 3 * kAct;    // x parallelogram count class (0, 1, 2+)
+using TokenModel = entropy::RansModel<64>;
+
+inline std::uint32_t zigzag(std::int32_t r) {
+  return (static_cast<std::uint32_t>(r) << 1) ^ static_cast<std::uint32_t>(r >> 31);
+}
+inline std::int32_t unzigzag(std::uint32_t z) { return static_cast<std::int32_t>(z >> 1) ^ -static_cast<std::int32_t>(z & 1); }
+inline std::uint32_t token_of(std::uint32_t z) {
+  if (z < 16) return z;
+  const int bl = bit_length(z);
+  return 16 + 2 * static_cast<std::uint32_t>(bl - 5) + ((z >> (bl - 2)) & 1u);
+}
+// Symbols of the token alphabet for `bits`-bit codes (|r| <= 2^bits - 1), at least 16.
+int num_tokens(int bits) {
+  const std::uint32_t zmax = 2u * ((1u << bits) - 1u);
+  return std::max<int>(16, static_cast<int>(token_of(zmax)) + 1);
+}
+inline std::int32_t div_round(std::int64_t s, std::int64_t c) {
+  return static_cast<std::int32_t>(s >= 0 ? (s + c / 2) / c : -((-s + c / 2) / c));
+}
+
+struct Models {
+  TokenModel tok[kCtx];
+  explicit Models(int bits) {
+    for (auto& m : tok) m.init(num_tokens(bits));
+  }
+};
+
+// The prediction of vertex v and the context of its residual symbols. `P(i)` returns vertex i's code (i < v).
+struct Prediction {
+  IVec3 pred;
+  int ctx;
+};
+template <class Get>
+Prediction predict(const Connectivity& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
+  const VertexId* V = c.corners.data();
+  const std::uint32_t* O = c.opposite.data();
+  std::int64_t s[3] = {0, 0, 0}, nb[3] = {0, 0, 0};
+  int cnt = 0, nn = 0, asum = 0;
+  const std::uint32_t fc = v < c.first_corner.size() ? c.first_corner[v] : kNone;
+  auto process = [&](std::uint32_t cc) {
+    const std::uint32_t x = V[next_c(cc)].value, y = V[prev_c(cc)].value;
+    if (x < v) {
+      const IVec3 px = P(x);
+      for (int k = 0; k < 3; ++k) nb[k] += px[k];
+      ++nn;
+    }
+    const std::uint32_t o = O[cc];
+    if (o == kNone || x >= v || y >= v) return;
+    const std::uint32_t z = V[o].value;
+    if (z >= v) return;
+    const IVec3 px = P(x), py = P(y), pz = P(z);
+    for (int k = 0; k < 3; ++k) s[k] += static_cast<std::int64_t>(px[k]) + py[k] - pz[k];
+    asum += act[x] + act[y];
+    ++cnt;
+  };
+  if (fc != kNone) {
+    std::uint32_t cc = fc;
+    bool open = false;
+    for (int i = 0; i < kMaxFan; ++i) {
+      process(cc);
+      const std::uint32_t o = O[prev_c(cc)];
+      if (o == kNone) {
+        open = true;
+        break;
+      }
+      cc = prev_c(o);
+      if (cc == fc) break;
+    }
+    if (open) {
+      cc = fc;
+      for (int i = 0; i < kMaxFan; ++i) {
+        const std::uint32_t o = O[next_c(cc)];
+        if (o == kNone) break;
+        cc = next_c(o);
+        if (cc == fc) break;
+        process(cc);
+      }
+    }
+  }
+  Prediction r;
+  if (cnt > 0) {
+    for (int k = 0; k < 3; ++k) r.pred[k] = cnt == 1 ? static_cast<std::int32_t>(s[k]) : div_round(s[k], cnt);
+    const int a = (asum + cnt) / (2 * cnt);
+    r.ctx = (cnt >= 2 ? 2 : 1) * kAct + std::min(a, kAct - 1);
+  } else if (nn > 0) {
+    for (int k = 0; k < 3; ++k) r.pred[k] = div_round(nb[k], nn);
+    r.ctx = kAct - 1;
+  } else {
+    r.pred = v > 0 ? P(v - 1) : IVec3{0, 0, 0};
+    r.ctx = kAct - 1;
+  }
+  for (int k = 0; k < 3; ++k) r.pred[k] = std::clamp(r.pred[k], 0, max_code);
+  return r;
+}
+
+inline std::uint8_t activity(const std::uint32_t z[3]) {
+  return static_cast<std::uint8_t>(bit_length(std::max({z[0], z[1], z[2]})));
+}
+
+}  // namespace
+
+std::string encode_positions(const Connectivity& c, std::span<const std::array<std::int32_t, 3>> q, int bits) {
+  const std::size_t n = static_cast<std::size_t>(c.num_vertices);
+  const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
+  Models models(bits);
+  std::vector<std::uint8_t> act(n, 0);
+  entropy::RansEncoder enc;
+  std::string raw_bytes;
+  entropy::BitWriter raw(raw_bytes);
+  auto P = [&](std::uint32_t i) { return q[i]; };
+  for (std::uint32_t v = 0; v < n; ++v) {
+    const auto pr = predict(c, v, act.data(), P, max_code);
+    std::uint32_t z[3];
+    for (int k = 0; k < 3; ++k) {
+      z[k] = zigzag(q[v][k] - pr.pred[k]);
+      const std::uint32_t t = token_of(z[k]);
+      enc.put(models.tok[pr.ctx], t);
+      if (t >= 16) {
+        const int bl = bit_length(z[k]);
+        raw.put(z[k], bl - 2);
+      }
+    }
+    act[v] = activity(z);
+  }
+  raw.finish();
+  std::string rans;
+  enc.finish(rans);
+  std::string out;
+  entropy::ByteWriter bw(out);
+  bw.varint(rans.size());
+  out += rans;
+  out += raw_bytes;
+  return out;
+}
+
+Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> bytes, int bits, std::span<Vec3f> out) {
+  entropy::ByteReader br(bytes);
+  std::uint64_t rans_size;
+  if (!br.varint(rans_size) || rans_size > br.remaining())
+    return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
+  const std::uint8_t* base = bytes.data() + br.offset();
+  entropy::RansDecoder dec(base, static_cast<std::size_t>(rans_size));
+  entropy::BitReader raw(base + rans_size, br.remaining() - static_cast<std::size_t>(rans_size));
+  const std::size_t n = out.size();
+  const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
+  Models models(bits);
+  std::vector<std::uint8_t> act(n, 0);
+  auto P = [&](std::uint32_t i) {
+    return IVec3{std::bit_cast<std::int32_t>(out[i][0]), std::bit_cast<std::int32_t>(out[i][1]),
+                 std::bit_cast<std::int32_t>(out[i][2])};
+  };
+  for (std::uint32_t v = 0; v < n; ++v) {
+    const auto pr = predict(c, v, act.data(), P, max_code);
+    std::uint32_t z[3];
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t t = dec.get(models.tok[pr.ctx]);
+      if (t < 16) {
+        z[k] = t;
+      } else {
+        const int bl = static_cast<int>((t - 16) >> 1) + 5;
+        z[k] = (2u | (t & 1u)) << (bl - 2) | raw.get(bl - 2);
+      }
+      // A code outside the grid is corrupt (the encoder's residuals land on it); wrap-free in 64 bits.
+      const std::int64_t x = static_cast<std::int64_t>(pr.pred[k]) + unzigzag(z[k]);
+      if (x < 0 || x > max_code) return make_error(ErrorCode::kCorrupt, "geometry section: position off the grid");
+      out[v][k] = std::bit_cast<float>(static_cast<std::int32_t>(x));
+    }
+    act[v] = activity(z);
+    if (dec.overrun() || raw.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
+  }
+  return {};
+}
+
+}  // namespace tessera::codec::fast

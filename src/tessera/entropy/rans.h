@@ -1,0 +1,256 @@
+// Adaptive multi-symbol rANS coder and a raw bit stream, for the decoders that trade a little size for speed.
+//
+// rANS (range asymmetric numeral systems, Duda 2013, "Asymmetric numeral systems: entropy coding combining speed
+// of Huffman coding with compression rate of arithmetic coding") with a 32-bit state renormalised by 16-bit words,
+// as in Giesen's public-domain ryg_rans "rans_word" variant: probabilities are 12-bit, so one word refills the
+// state after every symbol and the decoder's step is a table lookup, a multiply-add and one predictable branch.
+// Departure: the models adapt. rANS decodes in the reverse order of encoding, so the encoder first runs forward
+// through the symbols with the same model updates as the decoder, recording each symbol's (start, frequency),
+// and writes the state backwards in finish(). A RansModel counts its symbols and rebuilds its 12-bit frequency
+// table and the decoder's slot -> symbol table every `period` updates (16 at first, doubling up to 1024), like the
+// periodic rescaling of semi-adaptive Huffman/range coders: one table lookup per decoded symbol, the update an
+// increment and a countdown.
+//
+// Contract:
+// - RansModel<K> codes symbols 0..n-1 of an alphabet declared with n <= K active symbols (init(n)); every active
+//   symbol keeps a frequency >= 1, so any of them stays codable; symbols >= n must not be coded.
+// - RansEncoder: put(model, s) in forward order, then finish() appends the stream (4-byte state + 16-bit words,
+//   little-endian) to a std::string.
+// - RansDecoder never reads outside [data, data + size): past the end it feeds zero words and sets overrun(),
+//   which callers turn into ErrorCode::kTruncated. get(model) returns a symbol < n whatever the input bytes.
+// - BitWriter / BitReader: raw bits, LSB first, up to 32 per call; the reader feeds zeros past the end and sets
+//   overrun().
+// - All operations are O(1) per symbol (amortised O(K + 4096 / period) for the rebuilds), allocation-free but
+//   for the encoder's record vector and the output strings.
+#pragma once
+
+#include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace tessera::entropy {
+
+constexpr int kRansScaleBits = 12;
+constexpr std::uint32_t kRansScale = 1u << kRansScaleBits;
+constexpr std::uint32_t kRansLow = 1u << 16;  // the state stays in [2^16, 2^32)
+
+template <int K>
+struct RansModel {
+  static_assert(K >= 2 && K <= 256, "RansModel: 2..256 symbols");
+  std::uint16_t freq[K];
+  std::uint16_t start[K];
+  std::uint16_t count[K];
+  std::uint32_t total = 0;
+  std::uint16_t n = K;
+  std::uint16_t left = 0, period = 0;
+  std::uint8_t slot[kRansScale];
+
+  RansModel() { init(K); }
+  // Active symbols 0..active-1, each with count `c0` (a flat start).
+  void init(int active, std::uint16_t c0 = 16) {
+    n = static_cast<std::uint16_t>(std::clamp(active, 2, K));
+    for (int i = 0; i < K; ++i) count[i] = i < n ? c0 : 0;
+    total = static_cast<std::uint32_t>(c0) * n;
+    period = 16;
+    rebuild();
+  }
+  // Starts from given counts (active symbols only; each >= 1 is enforced).
+  void init_counts(int active, const std::uint16_t* counts) {
+    n = static_cast<std::uint16_t>(std::clamp(active, 2, K));
+    total = 0;
+    for (int i = 0; i < K; ++i) {
+      count[i] = i < n ? std::max<std::uint16_t>(counts[i], 1) : 0;
+      total += count[i];
+    }
+    period = 16;
+    rebuild();
+  }
+  void update(std::uint32_t s) {
+    count[s] = static_cast<std::uint16_t>(count[s] + kIncrement);
+    total += kIncrement;
+    if (--left == 0) rebuild();
+  }
+
+ private:
+  static constexpr std::uint16_t kIncrement = 32;
+  static constexpr std::uint32_t kMaxTotal = 1u << 16;
+  void rebuild() {
+    if (total > kMaxTotal) {
+      total = 0;
+      for (int i = 0; i < n; ++i) {
+        count[i] = static_cast<std::uint16_t>((count[i] + 1) >> 1);
+        total += count[i];
+      }
+    }
+    // freq_i = 1 + count_i * (4096 - n) / total (floor, by a 32-bit reciprocal), the rest to the largest count.
+    const std::uint32_t spare = kRansScale - n;
+    const std::uint64_t recip = (static_cast<std::uint64_t>(spare) << 32) / total;
+    std::uint32_t sum = 0, best = 0;
+    for (int i = 0; i < n; ++i) {
+      const std::uint32_t f = 1 + static_cast<std::uint32_t>((count[i] * recip) >> 32);
+      freq[i] = static_cast<std::uint16_t>(f);
+      sum += f;
+      if (count[i] > count[best]) best = static_cast<std::uint32_t>(i);
+    }
+    freq[best] = static_cast<std::uint16_t>(freq[best] + (kRansScale - sum));
+    std::uint32_t c = 0;
+    for (int i = 0; i < n; ++i) {
+      start[i] = static_cast<std::uint16_t>(c);
+      std::memset(slot + c, i, freq[i]);
+      c += freq[i];
+    }
+    left = period;
+    if (period < 1024) period = static_cast<std::uint16_t>(period * 2);
+  }
+};
+
+class RansEncoder {
+ public:
+  template <class Model>
+  void put(Model& m, std::uint32_t s) {
+    ops_.push_back(static_cast<std::uint32_t>(m.start[s]) << 16 | m.freq[s]);
+    m.update(s);
+  }
+  std::size_t symbols() const { return ops_.size(); }
+  void finish(std::string& out) {
+    std::vector<std::uint16_t> words;
+    words.reserve(ops_.size() / 2 + 4);
+    std::uint32_t x = kRansLow;
+    for (std::size_t i = ops_.size(); i-- > 0;) {
+      const std::uint32_t f = ops_[i] & 0xFFFFu, st = ops_[i] >> 16;
+      const std::uint32_t x_max = (kRansLow >> kRansScaleBits << 16) * f;
+      if (x >= x_max) {
+        words.push_back(static_cast<std::uint16_t>(x));
+        x >>= 16;
+      }
+      x = ((x / f) << kRansScaleBits) + (x % f) + st;
+    }
+    for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>(x >> (8 * i)));
+    for (std::size_t i = words.size(); i-- > 0;) {
+      out.push_back(static_cast<char>(words[i]));
+      out.push_back(static_cast<char>(words[i] >> 8));
+    }
+    ops_.clear();
+  }
+
+ private:
+  std::vector<std::uint32_t> ops_;
+};
+
+class RansDecoder {
+ public:
+  RansDecoder() = default;
+  RansDecoder(const std::uint8_t* data, std::size_t size) : p_(data), end_(data + size) {
+    x_ = 0;
+    for (int i = 0; i < 4; ++i) x_ |= static_cast<std::uint32_t>(byte()) << (8 * i);
+    if (x_ < kRansLow) x_ = kRansLow, overrun_ = true;  // not a state the encoder ends in
+  }
+  template <class Model>
+  std::uint32_t get(Model& m) {
+    const std::uint32_t sl = x_ & (kRansScale - 1);
+    const std::uint32_t s = m.slot[sl];
+    x_ = m.freq[s] * (x_ >> kRansScaleBits) + sl - m.start[s];
+    if (x_ < kRansLow) {
+      if (end_ - p_ >= 2) {
+        x_ = (x_ << 16) | static_cast<std::uint32_t>(p_[0] | p_[1] << 8);
+        p_ += 2;
+      } else {
+        x_ = (x_ << 16) | byte();
+        overrun_ = true;
+      }
+    }
+    m.update(s);
+    return s;
+  }
+  bool overrun() const { return overrun_; }
+  // True if the stream was consumed exactly and the state is back at the encoder's initial value.
+  bool at_end() const { return !overrun_ && p_ == end_ && x_ == kRansLow; }
+
+ private:
+  std::uint32_t byte() {
+    if (p_ < end_) return *p_++;
+    overrun_ = true;
+    return 0;
+  }
+  const std::uint8_t* p_ = nullptr;
+  const std::uint8_t* end_ = nullptr;
+  std::uint32_t x_ = kRansLow;
+  bool overrun_ = false;
+};
+
+class BitWriter {
+ public:
+  explicit BitWriter(std::string& out) : out_(out) {}
+  // The n low bits of v (n <= 32).
+  void put(std::uint32_t v, int n) {
+    if (n == 0) return;
+    acc_ |= static_cast<std::uint64_t>(v & (n == 32 ? 0xFFFFFFFFu : (1u << n) - 1u)) << fill_;
+    fill_ += n;
+    while (fill_ >= 8) {
+      out_.push_back(static_cast<char>(acc_));
+      acc_ >>= 8;
+      fill_ -= 8;
+    }
+  }
+  void finish() {
+    if (fill_ > 0) out_.push_back(static_cast<char>(acc_));
+    acc_ = 0, fill_ = 0;
+  }
+
+ private:
+  std::string& out_;
+  std::uint64_t acc_ = 0;
+  int fill_ = 0;
+};
+
+class BitReader {
+ public:
+  BitReader() = default;
+  BitReader(const std::uint8_t* data, std::size_t size) : p_(data), end_(data + size) { refill(); }
+  // n <= 32 bits.
+  std::uint32_t get(int n) {
+    if (n == 0) return 0;
+    if (fill_ < n) refill();
+    if (fill_ < n) {  // past the end: zeros
+      overrun_ = true;
+      const std::uint32_t v = static_cast<std::uint32_t>(acc_);
+      acc_ = 0, fill_ = 0;
+      return v & (n == 32 ? 0xFFFFFFFFu : (1u << n) - 1u);
+    }
+    const std::uint32_t v = static_cast<std::uint32_t>(acc_ & ((std::uint64_t{1} << n) - 1));
+    acc_ >>= n;
+    fill_ -= n;
+    return v;
+  }
+  bool overrun() const { return overrun_; }
+
+ private:
+  void refill() {
+    if (end_ - p_ >= 8 && fill_ <= 56) {
+      std::uint64_t w;
+      std::memcpy(&w, p_, 8);  // little-endian hosts; the byte loop below is the portable path
+      if constexpr (std::endian::native == std::endian::little) {
+        acc_ |= w << fill_;
+        const int take = (63 - fill_) >> 3;
+        p_ += take;
+        fill_ += 8 * take;
+        acc_ &= fill_ == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << fill_) - 1;
+        return;
+      }
+    }
+    while (fill_ <= 56 && p_ < end_) {
+      acc_ |= static_cast<std::uint64_t>(*p_++) << fill_;
+      fill_ += 8;
+    }
+  }
+  const std::uint8_t* p_ = nullptr;
+  const std::uint8_t* end_ = nullptr;
+  std::uint64_t acc_ = 0;
+  int fill_ = 0;
+  bool overrun_ = false;
+};
+
+}  // namespace tessera::entropy
