@@ -33,7 +33,7 @@
 
 namespace tessera::entropy {
 
-constexpr int kRansScaleBits = 12;
+constexpr int kRansScaleBits = 11;
 constexpr std::uint32_t kRansScale = 1u << kRansScaleBits;
 constexpr std::uint32_t kRansLow = 1u << 16;  // the state stays in [2^16, 2^32)
 
@@ -149,7 +149,7 @@ class RansDecoder {
     if (x_ < kRansLow) x_ = kRansLow, overrun_ = true;  // not a state the encoder ends in
   }
   template <class Model>
-  std::uint32_t get(Model& m) {
+  __attribute__((always_inline)) std::uint32_t get(Model& m) {
     const std::uint32_t sl = x_ & (kRansScale - 1);
     const std::uint32_t s = m.slot[sl];
     x_ = m.freq[s] * (x_ >> kRansScaleBits) + sl - m.start[s];

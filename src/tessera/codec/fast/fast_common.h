@@ -61,13 +61,19 @@ struct ConnModels {
   }
 };
 
-// Decoded topology: the manifold faces in traversal order (final ids), their opposite-corner table (kNone across
-// a boundary), the first corner of every traversal vertex, then the degenerate faces.
+// Decoded topology: the manifold faces in traversal order (final ids) followed by the degenerate faces, and for
+// the geometry pass every vertex's parallelograms: each edge shared by two decoded faces (x, y, t) and (y, x, o)
+// gives a parallelogram x + y - o for the later vertex t = max(t, o) when x, y, o < t, recorded when the second
+// face is linked (a list per vertex through `next`); `anchor` is an older neighbour for vertices without one.
+struct Parallelogram {
+  std::uint32_t x, y, o, next;
+};
 struct Connectivity {
   std::vector<VertexId> corners;
-  std::vector<std::uint32_t> opposite;
-  std::vector<std::uint32_t> first_corner;  // per final vertex (kNone for isolated vertices)
-  std::uint64_t num_vertices = 0;           // including isolated vertices (they come last)
+  std::vector<Parallelogram> pgrams;
+  std::vector<std::uint32_t> head;    // per final vertex: its first parallelogram or kNone
+  std::vector<std::uint32_t> anchor;  // per final vertex: an older neighbour or kNone
+  std::uint64_t num_vertices = 0;     // including isolated vertices (they come last)
   std::uint64_t isolated = 0;
   std::uint64_t manifold_faces = 0;
 };

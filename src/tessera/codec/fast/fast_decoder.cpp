@@ -4,8 +4,9 @@
 //
 // The boundary of the decoded region is a pool of loop nodes (vertex, next, prev, the corner opposite the node's
 // outgoing edge); C/L/R/E are O(1) pointer updates, S and M walk to the coded offset. Each new triangle
-// T = (b, a, x) across the gate a -> b is linked into the opposite-corner table on the edges it shares with the
-// loop. Departures from the default decoder: no valences, so no ear gate and no candidate filtering of the
+// T = (b, a, x) across the gate a -> b meets the conquered faces on the edges it shares with the loop; each such
+// pair of faces is a parallelogram for the later of its two tips, recorded on the spot (fast_common.h), so the
+// geometry pass needs neither an opposite-corner table nor fan walks. Departures from the default decoder: no valences, so no ear gate and no candidate filtering of the
 // offsets; each symbol is one rANS lookup (entropy/rans.h).
 // Safety: the face and vertex counts are checked against what the section sizes can justify before anything is
 // reserved (a rANS symbol of this stream's models costs at least log2(4096 / 4091) bits), every offset walk
@@ -87,15 +88,25 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
   Connectivity out;
   out.num_vertices = limits.num_vertices;
   out.isolated = n_isolated;
+  // Sized up front (the counts are justified above) and written through pointers: the emit below is the
+  // decoder's innermost step.
   auto& corners = out.corners;
-  corners.reserve(static_cast<std::size_t>(3 * limits.num_faces));
-  auto& opp = out.opposite;
-  opp.reserve(static_cast<std::size_t>(3 * real_faces));
-  auto& first = out.first_corner;
-  first.assign(static_cast<std::size_t>(limits.num_vertices), kNone);
+  corners.resize(static_cast<std::size_t>(3 * limits.num_faces));
+  auto& pg = out.pgrams;
+  pg.reserve(static_cast<std::size_t>(2 * real_faces));
+  auto& head = out.head;
+  head.resize(static_cast<std::size_t>(limits.num_vertices));
+  auto& anchor = out.anchor;
+  anchor.resize(static_cast<std::size_t>(limits.num_vertices));
+  VertexId* const cw = corners.data();
+  std::uint32_t* const hw = head.data();
+  std::uint32_t* const aw = anchor.data();
+  std::uint64_t nreal = 0;  // real faces emitted
+  bool too_many = false;    // a real face beyond the header's count was decoded
 
   ConnModels models;
   std::uint64_t trav = 0, faces = 0, nfinal = 0, di = 0, gi = 0;
+  bool glued_last = false;  // the last visit() returned a glued copy
   // Next traversal vertex: its final id, kDummy, or kNone if the stream contradicts the counts.
   auto visit = [&](bool dummy) -> std::uint32_t {
     ++trav;
@@ -104,39 +115,58 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
       ++di;
       return kDummy;
     }
+    glued_last = false;
     if (gi < n_glue && dec.get(models.glue)) {
       ++gi;
+      glued_last = true;
       const std::uint32_t rep = raw.get(bit_length(static_cast<std::uint32_t>(nfinal)));
       return rep < nfinal ? rep : kNone;
     }
     if (nfinal >= mesh_vertices) return kNone;
+    hw[nfinal] = kNone, aw[nfinal] = kNone;
     return static_cast<std::uint32_t>(nfinal++);
   };
-  // Appends triangle (a, b, c) if real; returns its first corner or kNone.
-  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) -> std::uint32_t {
+  // Appends triangle (a, b, c) if real and within the header's count; returns its first corner or kNone.
+  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) __attribute__((always_inline)) -> std::uint32_t {
     ++faces;
     if (a == kDummy || b == kDummy || c == kDummy) return kNone;
-    const std::uint32_t c0 = static_cast<std::uint32_t>(opp.size());
-    corners.push_back(VertexId(a)), corners.push_back(VertexId(b)), corners.push_back(VertexId(c));
-    opp.push_back(kNone), opp.push_back(kNone), opp.push_back(kNone);
-    if (first[a] == kNone) first[a] = c0;
-    if (first[b] == kNone) first[b] = c0 + 1;
-    if (first[c] == kNone) first[c] = c0 + 2;
+    if (nreal >= real_faces) {
+      too_many = true;
+      return kNone;
+    }
+    const std::uint32_t c0 = static_cast<std::uint32_t>(3 * nreal++);
+    cw[c0] = VertexId(a), cw[c0 + 1] = VertexId(b), cw[c0 + 2] = VertexId(c);
     return c0;
   };
-  auto link = [&](std::uint32_t x, std::uint32_t y) {
-    if (x != kNone && y != kNone) opp[x] = y, opp[y] = x;
+  // Face t = (v0, v1, v2) (its first corner) meets an older face across the edge opposite its corner k; `old` is
+  // the older face's corner opposite that edge. The parallelogram goes to the later tip if it is the latest of the
+  // four vertices.
+  auto link = [&](std::uint32_t old, std::uint32_t t, int k, std::uint32_t v0, std::uint32_t v1, std::uint32_t v2)
+      __attribute__((always_inline)) {
+    if (old == kNone || t == kNone) return;
+    const std::uint32_t vt[3] = {v0, v1, v2};
+    const std::uint32_t vo = cw[old].value, vn = vt[k];
+    const std::uint32_t x = vt[k == 2 ? 0 : k + 1], y = vt[k == 0 ? 2 : k - 1];
+    const std::uint32_t tip = std::max(vo, vn), o = std::min(vo, vn);
+    if (x < tip && y < tip && o < tip) {
+      pg.push_back({x, y, o, hw[tip]});
+      hw[tip] = static_cast<std::uint32_t>(pg.size() - 1);
+    }
   };
   auto corner = [](std::uint32_t c0, std::uint32_t k) { return c0 == kNone ? kNone : c0 + k; };
   auto bad_vertex = [] { return corrupt("connectivity", "vertex stream disagrees with its counts"); };
 
   Pool pool;
   std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
-  while (corners.size() / 3 < real_faces) {
+  while (nreal < real_faces) {
     if (trav + 3 > trav_vertices || faces >= max_faces) return corrupt("connectivity", "too many components");
+    const std::uint64_t nf0 = nfinal;
     const std::uint32_t v0 = visit(false), v1 = visit(false), v2 = visit(false);  // a seed face is a real face
     if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex();
     const std::uint32_t f0 = emit(v0, v1, v2);
+    // New seed vertices (ids from nf0 on; a glued copy's representative is older) lean on the previous one.
+    if (v1 >= nf0) aw[v1] = v0;
+    if (v2 >= nf0) aw[v2] = v1;
     // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
     const std::uint32_t n0 = pool.make(v0, corner(f0, 2)), n1 = pool.make(v1, corner(f0, 0)),
                         n2 = pool.make(v2, corner(f0, 1));
@@ -146,8 +176,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
     std::uint64_t size = 3;
     stack.clear();
     for (;;) {
-      if (faces >= max_faces || corners.size() / 3 > real_faces)
-        return corrupt("connectivity", "more faces than the header announces");
+      // (The last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an error.)
+      if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
       const std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n];
       const std::uint32_t s = dec.get(models.sym[last]);
       if (dec.overrun()) return truncated("connectivity");
@@ -162,7 +192,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           const std::uint32_t v = visit(hole);
           if (v == kNone) return bad_vertex();
           const std::uint32_t t = emit(b, a, v);
-          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[n], t, 2, b, a, v);
+          if (v + 1 == nfinal && !glued_last) aw[v] = a != kDummy ? a : b != kDummy ? b : kNone;
           const std::uint32_t w = pool.make(v, corner(t, 1));
           pool.oc[n] = corner(t, 0);
           pool.next[n] = w, pool.prev[w] = n, pool.next[w] = m, pool.prev[m] = w;
@@ -173,8 +204,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
         case kL: {
           if (size < 3) return corrupt("connectivity", "L on a loop of two");
           const std::uint32_t t = emit(b, a, pool.vtx[p]);
-          link(pool.oc[n], corner(t, 2));
-          link(pool.oc[p], corner(t, 0));
+          link(pool.oc[n], t, 2, b, a, pool.vtx[p]);
+          link(pool.oc[p], t, 0, b, a, pool.vtx[p]);
           pool.oc[p] = corner(t, 1);
           pool.next[p] = m, pool.prev[m] = p;
           pool.free_list.push_back(n);
@@ -185,9 +216,10 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
         case kR: {
           if (size < 3) return corrupt("connectivity", "R on a loop of two");
           const std::uint32_t mm = pool.next[m];
-          const std::uint32_t t = emit(b, a, pool.vtx[mm]);
-          link(pool.oc[n], corner(t, 2));
-          link(pool.oc[m], corner(t, 1));
+          const std::uint32_t mm_v = pool.vtx[mm];
+          const std::uint32_t t = emit(b, a, mm_v);
+          link(pool.oc[n], t, 2, b, a, mm_v);
+          link(pool.oc[m], t, 1, b, a, mm_v);
           pool.oc[n] = corner(t, 0);
           pool.next[n] = mm, pool.prev[mm] = n;
           pool.free_list.push_back(m);
@@ -198,9 +230,9 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
         case kE: {
           if (size != 3) return corrupt("connectivity", "E on a loop that is not a triangle");
           const std::uint32_t t = emit(b, a, pool.vtx[p]);
-          link(pool.oc[n], corner(t, 2));
-          link(pool.oc[p], corner(t, 0));
-          link(pool.oc[m], corner(t, 1));
+          link(pool.oc[n], t, 2, b, a, pool.vtx[p]);
+          link(pool.oc[p], t, 0, b, a, pool.vtx[p]);
+          link(pool.oc[m], t, 1, b, a, pool.vtx[p]);
           pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
           size = 0;
           break;
@@ -245,7 +277,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           }
           const std::uint32_t v = pool.vtx[w];
           const std::uint32_t t = emit(b, a, v);
-          link(pool.oc[n], corner(t, 2));
+          link(pool.oc[n], t, 2, b, a, v);
           const std::uint32_t w2 = pool.make(v, corner(t, 1));
           pool.oc[n] = corner(t, 0);
           const std::uint32_t pw = pool.prev[w];
@@ -268,9 +300,11 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
       }
     }
   }
+  for (std::uint64_t i = nfinal; i < limits.num_vertices; ++i) hw[i] = kNone, aw[i] = kNone;  // isolated
+  if (too_many) return corrupt("connectivity", "more faces than the header announces");
   if (trav != trav_vertices || di != n_dummies || gi != n_glue || nfinal != mesh_vertices)
     return corrupt("connectivity", "decoded counts differ from the stream's counts");
-  out.manifold_faces = corners.size() / 3;
+  out.manifold_faces = nreal;
   if (out.manifold_faces != real_faces)
     return corrupt("connectivity", fmt::format("{} faces decoded, header says {}", out.manifold_faces + n_degenerate,
                                                limits.num_faces));
@@ -281,7 +315,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
     if (raw.overrun()) return truncated("connectivity");
     for (auto x : id)
       if (x >= limits.num_vertices) return corrupt("connectivity", "degenerate face references a missing vertex");
-    for (auto x : id) corners.push_back(VertexId(x));
+    for (int k = 0; k < 3; ++k) cw[3 * (nreal + i) + k] = VertexId(id[k]);
   }
   if (dec.overrun() || raw.overrun()) return truncated("connectivity");
   return out;
@@ -300,8 +334,9 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
   auto& pos = mesh.mutable_positions();
   pos.resize(n);
   TESSERA_TRY(decode_positions(*c, geometry, quant.bits, pos));
-  std::vector<std::uint32_t>().swap(c->opposite);
-  std::vector<std::uint32_t>().swap(c->first_corner);
+  std::vector<Parallelogram>().swap(c->pgrams);
+  std::vector<std::uint32_t>().swap(c->head);
+  std::vector<std::uint32_t>().swap(c->anchor);
   const double step = quant.step();
   const double o[3] = {quant.origin[0], quant.origin[1], quant.origin[2]};
   for (std::size_t i = 0; i < n; ++i)

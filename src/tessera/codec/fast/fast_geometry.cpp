@@ -23,7 +23,6 @@ namespace tessera::codec::fast {
 namespace {
 
 using IVec3 = std::array<std::int32_t, 3>;
-constexpr int kMaxFan = 32;
 constexpr int kAct = 12;          // activity classes 0..11
 constexpr int kCtx = 3 * kAct;    // x parallelogram count class (0, 1, 2+)
 using TokenModel = entropy::RansModel<64>;
@@ -42,8 +41,19 @@ int num_tokens(int bits) {
   const std::uint32_t zmax = 2u * ((1u << bits) - 1u);
   return std::max<int>(16, static_cast<int>(token_of(zmax)) + 1);
 }
+// s / c rounded (half away from zero), c >= 1; up to 64 by a 32.32 reciprocal instead of a division (|s| < 2^31
+// then: 25-bit coordinates times at most 64 parallelograms). Encoder and decoder share it, so only determinism
+// matters, not the exact rounding of ties.
+constexpr std::array<std::uint64_t, 65> kRecip = [] {
+  std::array<std::uint64_t, 65> t{};
+  for (std::uint64_t c = 1; c <= 64; ++c) t[c] = ((std::uint64_t{1} << 32) + c - 1) / c;
+  return t;
+}();
 inline std::int32_t div_round(std::int64_t s, std::int64_t c) {
-  return static_cast<std::int32_t>(s >= 0 ? (s + c / 2) / c : -((-s + c / 2) / c));
+  const std::uint64_t m = static_cast<std::uint64_t>(s < 0 ? -s : s) + static_cast<std::uint64_t>(c / 2);
+  const std::uint64_t q = c <= 64 && m < (std::uint64_t{1} << 31) ? (m * kRecip[static_cast<std::size_t>(c)]) >> 32
+                                                                  : m / static_cast<std::uint64_t>(c);
+  return s < 0 ? -static_cast<std::int32_t>(q) : static_cast<std::int32_t>(q);
 }
 
 struct Models {
@@ -60,61 +70,24 @@ struct Prediction {
 };
 template <class Get>
 Prediction predict(const Connectivity& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
-  const VertexId* V = c.corners.data();
-  const std::uint32_t* O = c.opposite.data();
-  std::int64_t s[3] = {0, 0, 0}, nb[3] = {0, 0, 0};
-  int cnt = 0, nn = 0, asum = 0;
-  const std::uint32_t fc = v < c.first_corner.size() ? c.first_corner[v] : kNone;
-  auto process = [&](std::uint32_t cc) {
-    const std::uint32_t x = V[next_c(cc)].value, y = V[prev_c(cc)].value;
-    if (x < v) {
-      const IVec3 px = P(x);
-      for (int k = 0; k < 3; ++k) nb[k] += px[k];
-      ++nn;
-    }
-    const std::uint32_t o = O[cc];
-    if (o == kNone || x >= v || y >= v) return;
-    const std::uint32_t z = V[o].value;
-    if (z >= v) return;
-    const IVec3 px = P(x), py = P(y), pz = P(z);
-    for (int k = 0; k < 3; ++k) s[k] += static_cast<std::int64_t>(px[k]) + py[k] - pz[k];
-    asum += act[x] + act[y];
+  std::int64_t s[3] = {0, 0, 0};
+  int cnt = 0, asum = 0;
+  for (std::uint32_t i = c.head[v]; i != kNone; i = c.pgrams[i].next) {
+    const Parallelogram& g = c.pgrams[i];
+    const IVec3 px = P(g.x), py = P(g.y), po = P(g.o);
+    for (int k = 0; k < 3; ++k) s[k] += static_cast<std::int64_t>(px[k]) + py[k] - po[k];
+    asum += act[g.x] + act[g.y];
     ++cnt;
-  };
-  if (fc != kNone) {
-    std::uint32_t cc = fc;
-    bool open = false;
-    for (int i = 0; i < kMaxFan; ++i) {
-      process(cc);
-      const std::uint32_t o = O[prev_c(cc)];
-      if (o == kNone) {
-        open = true;
-        break;
-      }
-      cc = prev_c(o);
-      if (cc == fc) break;
-    }
-    if (open) {
-      cc = fc;
-      for (int i = 0; i < kMaxFan; ++i) {
-        const std::uint32_t o = O[next_c(cc)];
-        if (o == kNone) break;
-        cc = next_c(o);
-        if (cc == fc) break;
-        process(cc);
-      }
-    }
   }
   Prediction r;
   if (cnt > 0) {
     for (int k = 0; k < 3; ++k) r.pred[k] = cnt == 1 ? static_cast<std::int32_t>(s[k]) : div_round(s[k], cnt);
-    const int a = (asum + cnt) / (2 * cnt);
+    const int a = div_round(asum, 2 * cnt);
     r.ctx = (cnt >= 2 ? 2 : 1) * kAct + std::min(a, kAct - 1);
-  } else if (nn > 0) {
-    for (int k = 0; k < 3; ++k) r.pred[k] = div_round(nb[k], nn);
-    r.ctx = kAct - 1;
   } else {
-    r.pred = v > 0 ? P(v - 1) : IVec3{0, 0, 0};
+    // No parallelogram: an older neighbour, else the previous vertex.
+    const std::uint32_t a = c.anchor[v];
+    r.pred = a != kNone ? P(a) : v > 0 ? P(v - 1) : IVec3{0, 0, 0};
     r.ctx = kAct - 1;
   }
   for (int k = 0; k < 3; ++k) r.pred[k] = std::clamp(r.pred[k], 0, max_code);
@@ -177,7 +150,9 @@ Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> byt
     return IVec3{std::bit_cast<std::int32_t>(out[i][0]), std::bit_cast<std::int32_t>(out[i][1]),
                  std::bit_cast<std::int32_t>(out[i][2])};
   };
+  constexpr std::uint32_t kAhead = 8;  // the parallelogram records are scattered: fetch them ahead
   for (std::uint32_t v = 0; v < n; ++v) {
+    if (v + kAhead < n && c.head[v + kAhead] != kNone) __builtin_prefetch(&c.pgrams[c.head[v + kAhead]]);
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
     for (int k = 0; k < 3; ++k) {
