@@ -14,8 +14,8 @@
 // Contract:
 // - RansModel<K> codes symbols 0..n-1 of an alphabet declared with n <= K active symbols (init(n)); every active
 //   symbol keeps a frequency >= 1, so any of them stays codable; symbols >= n must not be coded.
-// - RansEncoder: put(model, s) in forward order, then finish() appends the stream (4-byte state + 16-bit words,
-//   little-endian) to a std::string.
+// - RansEncoder<L>: put(model, s, lane) in forward order, then finish() appends the stream (L 4-byte states +
+//   16-bit words, little-endian) to a std::string. The decoder must use the same lane for each symbol.
 // - RansDecoder never reads outside [data, data + size): past the end it feeds zero words and sets overrun(),
 //   which callers turn into ErrorCode::kTruncated. get(model) returns a symbol < n whatever the input bytes.
 // - BitWriter / BitReader: raw bits, LSB first, up to 32 per call; the reader feeds zeros past the end and sets
@@ -107,28 +107,37 @@ struct RansModel {
   }
 };
 
+// kLanes interleaved states over one word stream (Giesen's interleaved rANS): symbol i goes to the lane its
+// caller names, and independent symbols on different lanes decode in parallel in the CPU's pipeline.
+template <int kLanes = 1>
 class RansEncoder {
+  static_assert(kLanes >= 1 && kLanes <= 4, "RansEncoder: 1..4 lanes");
+
  public:
   template <class Model>
-  void put(Model& m, std::uint32_t s) {
-    ops_.push_back(static_cast<std::uint32_t>(m.start[s]) << 16 | m.freq[s]);
+  void put(Model& m, std::uint32_t s, int lane = 0) {
+    ops_.push_back(static_cast<std::uint32_t>(lane) << 28 | static_cast<std::uint32_t>(m.start[s]) << 16 | m.freq[s]);
     m.update(s);
   }
   std::size_t symbols() const { return ops_.size(); }
+  // Appends the lanes' final states (4 bytes each, lane 0 first) and the words in decoding order.
   void finish(std::string& out) {
     std::vector<std::uint16_t> words;
     words.reserve(ops_.size() / 2 + 4);
-    std::uint32_t x = kRansLow;
+    std::uint32_t x[kLanes];
+    for (auto& v : x) v = kRansLow;
     for (std::size_t i = ops_.size(); i-- > 0;) {
-      const std::uint32_t f = ops_[i] & 0xFFFFu, st = ops_[i] >> 16;
+      const std::uint32_t f = ops_[i] & 0xFFFFu, st = (ops_[i] >> 16) & 0xFFFu;
+      std::uint32_t& xl = x[ops_[i] >> 28];
       const std::uint32_t x_max = (kRansLow >> kRansScaleBits << 16) * f;
-      if (x >= x_max) {
-        words.push_back(static_cast<std::uint16_t>(x));
-        x >>= 16;
+      if (xl >= x_max) {
+        words.push_back(static_cast<std::uint16_t>(xl));
+        xl >>= 16;
       }
-      x = ((x / f) << kRansScaleBits) + (x % f) + st;
+      xl = ((xl / f) << kRansScaleBits) + (xl % f) + st;
     }
-    for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>(x >> (8 * i)));
+    for (const std::uint32_t v : x)
+      for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>(v >> (8 * i)));
     for (std::size_t i = words.size(); i-- > 0;) {
       out.push_back(static_cast<char>(words[i]));
       out.push_back(static_cast<char>(words[i] >> 8));
@@ -140,34 +149,43 @@ class RansEncoder {
   std::vector<std::uint32_t> ops_;
 };
 
+template <int kLanes = 1>
 class RansDecoder {
  public:
   RansDecoder() = default;
   RansDecoder(const std::uint8_t* data, std::size_t size) : p_(data), end_(data + size) {
-    x_ = 0;
-    for (int i = 0; i < 4; ++i) x_ |= static_cast<std::uint32_t>(byte()) << (8 * i);
-    if (x_ < kRansLow) x_ = kRansLow, overrun_ = true;  // not a state the encoder ends in
+    for (auto& v : x_) {
+      v = 0;
+      for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(byte()) << (8 * i);
+      if (v < kRansLow) v = kRansLow, overrun_ = true;  // not a state the encoder ends in
+    }
   }
   template <class Model>
-  __attribute__((always_inline)) std::uint32_t get(Model& m) {
-    const std::uint32_t sl = x_ & (kRansScale - 1);
+  __attribute__((always_inline)) std::uint32_t get(Model& m, int lane = 0) {
+    std::uint32_t x = x_[lane];
+    const std::uint32_t sl = x & (kRansScale - 1);
     const std::uint32_t s = m.slot[sl];
-    x_ = m.freq[s] * (x_ >> kRansScaleBits) + sl - m.start[s];
-    if (x_ < kRansLow) {
+    x = m.freq[s] * (x >> kRansScaleBits) + sl - m.start[s];
+    if (x < kRansLow) {
       if (end_ - p_ >= 2) {
-        x_ = (x_ << 16) | static_cast<std::uint32_t>(p_[0] | p_[1] << 8);
+        x = (x << 16) | static_cast<std::uint32_t>(p_[0] | p_[1] << 8);
         p_ += 2;
       } else {
-        x_ = (x_ << 16) | byte();
+        x = (x << 16) | byte();
         overrun_ = true;
       }
     }
+    x_[lane] = x;
     m.update(s);
     return s;
   }
   bool overrun() const { return overrun_; }
-  // True if the stream was consumed exactly and the state is back at the encoder's initial value.
-  bool at_end() const { return !overrun_ && p_ == end_ && x_ == kRansLow; }
+  // True if the stream was consumed exactly and every state is back at the encoder's initial value.
+  bool at_end() const {
+    bool ok = !overrun_ && p_ == end_;
+    for (const std::uint32_t v : x_) ok = ok && v == kRansLow;
+    return ok;
+  }
 
  private:
   std::uint32_t byte() {
@@ -177,7 +195,7 @@ class RansDecoder {
   }
   const std::uint8_t* p_ = nullptr;
   const std::uint8_t* end_ = nullptr;
-  std::uint32_t x_ = kRansLow;
+  std::uint32_t x_[kLanes] = {};
   bool overrun_ = false;
 };
 

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -25,7 +26,7 @@ inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1
 // Offsets, stack indices: Exp-Golomb, the bit length of j + 1 as a symbol (0..32 -> 1..33) and the bits below
 // its leading one raw.
 using LengthModel = entropy::RansModel<33>;
-inline void put_uint(entropy::RansEncoder& enc, entropy::BitWriter& raw, LengthModel& m, std::uint32_t j) {
+inline void put_uint(entropy::RansEncoder<>& enc, entropy::BitWriter& raw, LengthModel& m, std::uint32_t j) {
   const std::uint64_t u = static_cast<std::uint64_t>(j) + 1;
   const int k = u >> 32 ? 33 : bit_length(static_cast<std::uint32_t>(u));
   enc.put(m, static_cast<std::uint32_t>(k - 1));
@@ -36,7 +37,7 @@ inline void put_uint(entropy::RansEncoder& enc, entropy::BitWriter& raw, LengthM
   }
 }
 // The inverse, saturating at 2^32 - 1 (callers bound-check it).
-inline std::uint64_t get_uint(entropy::RansDecoder& dec, entropy::BitReader& raw, LengthModel& m) {
+__attribute__((always_inline)) inline std::uint64_t get_uint(entropy::RansDecoder<>& dec, entropy::BitReader& raw, LengthModel& m) {
   const int k = static_cast<int>(dec.get(m)) + 1;
   if (k == 1) return 0;
   const int low = k - 1;
@@ -47,7 +48,14 @@ inline std::uint64_t get_uint(entropy::RansDecoder& dec, entropy::BitReader& raw
 
 // Connectivity models: the symbol in the context of the previous one, the flags, the offsets by loop size.
 struct ConnModels {
-  entropy::RansModel<6> sym[6];
+  // The symbol's context: the previous symbol x the triangles already decoded at the gate's end vertex b
+  // (<= 3, 4, 5, >= 6; a hole's dummy vertex apart): a vertex whose fan is nearly done makes R (and E) likely.
+  static constexpr int kDoneClasses = 5;
+  static std::uint32_t sym_context(std::uint32_t last, std::uint32_t b, const std::uint8_t* done) {
+    const std::uint32_t d = b == kDummy ? 4u : done[b] <= 3 ? 0u : std::min<std::uint32_t>(done[b], 6u) - 3u;
+    return last * kDoneClasses + d;
+  }
+  entropy::RansModel<6> sym[6 * kDoneClasses];
   entropy::RansModel<2> hole, glue, dir;
   LengthModel offset[5], stack_index;
   ConnModels() {
@@ -64,16 +72,16 @@ struct ConnModels {
 // Decoded topology: the manifold faces in traversal order (final ids) followed by the degenerate faces, and for
 // the geometry pass every vertex's parallelograms: each edge shared by two decoded faces (x, y, t) and (y, x, o)
 // gives a parallelogram x + y - o for the later vertex t = max(t, o) when x, y, o < t, recorded when the second
-// face is linked (a list per vertex through `next`); `anchor` is an older neighbour for vertices without one.
-struct Parallelogram {
-  std::uint32_t x, y, o, next;
-};
+// face is linked; a vertex keeps its first kMaxPg (95 % of the bunny's vertices have at most 3). `anchor` is an
+// older neighbour for vertices without any. The per-vertex arrays are filled as vertices are created
+// (uninitialised storage: no clearing pass over them).
+constexpr int kMaxPg = 3;
 struct Connectivity {
   std::vector<VertexId> corners;
-  std::vector<Parallelogram> pgrams;
-  std::vector<std::uint32_t> head;    // per final vertex: its first parallelogram or kNone
-  std::vector<std::uint32_t> anchor;  // per final vertex: an older neighbour or kNone
-  std::uint64_t num_vertices = 0;     // including isolated vertices (they come last)
+  std::unique_ptr<std::uint32_t[]> pg;        // per final vertex: kMaxPg x (x, y, o)
+  std::unique_ptr<std::uint8_t[]> pg_count;   // per final vertex
+  std::unique_ptr<std::uint32_t[]> anchor;    // per final vertex: an older neighbour or kNone
+  std::uint64_t num_vertices = 0;             // including isolated vertices (they come last)
   std::uint64_t isolated = 0;
   std::uint64_t manifold_faces = 0;
 };

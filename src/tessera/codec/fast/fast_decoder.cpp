@@ -37,22 +37,23 @@ std::uint64_t justified(std::size_t bytes, int active) {
   return (static_cast<std::uint64_t>(bytes) + 4) * per_byte;
 }
 
+// Loop nodes, one record each (the linked-list steps touch one cache line per node).
+struct Node {
+  std::uint32_t vtx, next, prev, oc;
+};
 struct Pool {
-  std::vector<std::uint32_t> vtx, next, prev, oc;
+  std::vector<Node> nodes;
   std::vector<std::uint32_t> free_list;
-  std::uint32_t make(std::uint32_t v, std::uint32_t o) {
+  __attribute__((always_inline)) std::uint32_t make(std::uint32_t v, std::uint32_t o) {
     if (!free_list.empty()) {
       const std::uint32_t n = free_list.back();
       free_list.pop_back();
-      vtx[n] = v;
-      oc[n] = o;
+      nodes[n].vtx = v;
+      nodes[n].oc = o;
       return n;
     }
-    vtx.push_back(v);
-    oc.push_back(o);
-    next.push_back(0);
-    prev.push_back(0);
-    return static_cast<std::uint32_t>(vtx.size() - 1);
+    nodes.push_back({v, 0, 0, o});
+    return static_cast<std::uint32_t>(nodes.size() - 1);
   }
 };
 
@@ -66,7 +67,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
     return truncated("connectivity");
   if (rans_size > br.remaining()) return truncated("connectivity");
   const std::uint8_t* base = bytes.data() + br.offset();
-  entropy::RansDecoder dec(base, static_cast<std::size_t>(rans_size));
+  entropy::RansDecoder<> dec(base, static_cast<std::size_t>(rans_size));
   entropy::BitReader raw(base + rans_size, br.remaining() - static_cast<std::size_t>(rans_size));
   const std::uint64_t budget = justified(static_cast<std::size_t>(rans_size), 6);
 
@@ -92,15 +93,16 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
   // decoder's innermost step.
   auto& corners = out.corners;
   corners.resize(static_cast<std::size_t>(3 * limits.num_faces));
-  auto& pg = out.pgrams;
-  pg.reserve(static_cast<std::size_t>(2 * real_faces));
-  auto& head = out.head;
-  head.resize(static_cast<std::size_t>(limits.num_vertices));
-  auto& anchor = out.anchor;
-  anchor.resize(static_cast<std::size_t>(limits.num_vertices));
+  const std::size_t nv = static_cast<std::size_t>(limits.num_vertices);
+  out.pg.reset(new std::uint32_t[3 * kMaxPg * nv]);
+  out.pg_count.reset(new std::uint8_t[nv]);
+  out.anchor.reset(new std::uint32_t[nv]);
+  std::uint32_t* const pw = out.pg.get();
+  std::uint8_t* const pc = out.pg_count.get();
+  std::uint32_t* const aw = out.anchor.get();
+  std::unique_ptr<std::uint8_t[]> done_store(new std::uint8_t[nv]);  // decoded faces per vertex (saturating)
+  std::uint8_t* const done = done_store.get();
   VertexId* const cw = corners.data();
-  std::uint32_t* const hw = head.data();
-  std::uint32_t* const aw = anchor.data();
   std::uint64_t nreal = 0;  // real faces emitted
   bool too_many = false;    // a real face beyond the header's count was decoded
 
@@ -108,7 +110,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
   std::uint64_t trav = 0, faces = 0, nfinal = 0, di = 0, gi = 0;
   bool glued_last = false;  // the last visit() returned a glued copy
   // Next traversal vertex: its final id, kDummy, or kNone if the stream contradicts the counts.
-  auto visit = [&](bool dummy) -> std::uint32_t {
+  auto visit = [&](bool dummy) __attribute__((always_inline)) -> std::uint32_t {
     ++trav;
     if (dummy) {
       if (di >= n_dummies) return kNone;
@@ -123,17 +125,23 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
       return rep < nfinal ? rep : kNone;
     }
     if (nfinal >= mesh_vertices) return kNone;
-    hw[nfinal] = kNone, aw[nfinal] = kNone;
+    pc[nfinal] = 0, aw[nfinal] = kNone, done[nfinal] = 0;
     return static_cast<std::uint32_t>(nfinal++);
   };
   // Appends triangle (a, b, c) if real and within the header's count; returns its first corner or kNone.
   auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) __attribute__((always_inline)) -> std::uint32_t {
     ++faces;
-    if (a == kDummy || b == kDummy || c == kDummy) return kNone;
+    if (a == kDummy || b == kDummy || c == kDummy) {
+      for (const std::uint32_t x : {a, b, c})
+        if (x != kDummy) done[x] = static_cast<std::uint8_t>(done[x] + (done[x] < 255));
+      return kNone;
+    }
     if (nreal >= real_faces) {
       too_many = true;
       return kNone;
     }
+    done[a] = static_cast<std::uint8_t>(done[a] + (done[a] < 255)), done[b] = static_cast<std::uint8_t>(done[b] + (done[b] < 255));
+    done[c] = static_cast<std::uint8_t>(done[c] + (done[c] < 255));
     const std::uint32_t c0 = static_cast<std::uint32_t>(3 * nreal++);
     cw[c0] = VertexId(a), cw[c0 + 1] = VertexId(b), cw[c0 + 2] = VertexId(c);
     return c0;
@@ -148,15 +156,17 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
     const std::uint32_t vo = cw[old].value, vn = vt[k];
     const std::uint32_t x = vt[k == 2 ? 0 : k + 1], y = vt[k == 0 ? 2 : k - 1];
     const std::uint32_t tip = std::max(vo, vn), o = std::min(vo, vn);
-    if (x < tip && y < tip && o < tip) {
-      pg.push_back({x, y, o, hw[tip]});
-      hw[tip] = static_cast<std::uint32_t>(pg.size() - 1);
+    if (x < tip && y < tip && o < tip && pc[tip] < kMaxPg) {
+      std::uint32_t* r = pw + 3 * (kMaxPg * static_cast<std::size_t>(tip) + pc[tip]++);
+      r[0] = x, r[1] = y, r[2] = o;
     }
   };
   auto corner = [](std::uint32_t c0, std::uint32_t k) { return c0 == kNone ? kNone : c0 + k; };
   auto bad_vertex = [] { return corrupt("connectivity", "vertex stream disagrees with its counts"); };
 
   Pool pool;
+  pool.nodes.reserve(1024);
+  pool.free_list.reserve(1024);
   std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
   while (nreal < real_faces) {
     if (trav + 3 > trav_vertices || faces >= max_faces) return corrupt("connectivity", "too many components");
@@ -170,20 +180,20 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
     // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
     const std::uint32_t n0 = pool.make(v0, corner(f0, 2)), n1 = pool.make(v1, corner(f0, 0)),
                         n2 = pool.make(v2, corner(f0, 1));
-    pool.next[n0] = n1, pool.next[n1] = n2, pool.next[n2] = n0;
-    pool.prev[n0] = n2, pool.prev[n1] = n0, pool.prev[n2] = n1;
+    pool.nodes[n0].next = n1, pool.nodes[n1].next = n2, pool.nodes[n2].next = n0;
+    pool.nodes[n0].prev = n2, pool.nodes[n1].prev = n0, pool.nodes[n2].prev = n1;
     std::uint32_t gate = n0, last = kC;
     std::uint64_t size = 3;
     stack.clear();
     for (;;) {
       // (The last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an error.)
       if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
-      const std::uint32_t n = gate, m = pool.next[n], p = pool.prev[n];
-      const std::uint32_t s = dec.get(models.sym[last]);
+      const std::uint32_t n = gate, m = pool.nodes[n].next, p = pool.nodes[n].prev;
+      const std::uint32_t s = dec.get(models.sym[ConnModels::sym_context(last, pool.nodes[m].vtx, done)]);
       if (dec.overrun()) return truncated("connectivity");
       if (s > kM) return corrupt("connectivity", "symbol out of range");
       last = s;
-      const std::uint32_t a = pool.vtx[n], b = pool.vtx[m];
+      const std::uint32_t a = pool.nodes[n].vtx, b = pool.nodes[m].vtx;
       // T = (b, a, x): corner 0 = b (opposite edge a->x), 1 = a (opposite x->b), 2 = x (opposite the gate).
       switch (s) {
         case kC: {
@@ -192,22 +202,22 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           const std::uint32_t v = visit(hole);
           if (v == kNone) return bad_vertex();
           const std::uint32_t t = emit(b, a, v);
-          link(pool.oc[n], t, 2, b, a, v);
+          link(pool.nodes[n].oc, t, 2, b, a, v);
           if (v + 1 == nfinal && !glued_last) aw[v] = a != kDummy ? a : b != kDummy ? b : kNone;
           const std::uint32_t w = pool.make(v, corner(t, 1));
-          pool.oc[n] = corner(t, 0);
-          pool.next[n] = w, pool.prev[w] = n, pool.next[w] = m, pool.prev[m] = w;
+          pool.nodes[n].oc = corner(t, 0);
+          pool.nodes[n].next = w, pool.nodes[w].prev = n, pool.nodes[w].next = m, pool.nodes[m].prev = w;
           ++size;
           gate = w;
           break;
         }
         case kL: {
           if (size < 3) return corrupt("connectivity", "L on a loop of two");
-          const std::uint32_t t = emit(b, a, pool.vtx[p]);
-          link(pool.oc[n], t, 2, b, a, pool.vtx[p]);
-          link(pool.oc[p], t, 0, b, a, pool.vtx[p]);
-          pool.oc[p] = corner(t, 1);
-          pool.next[p] = m, pool.prev[m] = p;
+          const std::uint32_t t = emit(b, a, pool.nodes[p].vtx);
+          link(pool.nodes[n].oc, t, 2, b, a, pool.nodes[p].vtx);
+          link(pool.nodes[p].oc, t, 0, b, a, pool.nodes[p].vtx);
+          pool.nodes[p].oc = corner(t, 1);
+          pool.nodes[p].next = m, pool.nodes[m].prev = p;
           pool.free_list.push_back(n);
           --size;
           gate = p;
@@ -215,13 +225,13 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
         }
         case kR: {
           if (size < 3) return corrupt("connectivity", "R on a loop of two");
-          const std::uint32_t mm = pool.next[m];
-          const std::uint32_t mm_v = pool.vtx[mm];
+          const std::uint32_t mm = pool.nodes[m].next;
+          const std::uint32_t mm_v = pool.nodes[mm].vtx;
           const std::uint32_t t = emit(b, a, mm_v);
-          link(pool.oc[n], t, 2, b, a, mm_v);
-          link(pool.oc[m], t, 1, b, a, mm_v);
-          pool.oc[n] = corner(t, 0);
-          pool.next[n] = mm, pool.prev[mm] = n;
+          link(pool.nodes[n].oc, t, 2, b, a, mm_v);
+          link(pool.nodes[m].oc, t, 1, b, a, mm_v);
+          pool.nodes[n].oc = corner(t, 0);
+          pool.nodes[n].next = mm, pool.nodes[mm].prev = n;
           pool.free_list.push_back(m);
           --size;
           gate = n;
@@ -229,10 +239,10 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
         }
         case kE: {
           if (size != 3) return corrupt("connectivity", "E on a loop that is not a triangle");
-          const std::uint32_t t = emit(b, a, pool.vtx[p]);
-          link(pool.oc[n], t, 2, b, a, pool.vtx[p]);
-          link(pool.oc[p], t, 0, b, a, pool.vtx[p]);
-          link(pool.oc[m], t, 1, b, a, pool.vtx[p]);
+          const std::uint32_t t = emit(b, a, pool.nodes[p].vtx);
+          link(pool.nodes[n].oc, t, 2, b, a, pool.nodes[p].vtx);
+          link(pool.nodes[p].oc, t, 0, b, a, pool.nodes[p].vtx);
+          link(pool.nodes[m].oc, t, 1, b, a, pool.nodes[p].vtx);
           pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
           size = 0;
           break;
@@ -249,8 +259,8 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
             // w: j + 1 nodes after b (before a), at most size - 2 away.
             const std::uint64_t k = j + 1;
             if (k > size - 2) return corrupt("connectivity", "split offset outside the loop");
-            w = dir ? p : pool.next[m];
-            for (std::uint64_t i = 1; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
+            w = dir ? p : pool.nodes[m].next;
+            for (std::uint64_t i = 1; i < k; ++i) w = dir ? pool.nodes[w].prev : pool.nodes[w].next;
             // After the splice: B = {w2, m .. prev(w)}, A = {n, w .. p}.
             const std::uint64_t size_b = dir ? size - k : k + 1, size_a = size + 1 - size_b;
             swap_loops = size_b > size_a;
@@ -271,18 +281,18 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
             const std::uint64_t k = dir ? jw + 1 : jw;
             if (k >= s2) return corrupt("connectivity", "merge offset outside the loop");
             w = g;
-            for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.prev[w] : pool.next[w];
+            for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.nodes[w].prev : pool.nodes[w].next;
             stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(idx));
             new_size = size + s2 + 1;
           }
-          const std::uint32_t v = pool.vtx[w];
+          const std::uint32_t v = pool.nodes[w].vtx;
           const std::uint32_t t = emit(b, a, v);
-          link(pool.oc[n], t, 2, b, a, v);
+          link(pool.nodes[n].oc, t, 2, b, a, v);
           const std::uint32_t w2 = pool.make(v, corner(t, 1));
-          pool.oc[n] = corner(t, 0);
-          const std::uint32_t pw = pool.prev[w];
-          pool.next[n] = w, pool.prev[w] = n, pool.next[pw] = w2, pool.prev[w2] = pw;
-          pool.next[w2] = m, pool.prev[m] = w2;
+          pool.nodes[n].oc = corner(t, 0);
+          const std::uint32_t pw = pool.nodes[w].prev;
+          pool.nodes[n].next = w, pool.nodes[w].prev = n, pool.nodes[pw].next = w2, pool.nodes[w2].prev = pw;
+          pool.nodes[w2].next = m, pool.nodes[m].prev = w2;
           size = new_size;
           gate = w2;
           if (s == kS) {
@@ -300,7 +310,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
       }
     }
   }
-  for (std::uint64_t i = nfinal; i < limits.num_vertices; ++i) hw[i] = kNone, aw[i] = kNone;  // isolated
+  for (std::uint64_t i = nfinal; i < limits.num_vertices; ++i) pc[i] = 0, aw[i] = kNone;  // isolated
   if (too_many) return corrupt("connectivity", "more faces than the header announces");
   if (trav != trav_vertices || di != n_dummies || gi != n_glue || nfinal != mesh_vertices)
     return corrupt("connectivity", "decoded counts differ from the stream's counts");
@@ -334,9 +344,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
   auto& pos = mesh.mutable_positions();
   pos.resize(n);
   TESSERA_TRY(decode_positions(*c, geometry, quant.bits, pos));
-  std::vector<Parallelogram>().swap(c->pgrams);
-  std::vector<std::uint32_t>().swap(c->head);
-  std::vector<std::uint32_t>().swap(c->anchor);
+  c->pg.reset(), c->pg_count.reset(), c->anchor.reset();
   const double step = quant.step();
   const double o[3] = {quant.origin[0], quant.origin[1], quant.origin[2]};
   for (std::size_t i = 0; i < n; ++i)

@@ -92,10 +92,20 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
     bw.varint(cm.degenerate.size());
   }
   ConnModels models;
-  entropy::RansEncoder enc;
+  entropy::RansEncoder<> enc;
   std::string raw_bytes;
   entropy::BitWriter raw(raw_bytes);
 
+  // Final id per closed-mesh vertex (kDummy for holes' dummies), and the faces conquered at each final id, as
+  // the decoder counts them for its symbol contexts.
+  std::vector<std::uint32_t> final_of(cm.num_vertices, kDummy);
+  std::vector<std::uint8_t> done(nv0 + 1, 0);
+  auto conquer = [&](std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+    for (const std::uint32_t u : {x, y, z}) {
+      const std::uint32_t f = final_of[u];
+      if (f != kDummy) done[f] = static_cast<std::uint8_t>(done[f] + (done[f] < 255));
+    }
+  };
   auto visit = [&](std::uint32_t v) {
     visited[v] = 1;
     if (is_dummy(v)) {
@@ -108,7 +118,11 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
       enc.put(models.glue, glued ? 1 : 0);
       if (glued) raw.put(final_of_original[orig], bit_length(nfinal)), --glue_left;
     }
-    if (glued) return;
+    if (glued) {
+      final_of[v] = final_of_original[orig];
+      return;
+    }
+    final_of[v] = nfinal;
     final_of_original[orig] = nfinal++;
     out.final_to_input.push_back(orig);
   };
@@ -117,8 +131,8 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
   std::vector<std::uint32_t> node_of_he(V.size(), kNone);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // (gate node, loop id)
   std::uint32_t last = kC;
-  auto code_symbol = [&](std::uint32_t s) {
-    enc.put(models.sym[last], s);
+  auto code_symbol = [&](std::uint32_t s, std::uint32_t m) {
+    enc.put(models.sym[ConnModels::sym_context(last, final_of[lp.vtx[m]], done.data())], s);
     last = s;
   };
 
@@ -130,6 +144,7 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
     visit(v0);
     visit(v1);
     visit(v2);
+    conquer(v0, v1, v2);
     face_done[f0] = 1;
     last = kC;
     std::uint32_t L = lp.new_loop(3);
@@ -147,10 +162,11 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
       const std::uint32_t v = V[cv];
       assert(!face_done[tf]);
       if (!visited[v]) {
-        code_symbol(kC);
+        code_symbol(kC, m);
         const std::uint32_t a = lp.vtx[n], b = lp.vtx[m];
         if (dummies_left > 0 && !is_dummy(a) && !is_dummy(b)) enc.put(models.hole, is_dummy(v) ? 1 : 0);
         visit(v);
+        conquer(a, b, v);
         const std::uint32_t w = lp.make(v, cv, L);
         lp.he[n] = nt;
         node_of_he[nt] = n;
@@ -163,8 +179,9 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
       }
       const bool lc = face_done[T[nt] / 3] != 0, rc = face_done[T[cv] / 3] != 0;
       if (lc && rc) {
-        code_symbol(kE);
+        code_symbol(kE, m);
         assert(lp.next[m] == p);
+        conquer(lp.vtx[n], lp.vtx[m], lp.vtx[p]);
         face_done[tf] = 1;
         lp.release(n), lp.release(m), lp.release(p);
         if (stack.empty()) break;
@@ -174,8 +191,9 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
         continue;
       }
       if (lc) {
-        code_symbol(kL);
+        code_symbol(kL, m);
         assert(node_of_he[T[nt]] == p);
+        conquer(lp.vtx[n], lp.vtx[m], lp.vtx[p]);
         lp.he[p] = cv;
         node_of_he[cv] = p;
         lp.next[p] = m, lp.prev[m] = p;
@@ -186,11 +204,12 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
         continue;
       }
       if (rc) {
-        code_symbol(kR);
+        code_symbol(kR, m);
         assert(node_of_he[T[cv]] == m);
         lp.he[n] = nt;
         node_of_he[nt] = n;
         const std::uint32_t mm = lp.next[m];
+        conquer(lp.vtx[n], lp.vtx[m], lp.vtx[mm]);
         lp.next[n] = mm, lp.prev[mm] = n;
         lp.release(m);
         --lp.size[L];
@@ -225,7 +244,8 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
           bw = lp.prev[bw];
           if (bw == w) break;
         }
-        code_symbol(kS);
+        code_symbol(kS, m);
+        conquer(lp.vtx[n], lp.vtx[m], v);
         enc.put(models.dir, forward ? 0 : 1);
         put_uint(enc, raw, models.offset[ConnModels::size_class(s)], k - 1);
         const std::uint32_t w2 = lp.make(v, cv, L);
@@ -274,7 +294,8 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
             }
           }
         }
-        code_symbol(kM);
+        code_symbol(kM, m);
+        conquer(lp.vtx[n], lp.vtx[m], v);
         put_uint(enc, raw, models.stack_index, static_cast<std::uint32_t>(stack.size() - 1 - j));
         enc.put(models.dir, forward ? 0 : 1);
         const std::uint64_t s2 = lp.size[lw];

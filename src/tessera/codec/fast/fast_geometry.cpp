@@ -66,29 +66,35 @@ struct Models {
 // The prediction of vertex v and the context of its residual symbols. `P(i)` returns vertex i's code (i < v).
 struct Prediction {
   IVec3 pred;
-  int ctx;
+  int cls;  // 0: no parallelogram, 1: one, 2: more
+  int act;  // the predicting vertices' mean activity
 };
+// The model of a coordinate's symbol. (Measured: also folding in the bit length of the coordinate before it,
+// (act + bl + 1) / 2 for y and z, +0.3 % on the corpus.)
+inline int context(const Prediction& p) { return p.cls * kAct + std::min(p.act, kAct - 1); }
 template <class Get>
 Prediction predict(const Connectivity& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
   std::int64_t s[3] = {0, 0, 0};
   int cnt = 0, asum = 0;
-  for (std::uint32_t i = c.head[v]; i != kNone; i = c.pgrams[i].next) {
-    const Parallelogram& g = c.pgrams[i];
-    const IVec3 px = P(g.x), py = P(g.y), po = P(g.o);
+  const std::uint32_t* g = c.pg.get() + 3 * kMaxPg * static_cast<std::size_t>(v);
+  cnt = c.pg_count[v];
+  for (int i = 0; i < cnt; ++i, g += 3) {
+    const IVec3 px = P(g[0]), py = P(g[1]), po = P(g[2]);
     for (int k = 0; k < 3; ++k) s[k] += static_cast<std::int64_t>(px[k]) + py[k] - po[k];
-    asum += act[g.x] + act[g.y];
-    ++cnt;
+    asum += act[g[0]] + act[g[1]];
   }
   Prediction r;
   if (cnt > 0) {
     for (int k = 0; k < 3; ++k) r.pred[k] = cnt == 1 ? static_cast<std::int32_t>(s[k]) : div_round(s[k], cnt);
     const int a = div_round(asum, 2 * cnt);
-    r.ctx = (cnt >= 2 ? 2 : 1) * kAct + std::min(a, kAct - 1);
+    r.cls = cnt >= 2 ? 2 : 1;
+    r.act = a;
   } else {
     // No parallelogram: an older neighbour, else the previous vertex.
     const std::uint32_t a = c.anchor[v];
     r.pred = a != kNone ? P(a) : v > 0 ? P(v - 1) : IVec3{0, 0, 0};
-    r.ctx = kAct - 1;
+    r.cls = 0;
+    r.act = kAct - 1;
   }
   for (int k = 0; k < 3; ++k) r.pred[k] = std::clamp(r.pred[k], 0, max_code);
   return r;
@@ -105,7 +111,7 @@ std::string encode_positions(const Connectivity& c, std::span<const std::array<s
   const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
   Models models(bits);
   std::vector<std::uint8_t> act(n, 0);
-  entropy::RansEncoder enc;
+  entropy::RansEncoder<1> enc;
   std::string raw_bytes;
   entropy::BitWriter raw(raw_bytes);
   auto P = [&](std::uint32_t i) { return q[i]; };
@@ -115,7 +121,7 @@ std::string encode_positions(const Connectivity& c, std::span<const std::array<s
     for (int k = 0; k < 3; ++k) {
       z[k] = zigzag(q[v][k] - pr.pred[k]);
       const std::uint32_t t = token_of(z[k]);
-      enc.put(models.tok[pr.ctx], t);
+      enc.put(models.tok[context(pr)], t, 0);
       if (t >= 16) {
         const int bl = bit_length(z[k]);
         raw.put(z[k], bl - 2);
@@ -140,7 +146,7 @@ Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> byt
   if (!br.varint(rans_size) || rans_size > br.remaining())
     return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
   const std::uint8_t* base = bytes.data() + br.offset();
-  entropy::RansDecoder dec(base, static_cast<std::size_t>(rans_size));
+  entropy::RansDecoder<1> dec(base, static_cast<std::size_t>(rans_size));
   entropy::BitReader raw(base + rans_size, br.remaining() - static_cast<std::size_t>(rans_size));
   const std::size_t n = out.size();
   const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
@@ -150,13 +156,11 @@ Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> byt
     return IVec3{std::bit_cast<std::int32_t>(out[i][0]), std::bit_cast<std::int32_t>(out[i][1]),
                  std::bit_cast<std::int32_t>(out[i][2])};
   };
-  constexpr std::uint32_t kAhead = 8;  // the parallelogram records are scattered: fetch them ahead
   for (std::uint32_t v = 0; v < n; ++v) {
-    if (v + kAhead < n && c.head[v + kAhead] != kNone) __builtin_prefetch(&c.pgrams[c.head[v + kAhead]]);
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
     for (int k = 0; k < 3; ++k) {
-      const std::uint32_t t = dec.get(models.tok[pr.ctx]);
+      const std::uint32_t t = dec.get(models.tok[context(pr)], 0);
       if (t < 16) {
         z[k] = t;
       } else {
