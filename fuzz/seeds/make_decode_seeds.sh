@@ -11,7 +11,7 @@ printf 'OFF\n6 3 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n2 2 2\n3 3 3\n3 0 1 2\n3 2 1 3\n
 printf 'OFF\n7 8 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n-1 0 0\n0 -1 0\n0 0 -1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 3\n3 0 4 5\n3 0 5 6\n3 0 6 4\n3 4 6 5\n' >"$tmp/bowtie.off"
 for m in tetra fin open bowtie; do "$bin" encode "$tmp/$m.off" -o "$dir/$m.tess" --bits 10 >/dev/null; done
 "$bin" encode "$tmp/tetra.off" -o "$dir/tetra_b1.tess" --bits 1 >/dev/null
-for c in strips gtm shelling surgery guided; do
+for c in fast strips gtm shelling surgery guided; do
   for m in tetra fin open bowtie; do "$bin" encode "$tmp/$m.off" -o "$dir/${c}_$m.tess" --bits 10 --codec $c >/dev/null; done
 done
 # Progressive streams (codec/progressive): an icosahedron, a closed 8x6 torus grid (several LODs) and the

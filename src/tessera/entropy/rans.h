@@ -37,20 +37,24 @@ constexpr int kRansScaleBits = 11;
 constexpr std::uint32_t kRansScale = 1u << kRansScaleBits;
 constexpr std::uint32_t kRansLow = 1u << 16;  // the state stays in [2^16, 2^32)
 
-template <int K>
+template <int K, int kScaleBits = kRansScaleBits>
 struct RansModel {
   static_assert(K >= 2 && K <= 256, "RansModel: 2..256 symbols");
+  static_assert(kScaleBits >= 8 && kScaleBits <= kRansScaleBits, "RansModel: 8..11 probability bits");
+  static constexpr int kBits = kScaleBits;
+  static constexpr std::uint32_t kScale = 1u << kScaleBits;
+  static_assert(K < static_cast<int>(kScale) / 2, "RansModel: too many symbols for the scale");
   std::uint16_t freq[K];
   std::uint16_t start[K];
-  std::uint16_t count[K];
+  std::uint32_t count[K];
   std::uint32_t total = 0;
   std::uint16_t n = K;
   std::uint16_t left = 0, period = 0;
-  std::uint8_t slot[kRansScale];
+  std::uint8_t slot[kScale];
 
   RansModel() { init(K); }
   // Active symbols 0..active-1, each with count `c0` (a flat start).
-  void init(int active, std::uint16_t c0 = 16) {
+  void init(int active, std::uint32_t c0 = 16) {
     n = static_cast<std::uint16_t>(std::clamp(active, 2, K));
     for (int i = 0; i < K; ++i) count[i] = i < n ? c0 : 0;
     total = static_cast<std::uint32_t>(c0) * n;
@@ -58,35 +62,36 @@ struct RansModel {
     rebuild();
   }
   // Starts from given counts (active symbols only; each >= 1 is enforced).
-  void init_counts(int active, const std::uint16_t* counts) {
+  void init_counts(int active, const std::uint32_t* counts) {
     n = static_cast<std::uint16_t>(std::clamp(active, 2, K));
     total = 0;
     for (int i = 0; i < K; ++i) {
-      count[i] = i < n ? std::max<std::uint16_t>(counts[i], 1) : 0;
+      count[i] = i < n ? std::clamp<std::uint32_t>(counts[i], 1, kMaxTotal / K) : 0;
       total += count[i];
     }
     period = 16;
     rebuild();
   }
   void update(std::uint32_t s) {
-    count[s] = static_cast<std::uint16_t>(count[s] + kIncrement);
+    count[s] += kIncrement;
     total += kIncrement;
     if (--left == 0) rebuild();
   }
 
  private:
-  static constexpr std::uint16_t kIncrement = 32;
+  // Counts halve at the first rebuild after their total passes kMaxTotal (so at most kMaxTotal + 1024 x 32).
+  static constexpr std::uint32_t kIncrement = 32;
   static constexpr std::uint32_t kMaxTotal = 1u << 16;
   void rebuild() {
     if (total > kMaxTotal) {
       total = 0;
       for (int i = 0; i < n; ++i) {
-        count[i] = static_cast<std::uint16_t>((count[i] + 1) >> 1);
+        count[i] = (count[i] + 1) >> 1;
         total += count[i];
       }
     }
     // freq_i = 1 + count_i * (4096 - n) / total (floor, by a 32-bit reciprocal), the rest to the largest count.
-    const std::uint32_t spare = kRansScale - n;
+    const std::uint32_t spare = kScale - n;
     const std::uint64_t recip = (static_cast<std::uint64_t>(spare) << 32) / total;
     std::uint32_t sum = 0, best = 0;
     for (int i = 0; i < n; ++i) {
@@ -95,7 +100,7 @@ struct RansModel {
       sum += f;
       if (count[i] > count[best]) best = static_cast<std::uint32_t>(i);
     }
-    freq[best] = static_cast<std::uint16_t>(freq[best] + (kRansScale - sum));
+    freq[best] = static_cast<std::uint16_t>(freq[best] + (kScale - sum));
     std::uint32_t c = 0;
     for (int i = 0; i < n; ++i) {
       start[i] = static_cast<std::uint16_t>(c);
@@ -116,7 +121,8 @@ class RansEncoder {
  public:
   template <class Model>
   void put(Model& m, std::uint32_t s, int lane = 0) {
-    ops_.push_back(static_cast<std::uint32_t>(lane) << 28 | static_cast<std::uint32_t>(m.start[s]) << 16 | m.freq[s]);
+    ops_.push_back(static_cast<std::uint32_t>(lane) << 28 | static_cast<std::uint32_t>(Model::kBits) << 24 |
+                   static_cast<std::uint32_t>(m.start[s]) << 12 | m.freq[s]);
     m.update(s);
   }
   std::size_t symbols() const { return ops_.size(); }
@@ -127,14 +133,14 @@ class RansEncoder {
     std::uint32_t x[kLanes];
     for (auto& v : x) v = kRansLow;
     for (std::size_t i = ops_.size(); i-- > 0;) {
-      const std::uint32_t f = ops_[i] & 0xFFFFu, st = (ops_[i] >> 16) & 0xFFFu;
+      const std::uint32_t f = ops_[i] & 0xFFFu, st = (ops_[i] >> 12) & 0xFFFu, sb = (ops_[i] >> 24) & 0xFu;
       std::uint32_t& xl = x[ops_[i] >> 28];
-      const std::uint32_t x_max = (kRansLow >> kRansScaleBits << 16) * f;
+      const std::uint32_t x_max = (kRansLow >> sb << 16) * f;
       if (xl >= x_max) {
         words.push_back(static_cast<std::uint16_t>(xl));
         xl >>= 16;
       }
-      xl = ((xl / f) << kRansScaleBits) + (xl % f) + st;
+      xl = ((xl / f) << sb) + (xl % f) + st;
     }
     for (const std::uint32_t v : x)
       for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>(v >> (8 * i)));
@@ -163,9 +169,9 @@ class RansDecoder {
   template <class Model>
   __attribute__((always_inline)) std::uint32_t get(Model& m, int lane = 0) {
     std::uint32_t x = x_[lane];
-    const std::uint32_t sl = x & (kRansScale - 1);
+    const std::uint32_t sl = x & (Model::kScale - 1);
     const std::uint32_t s = m.slot[sl];
-    x = m.freq[s] * (x >> kRansScaleBits) + sl - m.start[s];
+    x = m.freq[s] * (x >> Model::kBits) + sl - m.start[s];
     if (x < kRansLow) {
       if (end_ - p_ >= 2) {
         x = (x << 16) | static_cast<std::uint32_t>(p_[0] | p_[1] << 8);

@@ -51,11 +51,25 @@ struct ConnModels {
   // The symbol's context: the previous symbol x the triangles already decoded at the gate's end vertex b
   // (<= 3, 4, 5, >= 6; a hole's dummy vertex apart): a vertex whose fan is nearly done makes R (and E) likely.
   static constexpr int kDoneClasses = 5;
-  static std::uint32_t sym_context(std::uint32_t last, std::uint32_t b, const std::uint8_t* done) {
-    const std::uint32_t d = b == kDummy ? 4u : done[b] <= 3 ? 0u : std::min<std::uint32_t>(done[b], 6u) - 3u;
-    return last * kDoneClasses + d;
+  // Classes by table: index 256 stands for a dummy vertex.
+  static constexpr std::array<std::uint8_t, 257> kClassA = [] {
+    std::array<std::uint8_t, 257> t{};
+    for (int d = 0; d < 256; ++d) t[d] = static_cast<std::uint8_t>((d <= 2 ? 0 : d <= 4 ? 1 : 2) * kDoneClasses);
+    t[256] = 0;
+    return t;
+  }();
+  static constexpr std::array<std::uint8_t, 257> kClassB = [] {
+    std::array<std::uint8_t, 257> t{};
+    for (int d = 0; d < 256; ++d) t[d] = static_cast<std::uint8_t>(d <= 3 ? 0 : std::min(d, 6) - 3);
+    t[256] = 4;
+    return t;
+  }();
+  __attribute__((always_inline)) static std::uint32_t sym_context(std::uint32_t last, std::uint32_t a, std::uint32_t b,
+                                                                  const std::uint8_t* done) {
+    const std::uint32_t da = a == kDummy ? 256u : done[a], db = b == kDummy ? 256u : done[b];
+    return last * (3 * kDoneClasses) + kClassA[da] + kClassB[db];
   }
-  entropy::RansModel<6> sym[6 * kDoneClasses];
+  entropy::RansModel<6, 9> sym[6 * 3 * kDoneClasses];  // 512-slot tables: 90 of them stay in L2
   entropy::RansModel<2> hole, glue, dir;
   LengthModel offset[5], stack_index;
   ConnModels() {

@@ -100,7 +100,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
   std::uint32_t* const pw = out.pg.get();
   std::uint8_t* const pc = out.pg_count.get();
   std::uint32_t* const aw = out.anchor.get();
-  std::unique_ptr<std::uint8_t[]> done_store(new std::uint8_t[nv]);  // decoded faces per vertex (saturating)
+  std::unique_ptr<std::uint8_t[]> done_store(new std::uint8_t[nv]);  // decoded faces per vertex (mod 256)
   std::uint8_t* const done = done_store.get();
   VertexId* const cw = corners.data();
   std::uint64_t nreal = 0;  // real faces emitted
@@ -133,15 +133,14 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
     ++faces;
     if (a == kDummy || b == kDummy || c == kDummy) {
       for (const std::uint32_t x : {a, b, c})
-        if (x != kDummy) done[x] = static_cast<std::uint8_t>(done[x] + (done[x] < 255));
+        if (x != kDummy) ++done[x];
       return kNone;
     }
     if (nreal >= real_faces) {
       too_many = true;
       return kNone;
     }
-    done[a] = static_cast<std::uint8_t>(done[a] + (done[a] < 255)), done[b] = static_cast<std::uint8_t>(done[b] + (done[b] < 255));
-    done[c] = static_cast<std::uint8_t>(done[c] + (done[c] < 255));
+    ++done[a], ++done[b], ++done[c];
     const std::uint32_t c0 = static_cast<std::uint32_t>(3 * nreal++);
     cw[c0] = VertexId(a), cw[c0 + 1] = VertexId(b), cw[c0 + 2] = VertexId(c);
     return c0;
@@ -182,17 +181,19 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
                         n2 = pool.make(v2, corner(f0, 1));
     pool.nodes[n0].next = n1, pool.nodes[n1].next = n2, pool.nodes[n2].next = n0;
     pool.nodes[n0].prev = n2, pool.nodes[n1].prev = n0, pool.nodes[n2].prev = n1;
-    std::uint32_t gate = n0, last = kC;
+    std::uint32_t gate = n0;
+    // The next symbol's context, computed as each case ends from the vertices it already holds (not from the
+    // gate's nodes at the top of the loop: that would put two dependent loads between consecutive symbols).
+    std::uint32_t ctx = ConnModels::sym_context(kC, v0, v1, done);
     std::uint64_t size = 3;
     stack.clear();
     for (;;) {
       // (The last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an error.)
       if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
       const std::uint32_t n = gate, m = pool.nodes[n].next, p = pool.nodes[n].prev;
-      const std::uint32_t s = dec.get(models.sym[ConnModels::sym_context(last, pool.nodes[m].vtx, done)]);
+      const std::uint32_t s = dec.get(models.sym[ctx]);
       if (dec.overrun()) return truncated("connectivity");
       if (s > kM) return corrupt("connectivity", "symbol out of range");
-      last = s;
       const std::uint32_t a = pool.nodes[n].vtx, b = pool.nodes[m].vtx;
       // T = (b, a, x): corner 0 = b (opposite edge a->x), 1 = a (opposite x->b), 2 = x (opposite the gate).
       switch (s) {
@@ -209,6 +210,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           pool.nodes[n].next = w, pool.nodes[w].prev = n, pool.nodes[w].next = m, pool.nodes[m].prev = w;
           ++size;
           gate = w;
+          ctx = ConnModels::sym_context(kC, v, b, done);
           break;
         }
         case kL: {
@@ -221,6 +223,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           pool.free_list.push_back(n);
           --size;
           gate = p;
+          ctx = ConnModels::sym_context(kL, pool.nodes[p].vtx, b, done);
           break;
         }
         case kR: {
@@ -235,6 +238,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           pool.free_list.push_back(m);
           --size;
           gate = n;
+          ctx = ConnModels::sym_context(kR, a, mm_v, done);
           break;
         }
         case kE: {
@@ -299,6 +303,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
             stack.emplace_back(swap_loops ? w2 : n, pushed_size);
             if (swap_loops) gate = n;
           }
+          ctx = ConnModels::sym_context(s, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
           break;
         }
       }
@@ -307,6 +312,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
         gate = stack.back().first;
         size = stack.back().second;
         stack.pop_back();
+        ctx = ConnModels::sym_context(kE, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
       }
     }
   }

@@ -103,7 +103,7 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
   auto conquer = [&](std::uint32_t x, std::uint32_t y, std::uint32_t z) {
     for (const std::uint32_t u : {x, y, z}) {
       const std::uint32_t f = final_of[u];
-      if (f != kDummy) done[f] = static_cast<std::uint8_t>(done[f] + (done[f] < 255));
+      if (f != kDummy) ++done[f];  // mod 256, as the decoder counts
     }
   };
   auto visit = [&](std::uint32_t v) {
@@ -131,8 +131,8 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
   std::vector<std::uint32_t> node_of_he(V.size(), kNone);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // (gate node, loop id)
   std::uint32_t last = kC;
-  auto code_symbol = [&](std::uint32_t s, std::uint32_t m) {
-    enc.put(models.sym[ConnModels::sym_context(last, final_of[lp.vtx[m]], done.data())], s);
+  auto code_symbol = [&](std::uint32_t s, std::uint32_t n, std::uint32_t m) {
+    enc.put(models.sym[ConnModels::sym_context(last, final_of[lp.vtx[n]], final_of[lp.vtx[m]], done.data())], s);
     last = s;
   };
 
@@ -162,7 +162,7 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
       const std::uint32_t v = V[cv];
       assert(!face_done[tf]);
       if (!visited[v]) {
-        code_symbol(kC, m);
+        code_symbol(kC, n, m);
         const std::uint32_t a = lp.vtx[n], b = lp.vtx[m];
         if (dummies_left > 0 && !is_dummy(a) && !is_dummy(b)) enc.put(models.hole, is_dummy(v) ? 1 : 0);
         visit(v);
@@ -179,7 +179,7 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
       }
       const bool lc = face_done[T[nt] / 3] != 0, rc = face_done[T[cv] / 3] != 0;
       if (lc && rc) {
-        code_symbol(kE, m);
+        code_symbol(kE, n, m);
         assert(lp.next[m] == p);
         conquer(lp.vtx[n], lp.vtx[m], lp.vtx[p]);
         face_done[tf] = 1;
@@ -191,7 +191,7 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
         continue;
       }
       if (lc) {
-        code_symbol(kL, m);
+        code_symbol(kL, n, m);
         assert(node_of_he[T[nt]] == p);
         conquer(lp.vtx[n], lp.vtx[m], lp.vtx[p]);
         lp.he[p] = cv;
@@ -204,7 +204,7 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
         continue;
       }
       if (rc) {
-        code_symbol(kR, m);
+        code_symbol(kR, n, m);
         assert(node_of_he[T[cv]] == m);
         lp.he[n] = nt;
         node_of_he[nt] = n;
@@ -244,7 +244,7 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
           bw = lp.prev[bw];
           if (bw == w) break;
         }
-        code_symbol(kS, m);
+        code_symbol(kS, n, m);
         conquer(lp.vtx[n], lp.vtx[m], v);
         enc.put(models.dir, forward ? 0 : 1);
         put_uint(enc, raw, models.offset[ConnModels::size_class(s)], k - 1);
@@ -294,7 +294,7 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
             }
           }
         }
-        code_symbol(kM, m);
+        code_symbol(kM, n, m);
         conquer(lp.vtx[n], lp.vtx[m], v);
         put_uint(enc, raw, models.stack_index, static_cast<std::uint32_t>(stack.size() - 1 - j));
         enc.put(models.dir, forward ? 0 : 1);
