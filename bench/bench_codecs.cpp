@@ -115,12 +115,15 @@ struct FlatDecoded : Decoded {
 // ------------------------------------------------------------------------------------------------------------
 // tessera
 #ifndef BENCH_NO_TESSERA
+// "tessera" is the default codec (Edgebreaker + the size-first geometry), "tessera-fast" `--codec fast`.
 class TesseraCodec : public Codec {
  public:
-  std::string name() const override { return "tessera"; }
+  explicit TesseraCodec(tessera::CodecId id = tessera::CodecId::kEdgebreaker) : id_(id) {}
+  std::string name() const override { return id_ == tessera::CodecId::kFast ? "tessera-fast" : "tessera"; }
   bool encode(const Input& in, int bits, std::string& out, std::string& err) override {
     tessera::EncodeOptions opt;
     opt.bits = bits;
+    opt.codec = id_;
     auto r = tessera::encode_mesh(in.mesh, opt, &stats_);
     if (!r.ok()) {
       err = r.error().message;
@@ -158,6 +161,7 @@ class TesseraCodec : public Codec {
   double geometry_bits() const override { return static_cast<double>(stats_.geometry_bits); }
 
  private:
+  tessera::CodecId id_;
   tessera::EncodeStats stats_;
 };
 #endif
@@ -411,6 +415,7 @@ std::vector<std::string> all_codec_names() {
   std::vector<std::string> v;
 #ifndef BENCH_NO_TESSERA
   v.push_back("tessera");
+  v.push_back("tessera-fast");
 #endif
 #ifdef TESSERA_BENCH_HAVE_DRACO
   v.push_back("draco-cl7");
@@ -424,6 +429,7 @@ std::vector<std::string> all_codec_names() {
 std::unique_ptr<Codec> make_codec(const std::string& name) {
 #ifndef BENCH_NO_TESSERA
   if (name == "tessera") return std::make_unique<TesseraCodec>();
+  if (name == "tessera-fast") return std::make_unique<TesseraCodec>(tessera::CodecId::kFast);
 #endif
 #ifdef TESSERA_BENCH_HAVE_DRACO
   if (name == "draco-cl7") return std::make_unique<DracoCodec>(7);

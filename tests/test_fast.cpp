@@ -1,0 +1,194 @@
+// `--codec fast` (codec/fast) and its entropy coder (entropy/rans.h): rANS round trips over adaptive models,
+// lanes and scales; the codec lossless up to renumbering on generated, awkward and corpus meshes; decoder safety
+// on every prefix and on byte flips.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "codec_test_util.h"
+#include "tessera/codec/codec.h"
+#include "tessera/core/generators.h"
+#include "tessera/entropy/rans.h"
+#include "tessera/io/mesh_io.h"
+
+using namespace tessera;
+using tessera::testing::as_bytes;
+
+namespace {
+
+// Symbols from a skewed, drifting source over several models and lanes, coded and decoded back.
+template <int kLanes>
+void rans_round_trip(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::vector<std::uint32_t> sym(static_cast<std::size_t>(n)), which(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    which[i] = rng() % 3;
+    const int k = which[i] == 0 ? 6 : which[i] == 1 ? 2 : 40;
+    // Geometric-ish with a drift half way, so the models must adapt.
+    std::uint32_t s = 0;
+    while (s + 1 < static_cast<std::uint32_t>(k) && rng() % 100 < (i < n / 2 ? 30u : 70u)) ++s;
+    sym[i] = s;
+  }
+  entropy::RansModel<6, 9> m6;
+  entropy::RansModel<2> m2;
+  entropy::RansModel<64> m40;
+  m6.init(6), m2.init(2), m40.init(40);
+  entropy::RansEncoder<kLanes> enc;
+  std::string raw_bytes;
+  entropy::BitWriter raw(raw_bytes);
+  for (int i = 0; i < n; ++i) {
+    const int lane = i % kLanes;
+    if (which[i] == 0) enc.put(m6, sym[i], lane);
+    else if (which[i] == 1) enc.put(m2, sym[i], lane);
+    else enc.put(m40, sym[i], lane);
+    raw.put(static_cast<std::uint32_t>(i) * 2654435761u, i % 33);
+  }
+  raw.finish();
+  std::string bytes;
+  enc.finish(bytes);
+  entropy::RansModel<6, 9> d6;
+  entropy::RansModel<2> d2;
+  entropy::RansModel<64> d40;
+  d6.init(6), d2.init(2), d40.init(40);
+  entropy::RansDecoder<kLanes> dec(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+  entropy::BitReader rr(reinterpret_cast<const std::uint8_t*>(raw_bytes.data()), raw_bytes.size());
+  for (int i = 0; i < n; ++i) {
+    const int lane = i % kLanes;
+    const std::uint32_t s = which[i] == 0 ? dec.get(d6, lane) : which[i] == 1 ? dec.get(d2, lane) : dec.get(d40, lane);
+    ASSERT_EQ(s, sym[i]) << i;
+    const int nb = i % 33;
+    const std::uint32_t mask = nb == 32 ? 0xFFFFFFFFu : (1u << nb) - 1u;
+    ASSERT_EQ(rr.get(nb), (static_cast<std::uint32_t>(i) * 2654435761u) & mask) << i;
+  }
+  EXPECT_TRUE(dec.at_end());
+  EXPECT_FALSE(rr.overrun());
+}
+
+TEST(Rans, RoundTripsAcrossModelsLanesAndScales) {
+  for (int n : {0, 1, 2, 17, 1000, 40000}) {
+    rans_round_trip<1>(n, 7u + static_cast<unsigned>(n));
+    rans_round_trip<3>(n, 9u + static_cast<unsigned>(n));
+  }
+}
+
+TEST(Rans, SkewedSourceCostsCloseToItsEntropy) {
+  // p(1) = 1/64 over 200000 binary symbols: entropy 0.1161 bits each; the adaptive coder within 3 %.
+  std::mt19937 rng(3);
+  entropy::RansModel<2> m;
+  m.init(2);
+  entropy::RansEncoder<> enc;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) enc.put(m, rng() % 64 == 0 ? 1u : 0u);
+  std::string bytes;
+  enc.finish(bytes);
+  const double bits = 8.0 * static_cast<double>(bytes.size());
+  EXPECT_LT(bits, 1.03 * 0.1161 * n);
+  EXPECT_GT(bits, 0.97 * 0.1161 * n);
+}
+
+TEST(Rans, TruncatedOrGarbledStreamsStayBounded) {
+  entropy::RansModel<6> m;
+  m.init(6);
+  entropy::RansEncoder<> enc;
+  for (int i = 0; i < 5000; ++i) enc.put(m, static_cast<std::uint32_t>(i % 6));
+  std::string bytes;
+  enc.finish(bytes);
+  std::mt19937 rng(5);
+  for (std::size_t cut : {std::size_t{0}, std::size_t{3}, bytes.size() / 2, bytes.size() - 1}) {
+    std::string b = bytes.substr(0, cut);
+    if (!b.empty()) b[rng() % b.size()] ^= 0x5A;
+    entropy::RansModel<6> d;
+    d.init(6);
+    entropy::RansDecoder<> dec(reinterpret_cast<const std::uint8_t*>(b.data()), b.size());
+    for (int i = 0; i < 5000; ++i) ASSERT_LT(dec.get(d), 6u);
+    EXPECT_TRUE(dec.overrun() || !dec.at_end());
+  }
+}
+
+EncodeStats round_trip(const Mesh& in, int bits = 12) {
+  return tessera::testing::round_trip_with(in, tessera::testing::codec_options(CodecId::kFast, bits));
+}
+
+TEST(FastCodec, GeneratedMeshes) {
+  round_trip(gen::icosphere(3));
+  round_trip(gen::torus(30, 12));
+  round_trip(gen::genus_surface(3, 3));  // handles: M symbols
+  round_trip(gen::grid(20, 13));         // a boundary: a hole's dummy vertex
+  round_trip(gen::two_parts_one_vertex());
+  round_trip(gen::fin());                // a non-manifold edge
+  round_trip(gen::triangle_soup(64, 9)); // many components
+  round_trip(gen::icosphere(1), 1);
+  round_trip(gen::icosphere(1), 4);
+  round_trip(gen::icosphere(2), 24);
+}
+
+TEST(FastCodec, AwkwardInputs) {
+  Mesh m = gen::grid(7, 5);
+  m.add_triangle(0u, 0u, 1u);  // degenerate
+  m.add_triangle(2u, 2u, 2u);
+  const auto t = m.triangle(FaceId(5));
+  m.add_triangle(t[0], t[1], t[2]);  // duplicate
+  m.add_triangle(t[1], t[0], t[2]);  // flipped duplicate
+  m.add_vertex({3, 3, 3});           // isolated
+  round_trip(m);
+  Mesh empty;
+  round_trip(empty);
+  Mesh one;
+  one.add_vertex({0, 0, 0}), one.add_vertex({1, 0, 0}), one.add_vertex({0, 1, 0});
+  one.add_triangle(0u, 1u, 2u);
+  const auto st = round_trip(one);
+  EXPECT_EQ(st.faces, 1u);
+  Mesh only_points;
+  only_points.add_vertex({1, 2, 3});
+  only_points.add_vertex({1, 2, 4});
+  round_trip(only_points);
+}
+
+TEST(FastCodec, Corpus) {
+  namespace fs = std::filesystem;
+  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
+  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
+    if (e.path().extension() != ".off") continue;
+    auto m = read_mesh(e.path().string());
+    ASSERT_TRUE(m.ok());
+    if (std::getenv("TESSERA_SANITIZER_BUILD") && m->num_faces() > 10000) continue;
+    SCOPED_TRACE(e.path().filename().string());
+    const auto st = round_trip(*m);
+    // Edgebreaker's worst case is 3.67 bits per vertex on a closed manifold (Rossignac's bound, before holes and
+    // handles); the adaptive contexts stay well under 4.
+    EXPECT_LT(double(st.connectivity_bits) / double(st.vertices), 4.0);
+  }
+}
+
+TEST(FastCodec, PrefixesAndByteFlips) {
+  for (const Mesh& m : {gen::torus(9, 7), gen::genus_surface(2, 2), gen::fin()}) {
+    EncodeOptions opt;
+    opt.codec = CodecId::kFast;
+    auto enc = encode_mesh(m, opt);
+    ASSERT_TRUE(enc.ok());
+    DecodeOptions no_crc;
+    no_crc.verify_checksum = false;
+    for (std::size_t n = 0; n < enc->size(); ++n) {
+      EXPECT_FALSE(decode_mesh(as_bytes(enc->substr(0, n))).ok()) << n;
+      auto r = decode_mesh(as_bytes(enc->substr(0, n)), no_crc);  // reaches the section decoders
+      if (r.ok()) {
+        EXPECT_TRUE(r->validate().ok());
+      }
+    }
+    std::mt19937 rng(11);
+    for (int i = 0; i < 2000; ++i) {
+      std::string b = *enc;
+      b[rng() % b.size()] ^= static_cast<char>(1u << (rng() % 8));
+      auto r = decode_mesh(as_bytes(b), no_crc);
+      if (r.ok()) {
+        EXPECT_TRUE(r->validate().ok());
+      }
+    }
+  }
+}
+
+}  // namespace
