@@ -234,9 +234,8 @@ class BitReader {
  public:
   BitReader() = default;
   BitReader(const std::uint8_t* data, std::size_t size) : p_(data), end_(data + size) { refill(); }
-  // n <= 32 bits.
-  std::uint32_t get(int n) {
-    if (n == 0) return 0;
+  // n <= 32 bits; n = 0 returns 0 (no branch for it).
+  __attribute__((always_inline)) std::uint32_t get(int n) {
     if (fill_ < n) refill();
     if (fill_ < n) {  // past the end: zeros
       overrun_ = true;

@@ -36,6 +36,25 @@ inline std::uint32_t token_of(std::uint32_t z) {
   const int bl = bit_length(z);
   return 16 + 2 * static_cast<std::uint32_t>(bl - 5) + ((z >> (bl - 2)) & 1u);
 }
+// Per symbol: the value of z without its raw bits, and how many raw bits follow (the decoder's inverse).
+struct TokenTables {
+  std::uint32_t base[64];
+  std::uint8_t raw[64];
+};
+constexpr TokenTables kTokens = [] {
+  TokenTables t{};
+  for (std::uint32_t s = 0; s < 64; ++s) {
+    if (s < 16) {
+      t.base[s] = s;
+      t.raw[s] = 0;
+    } else {
+      const int bl = static_cast<int>((s - 16) >> 1) + 5;  // up to 28 for s = 63: z < 2^28
+      t.base[s] = (2u | (s & 1u)) << (bl - 2);
+      t.raw[s] = static_cast<std::uint8_t>(bl - 2);
+    }
+  }
+  return t;
+}();
 // Symbols of the token alphabet for `bits`-bit codes (|r| <= 2^bits - 1), at least 16.
 int num_tokens(int bits) {
   const std::uint32_t zmax = 2u * ((1u << bits) - 1u);
@@ -161,12 +180,7 @@ Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> byt
     std::uint32_t z[3];
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t t = dec.get(models.tok[context(pr)], 0);
-      if (t < 16) {
-        z[k] = t;
-      } else {
-        const int bl = static_cast<int>((t - 16) >> 1) + 5;
-        z[k] = (2u | (t & 1u)) << (bl - 2) | raw.get(bl - 2);
-      }
+      z[k] = kTokens.base[t] | raw.get(kTokens.raw[t]);  // branch-free: get(0) is 0
       // A code outside the grid is corrupt (the encoder's residuals land on it); wrap-free in 64 bits.
       const std::int64_t x = static_cast<std::int64_t>(pr.pred[k]) + unzigzag(z[k]);
       if (x < 0 || x > max_code) return make_error(ErrorCode::kCorrupt, "geometry section: position off the grid");
