@@ -28,6 +28,7 @@ void add_decode_command(CLI::App& app, int& exit_code) {
     int lod = -1;
     long long max_bytes = -1;
     double max_error = -1;
+    unsigned threads = 0;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("IN", a->in, "input .tess file")->required();
@@ -42,6 +43,9 @@ void add_decode_command(CLI::App& app, int& exit_code) {
   lod->excludes(by)->excludes(me);
   by->excludes(me);
   cmd->add_option("--repeat", a->repeat, "decode N times in memory, report the best time")->check(CLI::Range(1, 100000));
+  cmd->add_option("--threads", a->threads,
+                  "threads the decoder may use (0 = all cores, the default; 1 = one; today only --codec fast streams use a second)")
+      ->check(CLI::Range(0u, 256u));
   cmd->callback([a, &exit_code] {
     auto bytes = read_file(a->in);
     if (!bytes) {
@@ -90,7 +94,9 @@ void add_decode_command(CLI::App& app, int& exit_code) {
     Result<Mesh> mesh = Mesh{};
     for (int i = 0; i < a->repeat; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
-      mesh = progressive ? progressive_decode(span, want, &info) : decode_mesh(span);
+      DecodeOptions dopt;
+      dopt.threads = a->threads;
+      mesh = progressive ? progressive_decode(span, want, &info) : decode_mesh(span, dopt);
       best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       if (!mesh) {
         exit_code = fail(a->in, mesh.error().message);

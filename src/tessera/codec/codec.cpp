@@ -203,14 +203,14 @@ Result<TwoSections> two_sections(const codec::ParsedContainer& pc) {
   return TwoSections{c->bytes, g->bytes};
 }
 
-Result<Mesh> decode_two_section(const codec::ParsedContainer& pc) {
+Result<Mesh> decode_two_section(const codec::ParsedContainer& pc, unsigned threads) {
   auto s = two_sections(pc);
   if (!s.ok()) return s.take_error();
   const codec::Quantizer q = quantizer_of(pc.header);
   const auto nv = pc.header.num_vertices, nf = pc.header.num_faces;
   switch (pc.header.codec) {
     case codec::kCodecSurgery: return codec::surgery::decode(s->connectivity, s->geometry, q, nv, nf);
-    case codec::kCodecFast: return codec::fast::decode(s->connectivity, s->geometry, q, {nv, nf});
+    case codec::kCodecFast: return codec::fast::decode(s->connectivity, s->geometry, q, {nv, nf}, threads);
     case codec::kCodecGuided: return codec::guided::decode(s->connectivity, s->geometry, q, nv, nf);
     default: {
       const auto method = pc.header.codec == codec::kCodecGtm        ? codec::direct::Method::kGtm
@@ -258,7 +258,7 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
     case codec::kCodecShelling:
     case codec::kCodecSurgery:
     case codec::kCodecGuided:
-    case codec::kCodecFast: return decode_two_section(*pc);
+    case codec::kCodecFast: return decode_two_section(*pc, options.threads);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));

@@ -72,6 +72,9 @@ struct EncodeStats {
 
 struct DecodeOptions {
   bool verify_checksum = true;  // false only for fuzzing/tests that must reach the section decoders
+  // Threads the decoder may use (0 = std::thread::hardware_concurrency(), 1 = this thread only). The output is the
+  // same for every value; today only the fast codec pipelines its geometry pass on a second thread.
+  unsigned threads = 0;
 };
 
 Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options = {}, EncodeStats* stats = nullptr);

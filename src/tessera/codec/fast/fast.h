@@ -15,7 +15,7 @@
 //   S/M offset walks (each at most the loop's length; linear in practice).
 // - decode: never trusts a count, size or offset from the stream (each is checked against what the section sizes
 //   can justify and against the loops it walks); errors are kCorrupt / kTruncated naming the section. Memory:
-//   the output mesh plus an opposite-corner table (12 B per face) and 5 B per vertex.
+//   the output mesh plus 44 B per vertex (parallelogram slots, counters, loop nodes).
 #pragma once
 
 #include <cstdint>
@@ -39,7 +39,11 @@ struct Limits {
   std::uint64_t num_vertices = 0;  // the container header's counts
   std::uint64_t num_faces = 0;
 };
+// threads: 0 = std::thread::hardware_concurrency(), 1 = this thread only; with two or more (and at least
+// kPipelineMinVertices vertices) the geometry pass runs on a second thread behind the connectivity pass. The
+// output is the same for every value.
+constexpr std::uint64_t kPipelineMinVertices = 4096;
 Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
-                    const Quantizer& quant, const Limits& limits);
+                    const Quantizer& quant, const Limits& limits, unsigned threads = 0);
 
 }  // namespace tessera::codec::fast

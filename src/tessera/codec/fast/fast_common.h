@@ -3,6 +3,8 @@
 #pragma once
 
 #include <array>
+#include <atomic>
+#include <functional>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -99,7 +101,24 @@ struct Connectivity {
   std::uint64_t isolated = 0;
   std::uint64_t manifold_faces = 0;
 };
-Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits);
+// The per-vertex arrays a geometry pass reads (stable while the connectivity pass runs).
+struct PgView {
+  const std::uint32_t* pg = nullptr;
+  const std::uint8_t* count = nullptr;
+  const std::uint32_t* anchor = nullptr;
+};
+inline PgView view(const Connectivity& c) { return {c.pg.get(), c.pg_count.get(), c.anchor.get()}; }
+// Pipelining (decode with two threads): the connectivity pass publishes its frontier (every vertex below it is
+// created and finished, its slots closed: a parallelogram for a vertex below the frontier is not recorded, on both
+// sides) in `frontier`, kAllVertices at its successful end, kAborted on failure; `started` runs once the per-vertex
+// arrays exist, before the traversal.
+constexpr std::uint64_t kAborted = ~std::uint64_t{0};
+struct Pipeline {
+  std::atomic<std::uint64_t>* frontier = nullptr;
+  std::function<void(const Connectivity&)> started;
+};
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits,
+                                         const Pipeline* pipe = nullptr);
 
 // Section framing: LEB128 size of the rANS part, the rANS part, the raw bits to the end.
 struct Framed {
@@ -109,7 +128,9 @@ struct Framed {
 
 // Geometry: position codes in final-id order over `c` (encode_positions / decode_positions, fast_geometry.cpp).
 std::string encode_positions(const Connectivity& c, std::span<const std::array<std::int32_t, 3>> q, int bits);
-// The decoder writes each code's int32 bit pattern into the float slots of `out` (dequantized in place after).
-Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> bytes, int bits, std::span<Vec3f> out);
+// The decoder writes each code's int32 bit pattern into the float slots of `out` (dequantized in place after);
+// with `frontier` it decodes vertex v only once the published frontier exceeds v (and stops on kAborted).
+Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits, std::span<Vec3f> out,
+                        const std::atomic<std::uint64_t>* frontier = nullptr);
 
 }  // namespace tessera::codec::fast

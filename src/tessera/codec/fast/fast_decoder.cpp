@@ -14,6 +14,7 @@
 // decoded so far; the decoder stops at the first read past a section's end (kTruncated).
 #include <algorithm>
 #include <bit>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -44,7 +45,9 @@ struct Node {
 struct Pool {
   std::vector<Node> nodes;
   std::vector<std::uint32_t> free_list;
+  std::uint16_t* occ = nullptr;  // per final id: its nodes on the loops (mod 2^16)
   __attribute__((always_inline)) std::uint32_t make(std::uint32_t v, std::uint32_t o) {
+    if (v != kDummy) ++occ[v];
     if (!free_list.empty()) {
       const std::uint32_t n = free_list.back();
       free_list.pop_back();
@@ -55,11 +58,18 @@ struct Pool {
     nodes.push_back({v, 0, 0, o});
     return static_cast<std::uint32_t>(nodes.size() - 1);
   }
+  __attribute__((always_inline)) void release(std::uint32_t n) {
+    free_list.push_back(n);
+    const std::uint32_t v = nodes[n].vtx;
+    if (v != kDummy) --occ[v];
+  }
 };
 
 }  // namespace
 
-Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits) {
+namespace {
+Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limits& limits,
+                                              const Pipeline* pipe) {
   entropy::ByteReader br(bytes);
   std::uint64_t n_isolated, n_dummies, n_glue, n_degenerate, rans_size;
   if (!br.varint(n_isolated) || !br.varint(n_dummies) || !br.varint(n_glue) || !br.varint(n_degenerate) ||
@@ -102,10 +112,15 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
   std::uint32_t* const aw = out.anchor.get();
   std::unique_ptr<std::uint8_t[]> done_store(new std::uint8_t[nv]);  // decoded faces per vertex (mod 256)
   std::uint8_t* const done = done_store.get();
+  if (pipe && pipe->started) pipe->started(out);
   VertexId* const cw = corners.data();
   std::uint64_t nreal = 0;  // real faces emitted
   bool too_many = false;    // a real face beyond the header's count was decoded
 
+  // The frontier: vertices below it are finished (created, no node left on any loop); their parallelogram slots
+  // are closed from then on, so a geometry pass may decode them while this pass goes on (fast_common.h).
+  std::unique_ptr<std::uint16_t[]> occ_store(new std::uint16_t[nv]);
+  std::uint64_t frontier = 0, published = 0;
   ConnModels models;
   std::uint64_t trav = 0, faces = 0, nfinal = 0, di = 0, gi = 0;
   bool glued_last = false;  // the last visit() returned a glued copy
@@ -125,7 +140,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
       return rep < nfinal ? rep : kNone;
     }
     if (nfinal >= mesh_vertices) return kNone;
-    pc[nfinal] = 0, aw[nfinal] = kNone, done[nfinal] = 0;
+    pc[nfinal] = 0, aw[nfinal] = kNone, done[nfinal] = 0, occ_store[nfinal] = 0;
     return static_cast<std::uint32_t>(nfinal++);
   };
   // Appends triangle (a, b, c) if real and within the header's count; returns its first corner or kNone.
@@ -155,7 +170,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
     const std::uint32_t vo = cw[old].value, vn = vt[k];
     const std::uint32_t x = vt[k == 2 ? 0 : k + 1], y = vt[k == 0 ? 2 : k - 1];
     const std::uint32_t tip = std::max(vo, vn), o = std::min(vo, vn);
-    if (x < tip && y < tip && o < tip && pc[tip] < kMaxPg) {
+    if (x < tip && y < tip && o < tip && pc[tip] < kMaxPg && tip >= frontier) {
       std::uint32_t* r = pw + 3 * (kMaxPg * static_cast<std::size_t>(tip) + pc[tip]++);
       r[0] = x, r[1] = y, r[2] = o;
     }
@@ -164,6 +179,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
   auto bad_vertex = [] { return corrupt("connectivity", "vertex stream disagrees with its counts"); };
 
   Pool pool;
+  pool.occ = occ_store.get();
   pool.nodes.reserve(1024);
   pool.free_list.reserve(1024);
   std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
@@ -220,7 +236,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           link(pool.nodes[p].oc, t, 0, b, a, pool.nodes[p].vtx);
           pool.nodes[p].oc = corner(t, 1);
           pool.nodes[p].next = m, pool.nodes[m].prev = p;
-          pool.free_list.push_back(n);
+          pool.release(n);
           --size;
           gate = p;
           ctx = ConnModels::sym_context(kL, pool.nodes[p].vtx, b, done);
@@ -235,7 +251,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           link(pool.nodes[m].oc, t, 1, b, a, mm_v);
           pool.nodes[n].oc = corner(t, 0);
           pool.nodes[n].next = mm, pool.nodes[mm].prev = n;
-          pool.free_list.push_back(m);
+          pool.release(m);
           --size;
           gate = n;
           ctx = ConnModels::sym_context(kR, a, mm_v, done);
@@ -247,7 +263,7 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
           link(pool.nodes[n].oc, t, 2, b, a, pool.nodes[p].vtx);
           link(pool.nodes[p].oc, t, 0, b, a, pool.nodes[p].vtx);
           link(pool.nodes[m].oc, t, 1, b, a, pool.nodes[p].vtx);
-          pool.free_list.push_back(n), pool.free_list.push_back(m), pool.free_list.push_back(p);
+          pool.release(n), pool.release(m), pool.release(p);
           size = 0;
           break;
         }
@@ -314,6 +330,11 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
         stack.pop_back();
         ctx = ConnModels::sym_context(kE, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
       }
+      while (frontier < nfinal && occ_store[frontier] == 0) ++frontier;
+      if (pipe && frontier >= published + 512) {
+        pipe->frontier->store(frontier, std::memory_order_release);
+        published = frontier;
+      }
     }
   }
   for (std::uint64_t i = nfinal; i < limits.num_vertices; ++i) pc[i] = 0, aw[i] = kNone;  // isolated
@@ -336,20 +357,56 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, co
   if (dec.overrun() || raw.overrun()) return truncated("connectivity");
   return out;
 }
+}  // namespace
+
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits,
+                                         const Pipeline* pipe) {
+  auto r = decode_connectivity_impl(bytes, limits, pipe);
+  if (pipe && pipe->frontier)
+    pipe->frontier->store(r.ok() ? limits.num_vertices : kAborted, std::memory_order_release);
+  return r;
+}
 
 Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
-                    const Quantizer& quant, const Limits& limits) {
-  auto c = decode_connectivity(connectivity, limits);
-  if (!c.ok()) return c.take_error();
-  const std::size_t n = static_cast<std::size_t>(c->num_vertices);
+                    const Quantizer& quant, const Limits& limits, unsigned threads) {
+  const std::size_t n = static_cast<std::size_t>(limits.num_vertices);
   // Three symbols of a model with at least 16 active symbols per vertex.
   if (n > justified(geometry.size(), 16) / 3 + 1) return corrupt("geometry", "too short for the announced vertex count");
   // The codes are decoded into the output's position array (int32 bit patterns in the float slots) and
   // dequantized in place: no second position array at the decoder's peak.
   Mesh mesh;
   auto& pos = mesh.mutable_positions();
-  pos.resize(n);
-  TESSERA_TRY(decode_positions(*c, geometry, quant.bits, pos));
+  Result<Connectivity> c = make_error(ErrorCode::kInternal, "not decoded");
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  if ((threads == 0 ? hw : threads) > 1 && n >= kPipelineMinVertices) {
+    // Pipelined: the geometry pass runs on a second thread, vertex by vertex behind the connectivity pass's
+    // frontier (on the bunny it trails the newest vertex by ~2 %).
+    pos.resize(n);
+    std::atomic<std::uint64_t> frontier{0};
+    Status gstatus;
+    std::thread worker;
+    Pipeline pipe;
+    pipe.frontier = &frontier;
+    pipe.started = [&](const Connectivity& conn) {
+      try {
+        worker = std::thread([&gstatus, &frontier, &pos, geometry, bits = quant.bits, v = view(conn)] {
+          gstatus = decode_positions(v, geometry, bits, pos, &frontier);
+        });
+      } catch (...) {  // no thread: decode the geometry after the connectivity below
+      }
+    };
+    c = decode_connectivity(connectivity, limits, &pipe);
+    const bool ran = worker.joinable();
+    if (ran) worker.join();
+    if (!c.ok()) return c.take_error();
+    if (!ran) TESSERA_TRY(decode_positions(view(*c), geometry, quant.bits, pos));
+    else if (!gstatus.ok()) return gstatus.take_error();
+  } else {
+    c = decode_connectivity(connectivity, limits);
+    if (!c.ok()) return c.take_error();
+    pos.resize(n);
+    TESSERA_TRY(decode_positions(view(*c), geometry, quant.bits, pos));
+  }
   c->pg.reset(), c->pg_count.reset(), c->anchor.reset();
   const double step = quant.step();
   const double o[3] = {quant.origin[0], quant.origin[1], quant.origin[2]};

@@ -13,6 +13,7 @@
 // greedy coding order, no parallelogram selection, no rotated frame or blend, no mixing.
 #include <algorithm>
 #include <bit>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -23,6 +24,7 @@ namespace tessera::codec::fast {
 namespace {
 
 using IVec3 = std::array<std::int32_t, 3>;
+constexpr std::uint64_t kLag = 256;  // pipelined decode: vertices kept between the two threads
 constexpr int kAct = 12;          // activity classes 0..11
 constexpr int kCtx = 3 * kAct;    // x parallelogram count class (0, 1, 2+)
 using TokenModel = entropy::RansModel<64>;
@@ -92,11 +94,11 @@ struct Prediction {
 // (act + bl + 1) / 2 for y and z, +0.3 % on the corpus.)
 inline int context(const Prediction& p) { return p.cls * kAct + std::min(p.act, kAct - 1); }
 template <class Get>
-Prediction predict(const Connectivity& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
+Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
   std::int64_t s[3] = {0, 0, 0};
   int cnt = 0, asum = 0;
-  const std::uint32_t* g = c.pg.get() + 3 * kMaxPg * static_cast<std::size_t>(v);
-  cnt = c.pg_count[v];
+  const std::uint32_t* g = c.pg + 3 * kMaxPg * static_cast<std::size_t>(v);
+  cnt = c.count[v];
   for (int i = 0; i < cnt; ++i, g += 3) {
     const IVec3 px = P(g[0]), py = P(g[1]), po = P(g[2]);
     for (int k = 0; k < 3; ++k) s[k] += static_cast<std::int64_t>(px[k]) + py[k] - po[k];
@@ -125,8 +127,9 @@ inline std::uint8_t activity(const std::uint32_t z[3]) {
 
 }  // namespace
 
-std::string encode_positions(const Connectivity& c, std::span<const std::array<std::int32_t, 3>> q, int bits) {
-  const std::size_t n = static_cast<std::size_t>(c.num_vertices);
+std::string encode_positions(const Connectivity& conn, std::span<const std::array<std::int32_t, 3>> q, int bits) {
+  const std::size_t n = static_cast<std::size_t>(conn.num_vertices);
+  const PgView c = view(conn);
   const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
   Models models(bits);
   std::vector<std::uint8_t> act(n, 0);
@@ -159,7 +162,8 @@ std::string encode_positions(const Connectivity& c, std::span<const std::array<s
   return out;
 }
 
-Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> bytes, int bits, std::span<Vec3f> out) {
+Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits, std::span<Vec3f> out,
+                        const std::atomic<std::uint64_t>* frontier) {
   entropy::ByteReader br(bytes);
   std::uint64_t rans_size;
   if (!br.varint(rans_size) || rans_size > br.remaining())
@@ -175,7 +179,24 @@ Status decode_positions(const Connectivity& c, std::span<const std::uint8_t> byt
     return IVec3{std::bit_cast<std::int32_t>(out[i][0]), std::bit_cast<std::int32_t>(out[i][1]),
                  std::bit_cast<std::int32_t>(out[i][2])};
   };
+  std::uint64_t avail = frontier ? 0 : n;
   for (std::uint32_t v = 0; v < n; ++v) {
+    for (int spins = 0; v >= avail; ++spins) {  // wait for the connectivity pass (pipelined decode)
+      const std::uint64_t f = frontier->load(std::memory_order_acquire);
+      if (f == kAborted) return make_error(ErrorCode::kCorrupt, "geometry section: connectivity failed");
+      // Stay kLag vertices behind the frontier: the cache lines of the per-vertex arrays near it may still be
+      // written by the connectivity thread.
+      avail = f >= n ? n : f > kLag ? f - kLag : 0;
+      if (v >= avail) {
+        if (spins < 64) {
+#if defined(__x86_64__) || defined(__i386__)
+          __builtin_ia32_pause();
+#endif
+        } else {
+          std::this_thread::yield();
+        }
+      }
+    }
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
     for (int k = 0; k < 3; ++k) {
