@@ -11,6 +11,7 @@
 
 #include "codec_test_util.h"
 #include "tessera/codec/codec.h"
+#include "tessera/codec/fast/fast.h"
 #include "tessera/core/generators.h"
 #include "tessera/entropy/rans.h"
 #include "tessera/io/mesh_io.h"
@@ -186,6 +187,37 @@ TEST(FastCodec, PrefixesAndByteFlips) {
       auto r = decode_mesh(as_bytes(b), no_crc);
       if (r.ok()) {
         EXPECT_TRUE(r->validate().ok());
+      }
+    }
+  }
+}
+
+// The pipelined decode (geometry on a second thread behind the connectivity frontier) gives what one thread
+// gives, on valid streams and on damaged ones (same success, same mesh, same error code).
+TEST(FastCodec, PipelinedDecodeMatchesOneThread) {
+  for (const Mesh& m : {gen::icosphere(5), gen::torus(120, 50)}) {
+    ASSERT_GE(m.num_vertices(), codec::fast::kPipelineMinVertices);
+    EncodeOptions opt;
+    opt.codec = CodecId::kFast;
+    auto enc = encode_mesh(m, opt);
+    ASSERT_TRUE(enc.ok());
+    DecodeOptions one, two;
+    one.threads = 1, two.threads = 2;
+    one.verify_checksum = two.verify_checksum = false;
+    auto a = decode_mesh(as_bytes(*enc), one), b = decode_mesh(as_bytes(*enc), two);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_TRUE(*a == *b);
+    std::mt19937 rng(17);
+    for (int i = 0; i < 150; ++i) {
+      std::string d = *enc;
+      if (i % 3 == 0) d.resize(rng() % d.size());
+      else d[rng() % d.size()] ^= static_cast<char>(1u << (rng() % 8));
+      auto x = decode_mesh(as_bytes(d), one), y = decode_mesh(as_bytes(d), two);
+      ASSERT_EQ(x.ok(), y.ok()) << i;
+      if (x.ok()) {
+        EXPECT_TRUE(*x == *y) << i;
+      } else {
+        EXPECT_EQ(x.error().code, y.error().code) << i << ": " << x.error().message << " / " << y.error().message;
       }
     }
   }
