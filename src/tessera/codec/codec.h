@@ -30,6 +30,7 @@ enum class CodecId : std::uint8_t {
   kSurgery = 5,      // Taubin & Rossignac topological surgery (codec/surgery/surgery.h)
   kGuided = 6,       // geometry-guided connectivity, seed 001 (codec/guided/guided.h)
   kProgressive = 7,  // progressive stream: base mesh + refinement batches (codec/progressive/progressive.h)
+  kFast = 8,         // Edgebreaker + multi-parallelogram on adaptive rANS, for decoding speed (codec/fast/fast.h)
 };
 
 // The codecs `tessera encode --codec` and `tessera compare` offer, with their CLI names, in display order.
@@ -71,6 +72,9 @@ struct EncodeStats {
 
 struct DecodeOptions {
   bool verify_checksum = true;  // false only for fuzzing/tests that must reach the section decoders
+  // Threads the decoder may use (0 = std::thread::hardware_concurrency(), 1 = this thread only). The output is the
+  // same for every value; today only the fast codec pipelines its geometry pass on a second thread.
+  unsigned threads = 0;
 };
 
 Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options = {}, EncodeStats* stats = nullptr);

@@ -19,7 +19,7 @@
 
 namespace tessera::codec {
 
-constexpr std::uint8_t kFormatVersion = 3;  // 3: compact section table; 2: trained model priors; older is rejected
+constexpr std::uint8_t kFormatVersion = 4;  // 4: progressive header v2, codec 8; 3: compact section table; 2: trained model priors; older is rejected
 constexpr std::uint8_t kCodecEdgebreaker = 1;
 constexpr std::uint8_t kCodecStrips = 2;  // codec/direct: strip_coder connectivity
 constexpr std::uint8_t kCodecGtm = 3;     // codec/direct: Deering generalized triangle mesh
@@ -27,7 +27,8 @@ constexpr std::uint8_t kCodecShelling = 4;
 constexpr std::uint8_t kCodecSurgery = 5;
 constexpr std::uint8_t kCodecGuided = 6;
 constexpr std::uint8_t kCodecProgressive = 7;
-constexpr std::uint8_t kMaxCodecId = 7;  // ids the container accepts; decode_mesh says which this build decodes
+constexpr std::uint8_t kCodecFast = 8;  // codec/fast: rANS Edgebreaker + multi-parallelogram, for decode speed
+constexpr std::uint8_t kMaxCodecId = 8;  // ids the container accepts; decode_mesh says which this build decodes
 constexpr std::size_t kFixedHeaderBytes = 40;
 constexpr std::uint8_t kMaxSections = 16;
 

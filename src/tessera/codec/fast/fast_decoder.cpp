@@ -1,0 +1,420 @@
+// Fast codec decoder: one forward pass over the CLERS(+M) symbols (Rossignac 1999, with the explicit S/M offsets
+// and the loop stack of the default codec, codec/edgebreaker/decoder.cpp), then the geometry pass
+// (fast_geometry.cpp) over the corner table it builds.
+//
+// The boundary of the decoded region is a pool of loop nodes (vertex, next, prev, the corner opposite the node's
+// outgoing edge); C/L/R/E are O(1) pointer updates, S and M walk to the coded offset. Each new triangle
+// T = (b, a, x) across the gate a -> b meets the conquered faces on the edges it shares with the loop; each such
+// pair of faces is a parallelogram for the later of its two tips, recorded on the spot (fast_common.h), so the
+// geometry pass needs neither an opposite-corner table nor fan walks. Departures from the default decoder: no valences, so no ear gate and no candidate filtering of the
+// offsets; each symbol is one rANS lookup (entropy/rans.h).
+// Safety: the face and vertex counts are checked against what the section sizes can justify before anything is
+// reserved (a rANS symbol of this stream's models costs at least log2(4096 / 4091) bits), every offset walk
+// against the loop's tracked size, every loop operation against the loop size it needs, every id against the ids
+// decoded so far; the decoder stops at the first read past a section's end (kTruncated).
+#include <algorithm>
+#include <bit>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "tessera/codec/fast/fast_common.h"
+#include "tessera/entropy/bytes.h"
+
+namespace tessera::codec::fast {
+namespace {
+
+Error corrupt(const char* section, std::string what) {
+  return make_error(ErrorCode::kCorrupt, fmt::format("{} section: {}", section, what));
+}
+Error truncated(const char* section) {
+  return make_error(ErrorCode::kTruncated, fmt::format("{} section: stream ends early", section));
+}
+
+// Symbols a rANS part of `bytes` bytes can yield when no model has fewer than `active` symbols.
+std::uint64_t justified(std::size_t bytes, int active) {
+  // log2(4096 / (4097 - active)) bits per symbol at the least: 8 / that per byte (rounded up, generous).
+  const std::uint64_t per_byte = active <= 2 ? 22800 : active <= 6 ? 4560 : 1520;
+  return (static_cast<std::uint64_t>(bytes) + 4) * per_byte;
+}
+
+// Loop nodes, one record each (the linked-list steps touch one cache line per node).
+struct Node {
+  std::uint32_t vtx, next, prev, oc;
+};
+struct Pool {
+  std::vector<Node> nodes;
+  std::vector<std::uint32_t> free_list;
+  std::uint16_t* occ = nullptr;  // per final id: its nodes on the loops (mod 2^16)
+  __attribute__((always_inline)) std::uint32_t make(std::uint32_t v, std::uint32_t o) {
+    if (v != kDummy) ++occ[v];
+    if (!free_list.empty()) {
+      const std::uint32_t n = free_list.back();
+      free_list.pop_back();
+      nodes[n].vtx = v;
+      nodes[n].oc = o;
+      return n;
+    }
+    nodes.push_back({v, 0, 0, o});
+    return static_cast<std::uint32_t>(nodes.size() - 1);
+  }
+  __attribute__((always_inline)) void release(std::uint32_t n) {
+    free_list.push_back(n);
+    const std::uint32_t v = nodes[n].vtx;
+    if (v != kDummy) --occ[v];
+  }
+};
+
+}  // namespace
+
+namespace {
+Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limits& limits,
+                                              const Pipeline* pipe) {
+  entropy::ByteReader br(bytes);
+  std::uint64_t n_isolated, n_dummies, n_glue, n_degenerate, rans_size;
+  if (!br.varint(n_isolated) || !br.varint(n_dummies) || !br.varint(n_glue) || !br.varint(n_degenerate) ||
+      !br.varint(rans_size))
+    return truncated("connectivity");
+  if (rans_size > br.remaining()) return truncated("connectivity");
+  const std::uint8_t* base = bytes.data() + br.offset();
+  entropy::RansDecoder<> dec(base, static_cast<std::size_t>(rans_size));
+  entropy::BitReader raw(base + rans_size, br.remaining() - static_cast<std::size_t>(rans_size));
+  const std::uint64_t budget = justified(static_cast<std::size_t>(rans_size), 6);
+
+  if (n_isolated > limits.num_vertices) return corrupt("connectivity", "isolated vertex count exceeds the vertex count");
+  if (n_degenerate > limits.num_faces) return corrupt("connectivity", "degenerate face count exceeds the face count");
+  const std::uint64_t real_faces = limits.num_faces - n_degenerate;
+  if (real_faces > budget)
+    return corrupt("connectivity", fmt::format("{} faces cannot come from {} bytes", real_faces, bytes.size()));
+  const std::uint64_t mesh_vertices = limits.num_vertices - n_isolated;
+  // Every traversal vertex but a piece's first three comes with a C symbol, and dummies and glued copies are
+  // traversal vertices: all of them are bounded by the symbols.
+  if (n_dummies > budget || n_glue > budget || mesh_vertices > 3 * real_faces + 3)
+    return corrupt("connectivity", "more vertices than the stream can hold");
+  const std::uint64_t trav_vertices = mesh_vertices + n_dummies + n_glue;
+  if (trav_vertices > budget + 3 * real_faces) return corrupt("connectivity", "more vertices than the stream can hold");
+  // A hole's fan has one face per boundary edge of a real face, so at most 3 real_faces dummy faces.
+  const std::uint64_t max_faces = 4 * real_faces;
+
+  Connectivity out;
+  out.num_vertices = limits.num_vertices;
+  out.isolated = n_isolated;
+  // Sized up front (the counts are justified above) and written through pointers: the emit below is the
+  // decoder's innermost step.
+  auto& corners = out.corners;
+  corners.resize(static_cast<std::size_t>(3 * limits.num_faces));
+  const std::size_t nv = static_cast<std::size_t>(limits.num_vertices);
+  out.pg.reset(new std::uint32_t[3 * kMaxPg * nv]);
+  out.pg_count.reset(new std::uint8_t[nv]);
+  out.anchor.reset(new std::uint32_t[nv]);
+  std::uint32_t* const pw = out.pg.get();
+  std::uint8_t* const pc = out.pg_count.get();
+  std::uint32_t* const aw = out.anchor.get();
+  std::unique_ptr<std::uint8_t[]> done_store(new std::uint8_t[nv]);  // decoded faces per vertex (mod 256)
+  std::uint8_t* const done = done_store.get();
+  if (pipe && pipe->started) pipe->started(out);
+  VertexId* const cw = corners.data();
+  std::uint64_t nreal = 0;  // real faces emitted
+  bool too_many = false;    // a real face beyond the header's count was decoded
+
+  // The frontier: vertices below it are finished (created, no node left on any loop); their parallelogram slots
+  // are closed from then on, so a geometry pass may decode them while this pass goes on (fast_common.h).
+  std::unique_ptr<std::uint16_t[]> occ_store(new std::uint16_t[nv]);
+  std::uint64_t frontier = 0, published = 0;
+  ConnModels models;
+  std::uint64_t trav = 0, faces = 0, nfinal = 0, di = 0, gi = 0;
+  bool glued_last = false;  // the last visit() returned a glued copy
+  // Next traversal vertex: its final id, kDummy, or kNone if the stream contradicts the counts.
+  auto visit = [&](bool dummy) __attribute__((always_inline)) -> std::uint32_t {
+    ++trav;
+    if (dummy) {
+      if (di >= n_dummies) return kNone;
+      ++di;
+      return kDummy;
+    }
+    glued_last = false;
+    if (gi < n_glue && dec.get(models.glue)) {
+      ++gi;
+      glued_last = true;
+      const std::uint32_t rep = raw.get(bit_length(static_cast<std::uint32_t>(nfinal)));
+      return rep < nfinal ? rep : kNone;
+    }
+    if (nfinal >= mesh_vertices) return kNone;
+    pc[nfinal] = 0, aw[nfinal] = kNone, done[nfinal] = 0, occ_store[nfinal] = 0;
+    return static_cast<std::uint32_t>(nfinal++);
+  };
+  // Appends triangle (a, b, c) if real and within the header's count; returns its first corner or kNone.
+  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) __attribute__((always_inline)) -> std::uint32_t {
+    ++faces;
+    if (a == kDummy || b == kDummy || c == kDummy) {
+      for (const std::uint32_t x : {a, b, c})
+        if (x != kDummy) ++done[x];
+      return kNone;
+    }
+    if (nreal >= real_faces) {
+      too_many = true;
+      return kNone;
+    }
+    ++done[a], ++done[b], ++done[c];
+    const std::uint32_t c0 = static_cast<std::uint32_t>(3 * nreal++);
+    cw[c0] = VertexId(a), cw[c0 + 1] = VertexId(b), cw[c0 + 2] = VertexId(c);
+    return c0;
+  };
+  // Face t = (v0, v1, v2) (its first corner) meets an older face across the edge opposite its corner k; `old` is
+  // the older face's corner opposite that edge. The parallelogram goes to the later tip if it is the latest of the
+  // four vertices.
+  auto link = [&](std::uint32_t old, std::uint32_t t, int k, std::uint32_t v0, std::uint32_t v1, std::uint32_t v2)
+      __attribute__((always_inline)) {
+    if (old == kNone || t == kNone) return;
+    const std::uint32_t vt[3] = {v0, v1, v2};
+    const std::uint32_t vo = cw[old].value, vn = vt[k];
+    const std::uint32_t x = vt[k == 2 ? 0 : k + 1], y = vt[k == 0 ? 2 : k - 1];
+    const std::uint32_t tip = std::max(vo, vn), o = std::min(vo, vn);
+    if (x < tip && y < tip && o < tip && pc[tip] < kMaxPg && tip >= frontier) {
+      std::uint32_t* r = pw + 3 * (kMaxPg * static_cast<std::size_t>(tip) + pc[tip]++);
+      r[0] = x, r[1] = y, r[2] = o;
+    }
+  };
+  auto corner = [](std::uint32_t c0, std::uint32_t k) { return c0 == kNone ? kNone : c0 + k; };
+  auto bad_vertex = [] { return corrupt("connectivity", "vertex stream disagrees with its counts"); };
+
+  Pool pool;
+  pool.occ = occ_store.get();
+  pool.nodes.reserve(1024);
+  pool.free_list.reserve(1024);
+  std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
+  while (nreal < real_faces) {
+    if (trav + 3 > trav_vertices || faces >= max_faces) return corrupt("connectivity", "too many components");
+    const std::uint64_t nf0 = nfinal;
+    const std::uint32_t v0 = visit(false), v1 = visit(false), v2 = visit(false);  // a seed face is a real face
+    if (v0 == kNone || v1 == kNone || v2 == kNone) return bad_vertex();
+    const std::uint32_t f0 = emit(v0, v1, v2);
+    // New seed vertices (ids from nf0 on; a glued copy's representative is older) lean on the previous one.
+    if (v1 >= nf0) aw[v1] = v0;
+    if (v2 >= nf0) aw[v2] = v1;
+    // Seed loop v0 -> v1 -> v2: the corner opposite edge v0->v1 is v2's, and so on.
+    const std::uint32_t n0 = pool.make(v0, corner(f0, 2)), n1 = pool.make(v1, corner(f0, 0)),
+                        n2 = pool.make(v2, corner(f0, 1));
+    pool.nodes[n0].next = n1, pool.nodes[n1].next = n2, pool.nodes[n2].next = n0;
+    pool.nodes[n0].prev = n2, pool.nodes[n1].prev = n0, pool.nodes[n2].prev = n1;
+    std::uint32_t gate = n0;
+    // The next symbol's context, computed as each case ends from the vertices it already holds (not from the
+    // gate's nodes at the top of the loop: that would put two dependent loads between consecutive symbols).
+    std::uint32_t ctx = ConnModels::sym_context(kC, v0, v1, done);
+    std::uint64_t size = 3;
+    stack.clear();
+    for (;;) {
+      // (The last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an error.)
+      if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
+      const std::uint32_t n = gate, m = pool.nodes[n].next, p = pool.nodes[n].prev;
+      const std::uint32_t s = dec.get(models.sym[ctx]);
+      if (dec.overrun()) return truncated("connectivity");
+      if (s > kM) return corrupt("connectivity", "symbol out of range");
+      const std::uint32_t a = pool.nodes[n].vtx, b = pool.nodes[m].vtx;
+      // T = (b, a, x): corner 0 = b (opposite edge a->x), 1 = a (opposite x->b), 2 = x (opposite the gate).
+      switch (s) {
+        case kC: {
+          if (trav >= trav_vertices) return corrupt("connectivity", "more vertices than announced");
+          const bool hole = di < n_dummies && a != kDummy && b != kDummy && dec.get(models.hole);
+          const std::uint32_t v = visit(hole);
+          if (v == kNone) return bad_vertex();
+          const std::uint32_t t = emit(b, a, v);
+          link(pool.nodes[n].oc, t, 2, b, a, v);
+          if (v + 1 == nfinal && !glued_last) aw[v] = a != kDummy ? a : b != kDummy ? b : kNone;
+          const std::uint32_t w = pool.make(v, corner(t, 1));
+          pool.nodes[n].oc = corner(t, 0);
+          pool.nodes[n].next = w, pool.nodes[w].prev = n, pool.nodes[w].next = m, pool.nodes[m].prev = w;
+          ++size;
+          gate = w;
+          ctx = ConnModels::sym_context(kC, v, b, done);
+          break;
+        }
+        case kL: {
+          if (size < 3) return corrupt("connectivity", "L on a loop of two");
+          const std::uint32_t t = emit(b, a, pool.nodes[p].vtx);
+          link(pool.nodes[n].oc, t, 2, b, a, pool.nodes[p].vtx);
+          link(pool.nodes[p].oc, t, 0, b, a, pool.nodes[p].vtx);
+          pool.nodes[p].oc = corner(t, 1);
+          pool.nodes[p].next = m, pool.nodes[m].prev = p;
+          pool.release(n);
+          --size;
+          gate = p;
+          ctx = ConnModels::sym_context(kL, pool.nodes[p].vtx, b, done);
+          break;
+        }
+        case kR: {
+          if (size < 3) return corrupt("connectivity", "R on a loop of two");
+          const std::uint32_t mm = pool.nodes[m].next;
+          const std::uint32_t mm_v = pool.nodes[mm].vtx;
+          const std::uint32_t t = emit(b, a, mm_v);
+          link(pool.nodes[n].oc, t, 2, b, a, mm_v);
+          link(pool.nodes[m].oc, t, 1, b, a, mm_v);
+          pool.nodes[n].oc = corner(t, 0);
+          pool.nodes[n].next = mm, pool.nodes[mm].prev = n;
+          pool.release(m);
+          --size;
+          gate = n;
+          ctx = ConnModels::sym_context(kR, a, mm_v, done);
+          break;
+        }
+        case kE: {
+          if (size != 3) return corrupt("connectivity", "E on a loop that is not a triangle");
+          const std::uint32_t t = emit(b, a, pool.nodes[p].vtx);
+          link(pool.nodes[n].oc, t, 2, b, a, pool.nodes[p].vtx);
+          link(pool.nodes[p].oc, t, 0, b, a, pool.nodes[p].vtx);
+          link(pool.nodes[m].oc, t, 1, b, a, pool.nodes[p].vtx);
+          pool.release(n), pool.release(m), pool.release(p);
+          size = 0;
+          break;
+        }
+        default: {  // S or M
+          std::uint32_t w;
+          std::uint64_t new_size, pushed_size = 0;
+          bool swap_loops = false;
+          if (s == kS) {
+            if (size < 4) return corrupt("connectivity", "split on a loop of three or fewer");
+            const std::uint32_t dir = dec.get(models.dir);
+            const std::uint64_t j = get_uint(dec, raw, models.offset[ConnModels::size_class(size)]);
+            if (dec.overrun()) return truncated("connectivity");
+            // w: j + 1 nodes after b (before a), at most size - 2 away.
+            const std::uint64_t k = j + 1;
+            if (k > size - 2) return corrupt("connectivity", "split offset outside the loop");
+            w = dir ? p : pool.nodes[m].next;
+            for (std::uint64_t i = 1; i < k; ++i) w = dir ? pool.nodes[w].prev : pool.nodes[w].next;
+            // After the splice: B = {w2, m .. prev(w)}, A = {n, w .. p}.
+            const std::uint64_t size_b = dir ? size - k : k + 1, size_a = size + 1 - size_b;
+            swap_loops = size_b > size_a;
+            new_size = swap_loops ? size_a : size_b;
+            pushed_size = swap_loops ? size_b : size_a;
+          } else {
+            if (stack.empty()) return corrupt("connectivity", "merge with a loop that does not exist");
+            const std::uint64_t j = get_uint(dec, raw, models.stack_index);
+            const std::uint32_t dir = dec.get(models.dir);
+            if (dec.overrun()) return truncated("connectivity");
+            if (j >= stack.size()) return corrupt("connectivity", "merge with a loop that does not exist");
+            const std::size_t idx = stack.size() - 1 - static_cast<std::size_t>(j);
+            const std::uint32_t g = stack[idx].first;
+            const std::uint64_t s2 = stack[idx].second;
+            const std::uint64_t jw = get_uint(dec, raw, models.offset[ConnModels::size_class(s2)]);
+            if (dec.overrun()) return truncated("connectivity");
+            // w: jw nodes from g forward, or jw + 1 nodes back from g; fewer than s2 away.
+            const std::uint64_t k = dir ? jw + 1 : jw;
+            if (k >= s2) return corrupt("connectivity", "merge offset outside the loop");
+            w = g;
+            for (std::uint64_t i = 0; i < k; ++i) w = dir ? pool.nodes[w].prev : pool.nodes[w].next;
+            stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(idx));
+            new_size = size + s2 + 1;
+          }
+          const std::uint32_t v = pool.nodes[w].vtx;
+          const std::uint32_t t = emit(b, a, v);
+          link(pool.nodes[n].oc, t, 2, b, a, v);
+          const std::uint32_t w2 = pool.make(v, corner(t, 1));
+          pool.nodes[n].oc = corner(t, 0);
+          const std::uint32_t pw = pool.nodes[w].prev;
+          pool.nodes[n].next = w, pool.nodes[w].prev = n, pool.nodes[pw].next = w2, pool.nodes[w2].prev = pw;
+          pool.nodes[w2].next = m, pool.nodes[m].prev = w2;
+          size = new_size;
+          gate = w2;
+          if (s == kS) {
+            stack.emplace_back(swap_loops ? w2 : n, pushed_size);
+            if (swap_loops) gate = n;
+          }
+          ctx = ConnModels::sym_context(s, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
+          break;
+        }
+      }
+      if (s == kE) {
+        if (stack.empty()) break;
+        gate = stack.back().first;
+        size = stack.back().second;
+        stack.pop_back();
+        ctx = ConnModels::sym_context(kE, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
+      }
+      while (frontier < nfinal && occ_store[frontier] == 0) ++frontier;
+      if (pipe && frontier >= published + 512) {
+        pipe->frontier->store(frontier, std::memory_order_release);
+        published = frontier;
+      }
+    }
+  }
+  for (std::uint64_t i = nfinal; i < limits.num_vertices; ++i) pc[i] = 0, aw[i] = kNone;  // isolated
+  if (too_many) return corrupt("connectivity", "more faces than the header announces");
+  if (trav != trav_vertices || di != n_dummies || gi != n_glue || nfinal != mesh_vertices)
+    return corrupt("connectivity", "decoded counts differ from the stream's counts");
+  out.manifold_faces = nreal;
+  if (out.manifold_faces != real_faces)
+    return corrupt("connectivity", fmt::format("{} faces decoded, header says {}", out.manifold_faces + n_degenerate,
+                                               limits.num_faces));
+  const int id_bits = bit_length(static_cast<std::uint32_t>(limits.num_vertices ? limits.num_vertices - 1 : 0));
+  for (std::uint64_t i = 0; i < n_degenerate; ++i) {
+    std::uint32_t id[3];
+    for (auto& x : id) x = raw.get(id_bits);
+    if (raw.overrun()) return truncated("connectivity");
+    for (auto x : id)
+      if (x >= limits.num_vertices) return corrupt("connectivity", "degenerate face references a missing vertex");
+    for (int k = 0; k < 3; ++k) cw[3 * (nreal + i) + k] = VertexId(id[k]);
+  }
+  if (dec.overrun() || raw.overrun()) return truncated("connectivity");
+  return out;
+}
+}  // namespace
+
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits,
+                                         const Pipeline* pipe) {
+  auto r = decode_connectivity_impl(bytes, limits, pipe);
+  if (pipe && pipe->frontier)
+    pipe->frontier->store(r.ok() ? limits.num_vertices : kAborted, std::memory_order_release);
+  return r;
+}
+
+Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                    const Quantizer& quant, const Limits& limits, unsigned threads) {
+  const std::size_t n = static_cast<std::size_t>(limits.num_vertices);
+  // Three symbols of a model with at least 16 active symbols per vertex.
+  if (n > justified(geometry.size(), 16) / 3 + 1) return corrupt("geometry", "too short for the announced vertex count");
+  // The codes are decoded into the output's position array (int32 bit patterns in the float slots) and
+  // dequantized in place: no second position array at the decoder's peak.
+  Mesh mesh;
+  auto& pos = mesh.mutable_positions();
+  Result<Connectivity> c = make_error(ErrorCode::kInternal, "not decoded");
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  if ((threads == 0 ? hw : threads) > 1 && n >= kPipelineMinVertices) {
+    // Pipelined: the geometry pass runs on a second thread, vertex by vertex behind the connectivity pass's
+    // frontier (on the bunny it trails the newest vertex by ~2 %).
+    pos.resize(n);
+    std::atomic<std::uint64_t> frontier{0};
+    Status gstatus;
+    std::thread worker;
+    Pipeline pipe;
+    pipe.frontier = &frontier;
+    pipe.started = [&](const Connectivity& conn) {
+      try {
+        worker = std::thread([&gstatus, &frontier, &pos, geometry, bits = quant.bits, v = view(conn)] {
+          gstatus = decode_positions(v, geometry, bits, pos, &frontier);
+        });
+      } catch (...) {  // no thread: decode the geometry after the connectivity below
+      }
+    };
+    c = decode_connectivity(connectivity, limits, &pipe);
+    const bool ran = worker.joinable();
+    if (ran) worker.join();
+    if (!c.ok()) return c.take_error();
+    if (!ran) TESSERA_TRY(decode_positions(view(*c), geometry, quant.bits, pos));
+    else if (!gstatus.ok()) return gstatus.take_error();
+  } else {
+    c = decode_connectivity(connectivity, limits);
+    if (!c.ok()) return c.take_error();
+    pos.resize(n);
+    TESSERA_TRY(decode_positions(view(*c), geometry, quant.bits, pos));
+  }
+  c->pg.reset(), c->pg_count.reset(), c->anchor.reset();
+  const double step = quant.step();
+  const double o[3] = {quant.origin[0], quant.origin[1], quant.origin[2]};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k)
+      pos[i][k] = static_cast<float>(o[k] + static_cast<double>(std::bit_cast<std::int32_t>(pos[i][k])) * step);
+  mesh.assign_triangles(std::move(c->corners));
+  return mesh;
+}
+
+}  // namespace tessera::codec::fast

@@ -1,0 +1,216 @@
+// Fast codec geometry: multi-parallelogram prediction in vertex creation order, residuals as rANS symbols.
+//
+// Vertex v (final ids follow the traversal's creation order) is predicted from every triangle (v, x, y) around it
+// whose neighbour across the edge x-y, (x, y, z), has x, y, z < v: the mean of the parallelograms x + y - z, as
+// in Touma & Gotsman (1998) for one parallelogram and Cohen-Or, Cohen & Irony ("Multi-way geometry encoding",
+// 2002) / Draco's multi-parallelogram for several; without one, the mean of v's decoded neighbours, else the
+// previous vertex. The fan is walked through the opposite-corner table from the vertex's first corner (both ways
+// at a boundary, at most kMaxFan corners each way). Each coordinate's residual r is zigzagged to z and coded as
+// one symbol of an adaptive rANS model (z itself below 16, else its bit length and the bit after the leading one)
+// plus the bits below those, raw. The model is chosen by the number of parallelograms (0, 1, 2+) and the mean
+// activity (bit length of the largest residual) of the vertices the prediction used, a cheap form of the
+// neighbour-magnitude contexts of the default codec (prediction.cpp). Departures from that codec, for speed: no
+// greedy coding order, no parallelogram selection, no rotated frame or blend, no mixing.
+#include <algorithm>
+#include <bit>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "tessera/codec/fast/fast_common.h"
+#include "tessera/entropy/bytes.h"
+
+namespace tessera::codec::fast {
+namespace {
+
+using IVec3 = std::array<std::int32_t, 3>;
+constexpr std::uint64_t kLag = 256;  // pipelined decode: vertices kept between the two threads
+constexpr int kAct = 12;          // activity classes 0..11
+constexpr int kCtx = 3 * kAct;    // x parallelogram count class (0, 1, 2+)
+using TokenModel = entropy::RansModel<64>;
+
+inline std::uint32_t zigzag(std::int32_t r) {
+  return (static_cast<std::uint32_t>(r) << 1) ^ static_cast<std::uint32_t>(r >> 31);
+}
+inline std::int32_t unzigzag(std::uint32_t z) { return static_cast<std::int32_t>(z >> 1) ^ -static_cast<std::int32_t>(z & 1); }
+inline std::uint32_t token_of(std::uint32_t z) {
+  if (z < 16) return z;
+  const int bl = bit_length(z);
+  return 16 + 2 * static_cast<std::uint32_t>(bl - 5) + ((z >> (bl - 2)) & 1u);
+}
+// Per symbol: the value of z without its raw bits, and how many raw bits follow (the decoder's inverse).
+struct TokenTables {
+  std::uint32_t base[64];
+  std::uint8_t raw[64];
+};
+constexpr TokenTables kTokens = [] {
+  TokenTables t{};
+  for (std::uint32_t s = 0; s < 64; ++s) {
+    if (s < 16) {
+      t.base[s] = s;
+      t.raw[s] = 0;
+    } else {
+      const int bl = static_cast<int>((s - 16) >> 1) + 5;  // up to 28 for s = 63: z < 2^28
+      t.base[s] = (2u | (s & 1u)) << (bl - 2);
+      t.raw[s] = static_cast<std::uint8_t>(bl - 2);
+    }
+  }
+  return t;
+}();
+// Symbols of the token alphabet for `bits`-bit codes (|r| <= 2^bits - 1), at least 16.
+int num_tokens(int bits) {
+  const std::uint32_t zmax = 2u * ((1u << bits) - 1u);
+  return std::max<int>(16, static_cast<int>(token_of(zmax)) + 1);
+}
+// s / c rounded (half away from zero), c >= 1; up to 64 by a 32.32 reciprocal instead of a division (|s| < 2^31
+// then: 25-bit coordinates times at most 64 parallelograms). Encoder and decoder share it, so only determinism
+// matters, not the exact rounding of ties.
+constexpr std::array<std::uint64_t, 65> kRecip = [] {
+  std::array<std::uint64_t, 65> t{};
+  for (std::uint64_t c = 1; c <= 64; ++c) t[c] = ((std::uint64_t{1} << 32) + c - 1) / c;
+  return t;
+}();
+inline std::int32_t div_round(std::int64_t s, std::int64_t c) {
+  const std::uint64_t m = static_cast<std::uint64_t>(s < 0 ? -s : s) + static_cast<std::uint64_t>(c / 2);
+  const std::uint64_t q = c <= 64 && m < (std::uint64_t{1} << 31) ? (m * kRecip[static_cast<std::size_t>(c)]) >> 32
+                                                                  : m / static_cast<std::uint64_t>(c);
+  return s < 0 ? -static_cast<std::int32_t>(q) : static_cast<std::int32_t>(q);
+}
+
+struct Models {
+  TokenModel tok[kCtx];
+  explicit Models(int bits) {
+    for (auto& m : tok) m.init(num_tokens(bits));
+  }
+};
+
+// The prediction of vertex v and the context of its residual symbols. `P(i)` returns vertex i's code (i < v).
+struct Prediction {
+  IVec3 pred;
+  int cls;  // 0: no parallelogram, 1: one, 2: more
+  int act;  // the predicting vertices' mean activity
+};
+// The model of a coordinate's symbol. (Measured: also folding in the bit length of the coordinate before it,
+// (act + bl + 1) / 2 for y and z, +0.3 % on the corpus.)
+inline int context(const Prediction& p) { return p.cls * kAct + std::min(p.act, kAct - 1); }
+template <class Get>
+Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
+  std::int64_t s[3] = {0, 0, 0};
+  int cnt = 0, asum = 0;
+  const std::uint32_t* g = c.pg + 3 * kMaxPg * static_cast<std::size_t>(v);
+  cnt = c.count[v];
+  for (int i = 0; i < cnt; ++i, g += 3) {
+    const IVec3 px = P(g[0]), py = P(g[1]), po = P(g[2]);
+    for (int k = 0; k < 3; ++k) s[k] += static_cast<std::int64_t>(px[k]) + py[k] - po[k];
+    asum += act[g[0]] + act[g[1]];
+  }
+  Prediction r;
+  if (cnt > 0) {
+    for (int k = 0; k < 3; ++k) r.pred[k] = cnt == 1 ? static_cast<std::int32_t>(s[k]) : div_round(s[k], cnt);
+    const int a = div_round(asum, 2 * cnt);
+    r.cls = cnt >= 2 ? 2 : 1;
+    r.act = a;
+  } else {
+    // No parallelogram: an older neighbour, else the previous vertex.
+    const std::uint32_t a = c.anchor[v];
+    r.pred = a != kNone ? P(a) : v > 0 ? P(v - 1) : IVec3{0, 0, 0};
+    r.cls = 0;
+    r.act = kAct - 1;
+  }
+  for (int k = 0; k < 3; ++k) r.pred[k] = std::clamp(r.pred[k], 0, max_code);
+  return r;
+}
+
+inline std::uint8_t activity(const std::uint32_t z[3]) {
+  return static_cast<std::uint8_t>(bit_length(std::max({z[0], z[1], z[2]})));
+}
+
+}  // namespace
+
+std::string encode_positions(const Connectivity& conn, std::span<const std::array<std::int32_t, 3>> q, int bits) {
+  const std::size_t n = static_cast<std::size_t>(conn.num_vertices);
+  const PgView c = view(conn);
+  const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
+  Models models(bits);
+  std::vector<std::uint8_t> act(n, 0);
+  entropy::RansEncoder<1> enc;
+  std::string raw_bytes;
+  entropy::BitWriter raw(raw_bytes);
+  auto P = [&](std::uint32_t i) { return q[i]; };
+  for (std::uint32_t v = 0; v < n; ++v) {
+    const auto pr = predict(c, v, act.data(), P, max_code);
+    std::uint32_t z[3];
+    for (int k = 0; k < 3; ++k) {
+      z[k] = zigzag(q[v][k] - pr.pred[k]);
+      const std::uint32_t t = token_of(z[k]);
+      enc.put(models.tok[context(pr)], t, 0);
+      if (t >= 16) {
+        const int bl = bit_length(z[k]);
+        raw.put(z[k], bl - 2);
+      }
+    }
+    act[v] = activity(z);
+  }
+  raw.finish();
+  std::string rans;
+  enc.finish(rans);
+  std::string out;
+  entropy::ByteWriter bw(out);
+  bw.varint(rans.size());
+  out += rans;
+  out += raw_bytes;
+  return out;
+}
+
+Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits, std::span<Vec3f> out,
+                        const std::atomic<std::uint64_t>* frontier) {
+  entropy::ByteReader br(bytes);
+  std::uint64_t rans_size;
+  if (!br.varint(rans_size) || rans_size > br.remaining())
+    return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
+  const std::uint8_t* base = bytes.data() + br.offset();
+  entropy::RansDecoder<1> dec(base, static_cast<std::size_t>(rans_size));
+  entropy::BitReader raw(base + rans_size, br.remaining() - static_cast<std::size_t>(rans_size));
+  const std::size_t n = out.size();
+  const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
+  Models models(bits);
+  std::vector<std::uint8_t> act(n, 0);
+  auto P = [&](std::uint32_t i) {
+    return IVec3{std::bit_cast<std::int32_t>(out[i][0]), std::bit_cast<std::int32_t>(out[i][1]),
+                 std::bit_cast<std::int32_t>(out[i][2])};
+  };
+  std::uint64_t avail = frontier ? 0 : n;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    for (int spins = 0; v >= avail; ++spins) {  // wait for the connectivity pass (pipelined decode)
+      const std::uint64_t f = frontier->load(std::memory_order_acquire);
+      if (f == kAborted) return make_error(ErrorCode::kCorrupt, "geometry section: connectivity failed");
+      // Stay kLag vertices behind the frontier: the cache lines of the per-vertex arrays near it may still be
+      // written by the connectivity thread.
+      avail = f >= n ? n : f > kLag ? f - kLag : 0;
+      if (v >= avail) {
+        if (spins < 64) {
+#if defined(__x86_64__) || defined(__i386__)
+          __builtin_ia32_pause();
+#endif
+        } else {
+          std::this_thread::yield();
+        }
+      }
+    }
+    const auto pr = predict(c, v, act.data(), P, max_code);
+    std::uint32_t z[3];
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t t = dec.get(models.tok[context(pr)], 0);
+      z[k] = kTokens.base[t] | raw.get(kTokens.raw[t]);  // branch-free: get(0) is 0
+      // A code outside the grid is corrupt (the encoder's residuals land on it); wrap-free in 64 bits.
+      const std::int64_t x = static_cast<std::int64_t>(pr.pred[k]) + unzigzag(z[k]);
+      if (x < 0 || x > max_code) return make_error(ErrorCode::kCorrupt, "geometry section: position off the grid");
+      out[v][k] = std::bit_cast<float>(static_cast<std::int32_t>(x));
+    }
+    act[v] = activity(z);
+    if (dec.overrun() || raw.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
+  }
+  return {};
+}
+
+}  // namespace tessera::codec::fast
