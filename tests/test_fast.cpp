@@ -195,7 +195,7 @@ TEST(FastCodec, PrefixesAndByteFlips) {
 // The pipelined decode (geometry on a second thread behind the connectivity frontier) gives what one thread
 // gives, on valid streams and on damaged ones (same success, same mesh, same error code).
 TEST(FastCodec, PipelinedDecodeMatchesOneThread) {
-  for (const Mesh& m : {gen::icosphere(5), gen::torus(120, 50)}) {
+  for (const Mesh& m : {gen::icosphere(6), gen::torus(200, 100)}) {
     ASSERT_GE(m.num_vertices(), codec::fast::kPipelineMinVertices);
     EncodeOptions opt;
     opt.codec = CodecId::kFast;

@@ -88,10 +88,11 @@ struct ConnModels {
 // Decoded topology: the manifold faces in traversal order (final ids) followed by the degenerate faces, and for
 // the geometry pass every vertex's parallelograms: each edge shared by two decoded faces (x, y, t) and (y, x, o)
 // gives a parallelogram x + y - o for the later vertex t = max(t, o) when x, y, o < t, recorded when the second
-// face is linked; a vertex keeps its first kMaxPg (95 % of the bunny's vertices have at most 3). `anchor` is an
+// face is linked; a vertex keeps its first kMaxPg (76 % of the bunny's vertices have at most 2; keeping 3 saved
+// 0.84 % of the corpus bytes but raised the decode peak from 1.90x to 2.23x the mesh on the bunny). `anchor` is an
 // older neighbour for vertices without any. The per-vertex arrays are filled as vertices are created
 // (uninitialised storage: no clearing pass over them).
-constexpr int kMaxPg = 3;
+constexpr int kMaxPg = 2;
 struct Connectivity {
   std::vector<VertexId> corners;
   std::unique_ptr<std::uint32_t[]> pg;        // per final vertex: kMaxPg x (x, y, o)

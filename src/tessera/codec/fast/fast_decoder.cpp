@@ -39,6 +39,8 @@ std::uint64_t justified(std::size_t bytes, int active) {
 }
 
 // Loop nodes, one record each (the linked-list steps touch one cache line per node).
+constexpr std::uint64_t kSlotWindow = 2048;
+
 struct Node {
   std::uint32_t vtx, next, prev, oc;
 };
@@ -117,10 +119,13 @@ Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> byte
   std::uint64_t nreal = 0;  // real faces emitted
   bool too_many = false;    // a real face beyond the header's count was decoded
 
-  // The frontier: vertices below it are finished (created, no node left on any loop); their parallelogram slots
-  // are closed from then on, so a geometry pass may decode them while this pass goes on (fast_common.h).
+  // The frontier: the vertices below it have their parallelogram slots closed (no record is added for them from
+  // then on, on both sides), so a geometry pass may decode them while this pass goes on (fast_common.h). A vertex
+  // closes when it is finished (created, no node left on any loop; `finished` is the first that is not) or once
+  // kSlotWindow newer vertices exist, whichever comes first: a vertex left open on a stacked loop would otherwise
+  // hold the frontier back for a long time.
   std::unique_ptr<std::uint16_t[]> occ_store(new std::uint16_t[nv]);
-  std::uint64_t frontier = 0, published = 0;
+  std::uint64_t finished = 0, frontier = 0, published = 0;
   ConnModels models;
   std::uint64_t trav = 0, faces = 0, nfinal = 0, di = 0, gi = 0;
   bool glued_last = false;  // the last visit() returned a glued copy
@@ -330,7 +335,8 @@ Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> byte
         stack.pop_back();
         ctx = ConnModels::sym_context(kE, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
       }
-      while (frontier < nfinal && occ_store[frontier] == 0) ++frontier;
+      while (finished < nfinal && occ_store[finished] == 0) ++finished;
+      frontier = std::max(finished, nfinal > kSlotWindow ? nfinal - kSlotWindow : 0);
       if (pipe && frontier >= published + 512) {
         pipe->frontier->store(frontier, std::memory_order_release);
         published = frontier;
