@@ -73,8 +73,7 @@ struct RansModel {
     rebuild();
   }
   void update(std::uint32_t s) {
-    count[s] += kIncrement;
-    total += kIncrement;
+    count[s] += kIncrement;  // the total is summed at the rebuild
     if (--left == 0) rebuild();
   }
 
@@ -83,6 +82,8 @@ struct RansModel {
   static constexpr std::uint32_t kIncrement = 32;
   static constexpr std::uint32_t kMaxTotal = 1u << 16;
   void rebuild() {
+    total = 0;
+    for (int i = 0; i < n; ++i) total += count[i];
     if (total > kMaxTotal) {
       total = 0;
       for (int i = 0; i < n; ++i) {

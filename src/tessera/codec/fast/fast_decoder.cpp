@@ -46,13 +46,13 @@ struct Node {
 };
 struct Pool {
   std::vector<Node> nodes;
-  std::vector<std::uint32_t> free_list;
-  std::uint16_t* occ = nullptr;  // per final id: its nodes on the loops (mod 2^16)
+  std::uint32_t free_head = kNone;  // released nodes, linked through their `next`
+  std::uint16_t* occ = nullptr;     // per final id: its nodes on the loops (mod 2^16)
   __attribute__((always_inline)) std::uint32_t make(std::uint32_t v, std::uint32_t o) {
     if (v != kDummy) ++occ[v];
-    if (!free_list.empty()) {
-      const std::uint32_t n = free_list.back();
-      free_list.pop_back();
+    if (free_head != kNone) {
+      const std::uint32_t n = free_head;
+      free_head = nodes[n].next;
       nodes[n].vtx = v;
       nodes[n].oc = o;
       return n;
@@ -61,9 +61,10 @@ struct Pool {
     return static_cast<std::uint32_t>(nodes.size() - 1);
   }
   __attribute__((always_inline)) void release(std::uint32_t n) {
-    free_list.push_back(n);
     const std::uint32_t v = nodes[n].vtx;
     if (v != kDummy) --occ[v];
+    nodes[n].next = free_head;
+    free_head = n;
   }
 };
 
@@ -186,7 +187,6 @@ Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> byte
   Pool pool;
   pool.occ = occ_store.get();
   pool.nodes.reserve(1024);
-  pool.free_list.reserve(1024);
   std::vector<std::pair<std::uint32_t, std::uint64_t>> stack;  // (gate node, loop size)
   while (nreal < real_faces) {
     if (trav + 3 > trav_vertices || faces >= max_faces) return corrupt("connectivity", "too many components");
@@ -212,9 +212,7 @@ Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> byte
       // (The last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an error.)
       if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
       const std::uint32_t n = gate, m = pool.nodes[n].next, p = pool.nodes[n].prev;
-      const std::uint32_t s = dec.get(models.sym[ctx]);
-      if (dec.overrun()) return truncated("connectivity");
-      if (s > kM) return corrupt("connectivity", "symbol out of range");
+      const std::uint32_t s = dec.get(models.sym[ctx]);  // < 6 by the model; overrun checked every 64 faces
       const std::uint32_t a = pool.nodes[n].vtx, b = pool.nodes[m].vtx;
       // T = (b, a, x): corner 0 = b (opposite edge a->x), 1 = a (opposite x->b), 2 = x (opposite the gate).
       switch (s) {
@@ -335,11 +333,15 @@ Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> byte
         stack.pop_back();
         ctx = ConnModels::sym_context(kE, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
       }
-      while (finished < nfinal && occ_store[finished] == 0) ++finished;
-      frontier = std::max(finished, nfinal > kSlotWindow ? nfinal - kSlotWindow : 0);
-      if (pipe && frontier >= published + 512) {
-        pipe->frontier->store(frontier, std::memory_order_release);
-        published = frontier;
+      // Every 64 faces (both sides do the same): the frontier, the published frontier, a read past the end.
+      if ((faces & 63) == 0) {
+        while (finished < nfinal && occ_store[finished] == 0) ++finished;
+        frontier = std::max(finished, nfinal > kSlotWindow ? nfinal - kSlotWindow : 0);
+        if (pipe && frontier >= published + 512) {
+          pipe->frontier->store(frontier, std::memory_order_release);
+          published = frontier;
+        }
+        if (dec.overrun()) return truncated("connectivity");
       }
     }
   }
