@@ -118,8 +118,10 @@ struct Pipeline {
   std::atomic<std::uint64_t>* frontier = nullptr;
   std::function<void(const Connectivity&)> started;
 };
-Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits,
-                                         const Pipeline* pipe = nullptr);
+// Fills `out` (owned by the caller, so that with a pipeline its arrays outlive the geometry thread whatever the
+// outcome).
+Status decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits, Connectivity& out,
+                           const Pipeline* pipe = nullptr);
 
 // Section framing: LEB128 size of the rANS part, the rANS part, the raw bits to the end.
 struct Framed {

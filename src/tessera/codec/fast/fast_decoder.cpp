@@ -71,8 +71,8 @@ struct Pool {
 }  // namespace
 
 namespace {
-Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limits& limits,
-                                              const Pipeline* pipe) {
+Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limits& limits, const Pipeline* pipe,
+                                Connectivity& out) {
   entropy::ByteReader br(bytes);
   std::uint64_t n_isolated, n_dummies, n_glue, n_degenerate, rans_size;
   if (!br.varint(n_isolated) || !br.varint(n_dummies) || !br.varint(n_glue) || !br.varint(n_degenerate) ||
@@ -99,7 +99,7 @@ Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> byte
   // A hole's fan has one face per boundary edge of a real face, so at most 3 real_faces dummy faces.
   const std::uint64_t max_faces = 4 * real_faces;
 
-  Connectivity out;
+  out = Connectivity{};
   out.num_vertices = limits.num_vertices;
   out.isolated = n_isolated;
   // Sized up front (the counts are justified above) and written through pointers: the emit below is the
@@ -363,13 +363,13 @@ Result<Connectivity> decode_connectivity_impl(std::span<const std::uint8_t> byte
     for (int k = 0; k < 3; ++k) cw[3 * (nreal + i) + k] = VertexId(id[k]);
   }
   if (dec.overrun() || raw.overrun()) return truncated("connectivity");
-  return out;
+  return {};
 }
 }  // namespace
 
-Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits,
-                                         const Pipeline* pipe) {
-  auto r = decode_connectivity_impl(bytes, limits, pipe);
+Status decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& limits, Connectivity& out,
+                           const Pipeline* pipe) {
+  Status r = decode_connectivity_impl(bytes, limits, pipe, out);
   if (pipe && pipe->frontier)
     pipe->frontier->store(r.ok() ? limits.num_vertices : kAborted, std::memory_order_release);
   return r;
@@ -384,7 +384,10 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
   // dequantized in place: no second position array at the decoder's peak.
   Mesh mesh;
   auto& pos = mesh.mutable_positions();
-  Result<Connectivity> c = make_error(ErrorCode::kInternal, "not decoded");
+  // Owned here, so that the per-vertex arrays outlive a geometry thread still reading them when the connectivity
+  // pass fails (it is joined before this goes out of scope).
+  Connectivity conn_store;
+  Connectivity* const c = &conn_store;
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   if ((threads == 0 ? hw : threads) > 1 && n >= kPipelineMinVertices) {
     // Pipelined: the geometry pass runs on a second thread, vertex by vertex behind the connectivity pass's
@@ -403,15 +406,14 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
       } catch (...) {  // no thread: decode the geometry after the connectivity below
       }
     };
-    c = decode_connectivity(connectivity, limits, &pipe);
+    Status cs = decode_connectivity(connectivity, limits, conn_store, &pipe);
     const bool ran = worker.joinable();
     if (ran) worker.join();
-    if (!c.ok()) return c.take_error();
+    if (!cs.ok()) return cs.take_error();
     if (!ran) TESSERA_TRY(decode_positions(view(*c), geometry, quant.bits, pos));
     else if (!gstatus.ok()) return gstatus.take_error();
   } else {
-    c = decode_connectivity(connectivity, limits);
-    if (!c.ok()) return c.take_error();
+    TESSERA_TRY(decode_connectivity(connectivity, limits, conn_store));
     pos.resize(n);
     TESSERA_TRY(decode_positions(view(*c), geometry, quant.bits, pos));
   }

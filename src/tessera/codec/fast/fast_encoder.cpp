@@ -346,16 +346,17 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
   Limits limits;
   limits.num_vertices = nv0;
   limits.num_faces = mesh.num_faces();
-  auto conn = decode_connectivity({reinterpret_cast<const std::uint8_t*>(out.connectivity.data()), out.connectivity.size()},
-                                  limits);
-  if (!conn.ok())
-    return make_error(ErrorCode::kInternal, "fast encoder: its connectivity does not decode: " + conn.error().message);
+  Connectivity conn;
+  if (auto st = decode_connectivity(
+          {reinterpret_cast<const std::uint8_t*>(out.connectivity.data()), out.connectivity.size()}, limits, conn);
+      !st.ok())
+    return make_error(ErrorCode::kInternal, "fast encoder: its connectivity does not decode: " + st.error().message);
   std::vector<std::array<std::int32_t, 3>> q(nv0);
   for (std::uint32_t i = 0; i < nv0; ++i) {
     const Vec3f& pp = mesh.position(VertexId(out.final_to_input[i]));
     for (int k = 0; k < 3; ++k) q[i][k] = static_cast<std::int32_t>(quant.quantize(pp[k], k));
   }
-  out.geometry = encode_positions(*conn, q, quant.bits);
+  out.geometry = encode_positions(conn, q, quant.bits);
   return out;
 }
 
