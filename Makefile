@@ -4,6 +4,7 @@ JOBS ?= $(shell nproc)
 BUILD ?= build
 ASAN_BUILD ?= build-asan
 FUZZ_BUILD ?= build-fuzz
+TSAN_BUILD ?= build-tsan
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 # Exactly the Debian packages tessera needs: toolchain, libraries, test corpus, bench peers, fuzzing runtime.
@@ -12,7 +13,7 @@ DEB_PACKAGES := cmake ninja-build g++ clang libclang-rt-14-dev pkg-config \
 	libcgal-demo assimp-testmodels \
 	libdraco-dev libmeshoptimizer-dev libopenctm-dev libzstd-dev
 
-.PHONY: all deps bench-deps build test test-unit test-asan test-fuzz demo bench clean
+.PHONY: all deps bench-deps build test test-unit test-asan test-tsan test-fuzz demo bench clean
 all: build
 
 deps:
@@ -50,12 +51,21 @@ test-asan: deps
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  TESSERA_SANITIZER_BUILD=1 ctest --output-on-failure -j $(JOBS)
 
+# The multi-threaded code paths (the default encoder's geometry trials, the fast codec's pipelined decode) under
+# ThreadSanitizer (without -Werror: GCC's TSan instrumentation raises a false maybe-uninitialized in prediction.cpp).
+test-tsan: deps
+	cmake -S . -B $(TSAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_WERROR=OFF -DTESSERA_BUILD_BENCH=OFF \
+	  -DCMAKE_CXX_FLAGS=-fsanitize=thread -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread
+	cmake --build $(TSAN_BUILD) -j $(JOBS) --target test_fast test_codec_threads
+	cd $(TSAN_BUILD) && for t in test_fast test_codec_threads; do \
+	  TSAN_OPTIONS=halt_on_error=1 TESSERA_SANITIZER_BUILD=1 ./$$t || exit 1; done
+
 test-fuzz: deps
 	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_BUILD_FUZZ=ON -DTESSERA_BUILD_TESTS=OFF
 	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_all
 	./scripts/fuzz.sh $(FUZZ_BUILD)/fuzz
 
-test: test-unit test-asan test-fuzz
+test: test-unit test-asan test-tsan test-fuzz
 
 demo: deps build
 	@./scripts/demo.sh $(BUILD)
@@ -66,4 +76,4 @@ bench: deps
 	@./scripts/bench.sh $(BUILD)
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD) $(FUZZ_BUILD)
