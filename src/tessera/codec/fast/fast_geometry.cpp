@@ -9,8 +9,11 @@
 // one symbol of an adaptive rANS model (z itself below 16, else its bit length and the bit after the leading one)
 // plus the bits below those, raw. The model is chosen by the number of parallelograms (0, 1, 2+) and the mean
 // activity (bit length of the largest residual) of the vertices the prediction used, a cheap form of the
-// neighbour-magnitude contexts of the default codec (prediction.cpp). Departures from that codec, for speed: no
-// greedy coding order, no parallelogram selection, no rotated frame or blend, no mixing.
+// neighbour-magnitude contexts of the default codec (prediction.cpp); with two parallelograms, by their spread
+// instead: the bit length of |p1 - p2| on the coordinate's own axis (a direct estimate of the residual's scale, as
+// in the default codec's contexts; 0 when they agree, which CAD meshes' flat and axis-aligned regions make common)
+// and whether the activity is >= 4. Departures from that codec, for speed: no greedy coding order, no
+// parallelogram selection, no rotated frame or blend, no mixing.
 #include <algorithm>
 #include <bit>
 #include <thread>
@@ -26,7 +29,10 @@ namespace {
 using IVec3 = std::array<std::int32_t, 3>;
 constexpr std::uint64_t kLag = 256;  // pipelined decode: vertices kept between the two threads
 constexpr int kAct = 12;          // activity classes 0..11
-constexpr int kCtx = 3 * kAct;    // x parallelogram count class (0, 1, 2+)
+constexpr int kSpread = 16;       // spread classes (bit length of |p1 - p2|, clamped to 15)
+constexpr int kSpreadAct = 4;     // with two parallelograms the activity only splits below / from 4
+// Models: 1 without a parallelogram (its activity is fixed), kAct with one, 2 x kSpread with two.
+constexpr int kCtx = 1 + kAct + 2 * kSpread;
 using TokenModel = entropy::RansModel<64>;
 
 inline std::uint32_t zigzag(std::int32_t r) {
@@ -87,35 +93,38 @@ struct Models {
 // The prediction of vertex v and the context of its residual symbols. `P(i)` returns vertex i's code (i < v).
 struct Prediction {
   IVec3 pred;
-  int cls;  // 0: no parallelogram, 1: one, 2: more
-  int act;  // the predicting vertices' mean activity
+  int ctx[3];  // the model of each coordinate's symbol
 };
-// The model of a coordinate's symbol. (Measured: also folding in the bit length of the coordinate before it,
-// (act + bl + 1) / 2 for y and z, +0.3 % on the corpus.)
-inline int context(const Prediction& p) { return p.cls * kAct + std::min(p.act, kAct - 1); }
+// Measured (corpus bytes, from 205,570 with the activity alone): also folding in the bit length of the coordinate
+// before it, (act + bl + 1) / 2 for y and z, +0.3 %; with two parallelograms the spread alone 201,208, (act + 3 sp)
+// / 4 201,622, (act / 2) x (sp / 2) 201,596, the spread of the largest axis averaged with act 203,924, the spread x
+// (act >= 4) 200,972 (kept; thresholds 3 and 5: 201,056 and 201,144).
+static_assert(kMaxPg == 2, "predict() is written for at most two parallelograms per vertex");
 template <class Get>
 Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
-  std::int64_t s[3] = {0, 0, 0};
-  int cnt = 0, asum = 0;
   const std::uint32_t* g = c.pg + 3 * kMaxPg * static_cast<std::size_t>(v);
-  cnt = c.count[v];
-  for (int i = 0; i < cnt; ++i, g += 3) {
-    const IVec3 px = P(g[0]), py = P(g[1]), po = P(g[2]);
-    for (int k = 0; k < 3; ++k) s[k] += static_cast<std::int64_t>(px[k]) + py[k] - po[k];
-    asum += act[g[0]] + act[g[1]];
-  }
+  const int cnt = c.count[v];
   Prediction r;
-  if (cnt > 0) {
-    for (int k = 0; k < 3; ++k) r.pred[k] = cnt == 1 ? static_cast<std::int32_t>(s[k]) : div_round(s[k], cnt);
-    const int a = div_round(asum, 2 * cnt);
-    r.cls = cnt >= 2 ? 2 : 1;
-    r.act = a;
+  if (cnt == 2) {
+    // The mean of the two parallelograms; each axis's model by their spread there.
+    const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]), a1 = P(g[3]), b1 = P(g[4]), o1 = P(g[5]);
+    const int base = 1 + kAct + (div_round(act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]], 4) >= kSpreadAct ? kSpread : 0);
+    for (int k = 0; k < 3; ++k) {
+      const std::int64_t p0 = static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k];
+      const std::int64_t p1 = static_cast<std::int64_t>(a1[k]) + b1[k] - o1[k];
+      r.pred[k] = div_round(p0 + p1, 2);
+      const std::uint64_t d = static_cast<std::uint64_t>(p1 > p0 ? p1 - p0 : p0 - p1);  // < 2^33
+      r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(d)), kSpread - 1);
+    }
+  } else if (cnt == 1) {
+    const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]);
+    for (int k = 0; k < 3; ++k) r.pred[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k]);
+    r.ctx[0] = r.ctx[1] = r.ctx[2] = 1 + std::min(div_round(act[g[0]] + act[g[1]], 2), kAct - 1);
   } else {
     // No parallelogram: an older neighbour, else the previous vertex.
     const std::uint32_t a = c.anchor[v];
     r.pred = a != kNone ? P(a) : v > 0 ? P(v - 1) : IVec3{0, 0, 0};
-    r.cls = 0;
-    r.act = kAct - 1;
+    r.ctx[0] = r.ctx[1] = r.ctx[2] = 0;
   }
   for (int k = 0; k < 3; ++k) r.pred[k] = std::clamp(r.pred[k], 0, max_code);
   return r;
@@ -143,7 +152,7 @@ std::string encode_positions(const Connectivity& conn, std::span<const std::arra
     for (int k = 0; k < 3; ++k) {
       z[k] = zigzag(q[v][k] - pr.pred[k]);
       const std::uint32_t t = token_of(z[k]);
-      enc.put(models.tok[context(pr)], t, 0);
+      enc.put(models.tok[pr.ctx[k]], t, 0);
       if (t >= 16) {
         const int bl = bit_length(z[k]);
         raw.put(z[k], bl - 2);
@@ -200,7 +209,7 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
     for (int k = 0; k < 3; ++k) {
-      const std::uint32_t t = dec.get(models.tok[context(pr)], 0);
+      const std::uint32_t t = dec.get(models.tok[pr.ctx[k]], 0);
       z[k] = kTokens.base[t] | raw.get(kTokens.raw[t]);  // branch-free: get(0) is 0
       // A code outside the grid is corrupt (the encoder's residuals land on it); wrap-free in 64 bits.
       const std::int64_t x = static_cast<std::int64_t>(pr.pred[k]) + unzigzag(z[k]);
