@@ -7,13 +7,14 @@
 // previous vertex. The fan is walked through the opposite-corner table from the vertex's first corner (both ways
 // at a boundary, at most kMaxFan corners each way). Each coordinate's residual r is zigzagged to z and coded as
 // one symbol of an adaptive rANS model (z itself below 16, else its bit length and the bit after the leading one)
-// plus the bits below those, raw. The model is chosen by the number of parallelograms (0, 1, 2+) and the mean
-// activity (bit length of the largest residual) of the vertices the prediction used, a cheap form of the
-// neighbour-magnitude contexts of the default codec (prediction.cpp); with two parallelograms, by their spread
-// instead: the bit length of |p1 - p2| on the coordinate's own axis (a direct estimate of the residual's scale, as
-// in the default codec's contexts; 0 when they agree, which CAD meshes' flat and axis-aligned regions make common)
-// and whether the activity is >= 4. Departures from that codec, for speed: no greedy coding order, no
-// parallelogram selection, no rotated frame or blend, no mixing.
+// plus the bits below those, raw. The model is chosen per axis by the number of parallelograms (0, 1, 2), whether
+// the mean activity (bit length of the largest residual) of the vertices the prediction used is >= 4 (a cheap form
+// of the default codec's neighbour-magnitude contexts, prediction.cpp) and a scale read from the slots already
+// loaded: with two parallelograms the bit length of their spread |p1 - p2| on the coordinate's axis (a direct
+// estimate of the residual's scale, as in the default codec's contexts), with one the bit length of the extent of
+// the neighbour triangle (x, y, o) on that axis. Both are 0 on faces normal to an axis, which makes CAD meshes'
+// residuals there nearly always 0 (a cheap stand-in for the default codec's snap). Departures from that codec, for
+// speed: no greedy coding order, no parallelogram selection, no rotated frame or blend, no mixing.
 #include <algorithm>
 #include <bit>
 #include <thread>
@@ -28,11 +29,10 @@ namespace {
 
 using IVec3 = std::array<std::int32_t, 3>;
 constexpr std::uint64_t kLag = 256;  // pipelined decode: vertices kept between the two threads
-constexpr int kAct = 12;          // activity classes 0..11
-constexpr int kSpread = 16;       // spread classes (bit length of |p1 - p2|, clamped to 15)
-constexpr int kSpreadAct = 4;     // with two parallelograms the activity only splits below / from 4
-// Models: 1 without a parallelogram (its activity is fixed), kAct with one, 2 x kSpread with two.
-constexpr int kCtx = 1 + kAct + 2 * kSpread;
+constexpr int kSpread = 16;       // spread / extent classes (a bit length, clamped to 15)
+constexpr int kSpreadAct = 4;     // the activity only splits below / from 4
+// Models: 1 without a parallelogram (its activity is fixed), 2 x kSpread with one, 2 x kSpread with two.
+constexpr int kOne = 1, kTwo = 1 + 2 * kSpread, kCtx = 1 + 4 * kSpread;
 using TokenModel = entropy::RansModel<64>;
 
 inline std::uint32_t zigzag(std::int32_t r) {
@@ -95,10 +95,12 @@ struct Prediction {
   IVec3 pred;
   int ctx[3];  // the model of each coordinate's symbol
 };
-// Measured (corpus bytes, from 205,570 with the activity alone): also folding in the bit length of the coordinate
-// before it, (act + bl + 1) / 2 for y and z, +0.3 %; with two parallelograms the spread alone 201,208, (act + 3 sp)
-// / 4 201,622, (act / 2) x (sp / 2) 201,596, the spread of the largest axis averaged with act 203,924, the spread x
-// (act >= 4) 200,972 (kept; thresholds 3 and 5: 201,056 and 201,144).
+// Measured (corpus bytes; 205,570 with 12 activity classes x 0/1/2 parallelograms): folding in the bit length of
+// the coordinate before it, +0.3 %. Two parallelograms by their spread sp alone (one model set for all
+// activities) 201,208, (act + 3 sp) / 4 201,622, (act / 2) x (sp / 2) 201,596, the largest axis's spread averaged
+// with act 203,924, sp x (act >= 4) 200,972 (kept; act >= 3 or 5: 201,056, 201,144). Then one parallelogram by
+// the triangle's extent e x (act >= 4) 199,212 (kept; (act + e) / 2 199,824, only e = 0 apart 200,696, act x
+// (e / 4) 200,506, the extent of x, y only 200,236).
 static_assert(kMaxPg == 2, "predict() is written for at most two parallelograms per vertex");
 template <class Get>
 Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
@@ -108,7 +110,7 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
   if (cnt == 2) {
     // The mean of the two parallelograms; each axis's model by their spread there.
     const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]), a1 = P(g[3]), b1 = P(g[4]), o1 = P(g[5]);
-    const int base = 1 + kAct + (div_round(act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]], 4) >= kSpreadAct ? kSpread : 0);
+    const int base = kTwo + (div_round(act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]], 4) >= kSpreadAct ? kSpread : 0);
     for (int k = 0; k < 3; ++k) {
       const std::int64_t p0 = static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k];
       const std::int64_t p1 = static_cast<std::int64_t>(a1[k]) + b1[k] - o1[k];
@@ -119,7 +121,12 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
   } else if (cnt == 1) {
     const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]);
     for (int k = 0; k < 3; ++k) r.pred[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k]);
-    r.ctx[0] = r.ctx[1] = r.ctx[2] = 1 + std::min(div_round(act[g[0]] + act[g[1]], 2), kAct - 1);
+    // Each axis's model by the extent of the neighbour triangle (x, y, o) there: 0 on a face normal to the axis.
+    const int base = kOne + (div_round(act[g[0]] + act[g[1]], 2) >= kSpreadAct ? kSpread : 0);
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t hi = std::max({a0[k], b0[k], o0[k]}), lo = std::min({a0[k], b0[k], o0[k]});
+      r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(static_cast<std::uint32_t>(hi - lo))), kSpread - 1);
+    }
   } else {
     // No parallelogram: an older neighbour, else the previous vertex.
     const std::uint32_t a = c.anchor[v];
