@@ -29,7 +29,7 @@ namespace {
 
 using IVec3 = std::array<std::int32_t, 3>;
 constexpr std::uint64_t kLag = 256;  // pipelined decode: vertices kept between the two threads
-constexpr int kSpread = 16;       // spread / extent classes (a bit length, clamped to 15)
+constexpr int kSpread = 12;       // spread / extent classes (a bit length, clamped to 11)
 constexpr int kSpreadAct = 4;     // the activity only splits below / from 4
 // Models: 1 without a parallelogram (its activity is fixed), 2 x kSpread with one, 2 x kSpread with two.
 constexpr int kOne = 1, kTwo = 1 + 2 * kSpread, kCtx = 1 + 4 * kSpread;
@@ -83,10 +83,53 @@ inline std::int32_t div_round(std::int64_t s, std::int64_t c) {
   return s < 0 ? -static_cast<std::int32_t>(q) : static_cast<std::int32_t>(q);
 }
 
+// Priors: each model starts from the counts of a geometric distribution of z, P(z) ~ theta^z with theta = mu / (mu
+// + 1), whose mean mu follows the context's scale class e (the spread or extent bit length): mu = 2^(e - 1), at
+// least 1/2 below activity 4 and 7 from it; 64 without a parallelogram. A token's count is 1 + kPriorWeight x its
+// mass (the flat start it replaces weighed 16 per token, 544 for 12 bits). Integer only (Q32 powers), so both sides
+// build the same tables; kTail[c][t] = P(z >= the token's lowest z) in Q32, and the last active token takes the
+// tail. Measured: corpus 199,212 -> 197,776 B (weights 600 / 1200: 197,886 / 197,808; floors 3 and 5 at high
+// activity 198,000 / 197,822; mu = 2^(e - 2) with one parallelogram 198,128). Classes clamped at 11 instead of 15:
+// +8 B, 16 fewer models to set up (-4 % of the decode of horizons, 1,682 vertices).
+constexpr std::uint64_t kPriorWeight = 800;
+constexpr std::uint64_t qpow(std::uint64_t th, std::uint64_t e) {  // th^e, Q32
+  std::uint64_t r = std::uint64_t{1} << 32;
+  for (; e; e >>= 1) {
+    if (e & 1) r = (r * th) >> 32;
+    th = (th * th) >> 32;
+  }
+  return r;
+}
+constexpr std::uint64_t prior_mean_quarters(int c) {
+  if (c == 0) return 4 * 64;
+  const int cc = c - (c >= kTwo ? kTwo : kOne);
+  const int e = cc % kSpread;
+  const std::uint64_t floor = cc >= kSpread ? 4 * 7 : 2;
+  return std::max(floor, e >= 1 ? std::uint64_t{4} << (e - 1) : std::uint64_t{2});
+}
+using TailTable = std::array<std::array<std::uint64_t, 64>, kCtx>;
+constexpr TailTable kTail = [] {
+  TailTable t{};
+  for (int c = 0; c < kCtx; ++c) {
+    const std::uint64_t mq = prior_mean_quarters(c);
+    const std::uint64_t th = (mq << 32) / (mq + 4);
+    for (int s = 0; s < 64; ++s) t[c][s] = qpow(th, kTokens.base[s]);
+  }
+  return t;
+}();
+
 struct Models {
   TokenModel tok[kCtx];
   explicit Models(int bits) {
-    for (auto& m : tok) m.init(num_tokens(bits));
+    const int n = num_tokens(bits);
+    std::uint32_t cnt[64];
+    for (int c = 0; c < kCtx; ++c) {
+      for (int s = 0; s < n; ++s) {
+        const std::uint64_t mass = kTail[c][s] - (s + 1 < n ? kTail[c][s + 1] : 0);
+        cnt[s] = 1 + static_cast<std::uint32_t>((kPriorWeight * mass) >> 32);
+      }
+      tok[c].init_counts(n, cnt);
+    }
   }
 };
 
