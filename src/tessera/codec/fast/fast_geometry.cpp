@@ -158,7 +158,8 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
       const std::int64_t p0 = static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k];
       const std::int64_t p1 = static_cast<std::int64_t>(a1[k]) + b1[k] - o1[k];
       r.pred[k] = div_round(p0 + p1, 2);
-      const std::uint64_t d = static_cast<std::uint64_t>(p1 > p0 ? p1 - p0 : p0 - p1);  // < 2^33
+      const std::int64_t sd = p1 - p0, m = sd >> 63;
+      const std::uint64_t d = static_cast<std::uint64_t>((sd ^ m) - m);  // |p1 - p0| < 2^33, branch-free
       r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(d)), kSpread - 1);
     }
   } else if (cnt == 1) {
@@ -167,7 +168,10 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
     // Each axis's model by the extent of the neighbour triangle (x, y, o) there: 0 on a face normal to the axis.
     const int base = kOne + (div_round(act[g[0]] + act[g[1]], 2) >= kSpreadAct ? kSpread : 0);
     for (int k = 0; k < 3; ++k) {
-      const std::int32_t hi = std::max({a0[k], b0[k], o0[k]}), lo = std::min({a0[k], b0[k], o0[k]});
+      // max - min of three codes in [0, 2^bits): branch-free (the comparisons are data-dependent coin flips).
+      const std::int32_t x = a0[k], y = b0[k], o = o0[k];
+      const std::int32_t hxy = x ^ ((x ^ y) & -(x < y)), lxy = y ^ ((x ^ y) & -(x < y));
+      const std::int32_t hi = hxy ^ ((hxy ^ o) & -(hxy < o)), lo = lxy ^ ((lxy ^ o) & -(o < lxy));
       r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(static_cast<std::uint32_t>(hi - lo))), kSpread - 1);
     }
   } else {
