@@ -7,10 +7,14 @@
 // previous vertex. The fan is walked through the opposite-corner table from the vertex's first corner (both ways
 // at a boundary, at most kMaxFan corners each way). Each coordinate's residual r is zigzagged to z and coded as
 // one symbol of an adaptive rANS model (z itself below 16, else its bit length and the bit after the leading one)
-// plus the bits below those, raw. The model is chosen by the number of parallelograms (0, 1, 2+) and the mean
-// activity (bit length of the largest residual) of the vertices the prediction used, a cheap form of the
-// neighbour-magnitude contexts of the default codec (prediction.cpp). Departures from that codec, for speed: no
-// greedy coding order, no parallelogram selection, no rotated frame or blend, no mixing.
+// plus the bits below those, raw. The model is chosen per axis by the number of parallelograms (0, 1, 2), whether
+// the mean activity (bit length of the largest residual) of the vertices the prediction used is >= 4 (a cheap form
+// of the default codec's neighbour-magnitude contexts, prediction.cpp) and a scale read from the slots already
+// loaded: with two parallelograms the bit length of their spread |p1 - p2| on the coordinate's axis (a direct
+// estimate of the residual's scale, as in the default codec's contexts), with one the bit length of the extent of
+// the neighbour triangle (x, y, o) on that axis. Both are 0 on faces normal to an axis, which makes CAD meshes'
+// residuals there nearly always 0 (a cheap stand-in for the default codec's snap). Departures from that codec, for
+// speed: no greedy coding order, no parallelogram selection, no rotated frame or blend, no mixing.
 #include <algorithm>
 #include <bit>
 #include <thread>
@@ -25,8 +29,10 @@ namespace {
 
 using IVec3 = std::array<std::int32_t, 3>;
 constexpr std::uint64_t kLag = 256;  // pipelined decode: vertices kept between the two threads
-constexpr int kAct = 12;          // activity classes 0..11
-constexpr int kCtx = 3 * kAct;    // x parallelogram count class (0, 1, 2+)
+constexpr int kSpread = 12;       // spread / extent classes (a bit length, clamped to 11)
+constexpr int kSpreadAct = 4;     // the activity only splits below / from 4
+// Models: 1 without a parallelogram (its activity is fixed), 2 x kSpread with one, 2 x kSpread with two.
+constexpr int kOne = 1, kTwo = 1 + 2 * kSpread, kCtx = 1 + 4 * kSpread;
 using TokenModel = entropy::RansModel<64>;
 
 inline std::uint32_t zigzag(std::int32_t r) {
@@ -77,45 +83,102 @@ inline std::int32_t div_round(std::int64_t s, std::int64_t c) {
   return s < 0 ? -static_cast<std::int32_t>(q) : static_cast<std::int32_t>(q);
 }
 
+// Priors: each model starts from the counts of a geometric distribution of z, P(z) ~ theta^z with theta = mu / (mu
+// + 1), whose mean mu follows the context's scale class e (the spread or extent bit length): mu = 2^(e - 1), at
+// least 1/2 below activity 4 and 7 from it; 64 without a parallelogram. A token's count is 1 + kPriorWeight x its
+// mass (the flat start it replaces weighed 16 per token, 544 for 12 bits). Integer only (Q32 powers), so both sides
+// build the same tables; kTail[c][t] = P(z >= the token's lowest z) in Q32, and the last active token takes the
+// tail. Measured: corpus 199,212 -> 197,776 B (weights 600 / 1200: 197,886 / 197,808; floors 3 and 5 at high
+// activity 198,000 / 197,822; mu = 2^(e - 2) with one parallelogram 198,128). Classes clamped at 11 instead of 15:
+// +8 B, 16 fewer models to set up (-4 % of the decode of horizons, 1,682 vertices).
+constexpr std::uint64_t kPriorWeight = 800;
+constexpr std::uint64_t qpow(std::uint64_t th, std::uint64_t e) {  // th^e, Q32
+  std::uint64_t r = std::uint64_t{1} << 32;
+  for (; e; e >>= 1) {
+    if (e & 1) r = (r * th) >> 32;
+    th = (th * th) >> 32;
+  }
+  return r;
+}
+constexpr std::uint64_t prior_mean_quarters(int c) {
+  if (c == 0) return 4 * 64;
+  const int cc = c - (c >= kTwo ? kTwo : kOne);
+  const int e = cc % kSpread;
+  const std::uint64_t floor = cc >= kSpread ? 4 * 7 : 2;
+  return std::max(floor, e >= 1 ? std::uint64_t{4} << (e - 1) : std::uint64_t{2});
+}
+using TailTable = std::array<std::array<std::uint64_t, 64>, kCtx>;
+constexpr TailTable kTail = [] {
+  TailTable t{};
+  for (int c = 0; c < kCtx; ++c) {
+    const std::uint64_t mq = prior_mean_quarters(c);
+    const std::uint64_t th = (mq << 32) / (mq + 4);
+    for (int s = 0; s < 64; ++s) t[c][s] = qpow(th, kTokens.base[s]);
+  }
+  return t;
+}();
+
 struct Models {
   TokenModel tok[kCtx];
   explicit Models(int bits) {
-    for (auto& m : tok) m.init(num_tokens(bits));
+    const int n = num_tokens(bits);
+    std::uint32_t cnt[64];
+    for (int c = 0; c < kCtx; ++c) {
+      for (int s = 0; s < n; ++s) {
+        const std::uint64_t mass = kTail[c][s] - (s + 1 < n ? kTail[c][s + 1] : 0);
+        cnt[s] = 1 + static_cast<std::uint32_t>((kPriorWeight * mass) >> 32);
+      }
+      tok[c].init_counts(n, cnt);
+    }
   }
 };
 
 // The prediction of vertex v and the context of its residual symbols. `P(i)` returns vertex i's code (i < v).
 struct Prediction {
   IVec3 pred;
-  int cls;  // 0: no parallelogram, 1: one, 2: more
-  int act;  // the predicting vertices' mean activity
+  int ctx[3];  // the model of each coordinate's symbol
 };
-// The model of a coordinate's symbol. (Measured: also folding in the bit length of the coordinate before it,
-// (act + bl + 1) / 2 for y and z, +0.3 % on the corpus.)
-inline int context(const Prediction& p) { return p.cls * kAct + std::min(p.act, kAct - 1); }
+// Measured (corpus bytes; 205,570 with 12 activity classes x 0/1/2 parallelograms): folding in the bit length of
+// the coordinate before it, +0.3 %. Two parallelograms by their spread sp alone (one model set for all
+// activities) 201,208, (act + 3 sp) / 4 201,622, (act / 2) x (sp / 2) 201,596, the largest axis's spread averaged
+// with act 203,924, sp x (act >= 4) 200,972 (kept; act >= 3 or 5: 201,056, 201,144). Then one parallelogram by
+// the triangle's extent e x (act >= 4) 199,212 (kept; (act + e) / 2 199,824, only e = 0 apart 200,696, act x
+// (e / 4) 200,506, the extent of x, y only 200,236).
+static_assert(kMaxPg == 2, "predict() is written for at most two parallelograms per vertex");
 template <class Get>
 Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
-  std::int64_t s[3] = {0, 0, 0};
-  int cnt = 0, asum = 0;
   const std::uint32_t* g = c.pg + 3 * kMaxPg * static_cast<std::size_t>(v);
-  cnt = c.count[v];
-  for (int i = 0; i < cnt; ++i, g += 3) {
-    const IVec3 px = P(g[0]), py = P(g[1]), po = P(g[2]);
-    for (int k = 0; k < 3; ++k) s[k] += static_cast<std::int64_t>(px[k]) + py[k] - po[k];
-    asum += act[g[0]] + act[g[1]];
-  }
+  const int cnt = c.count[v];
   Prediction r;
-  if (cnt > 0) {
-    for (int k = 0; k < 3; ++k) r.pred[k] = cnt == 1 ? static_cast<std::int32_t>(s[k]) : div_round(s[k], cnt);
-    const int a = div_round(asum, 2 * cnt);
-    r.cls = cnt >= 2 ? 2 : 1;
-    r.act = a;
+  if (cnt == 2) {
+    // The mean of the two parallelograms; each axis's model by their spread there.
+    const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]), a1 = P(g[3]), b1 = P(g[4]), o1 = P(g[5]);
+    const int base = kTwo + (div_round(act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]], 4) >= kSpreadAct ? kSpread : 0);
+    for (int k = 0; k < 3; ++k) {
+      const std::int64_t p0 = static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k];
+      const std::int64_t p1 = static_cast<std::int64_t>(a1[k]) + b1[k] - o1[k];
+      r.pred[k] = div_round(p0 + p1, 2);
+      const std::int64_t sd = p1 - p0, m = sd >> 63;
+      const std::uint64_t d = static_cast<std::uint64_t>((sd ^ m) - m);  // |p1 - p0| < 2^33, branch-free
+      r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(d)), kSpread - 1);
+    }
+  } else if (cnt == 1) {
+    const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]);
+    for (int k = 0; k < 3; ++k) r.pred[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k]);
+    // Each axis's model by the extent of the neighbour triangle (x, y, o) there: 0 on a face normal to the axis.
+    const int base = kOne + (div_round(act[g[0]] + act[g[1]], 2) >= kSpreadAct ? kSpread : 0);
+    for (int k = 0; k < 3; ++k) {
+      // max - min of three codes in [0, 2^bits): branch-free (the comparisons are data-dependent coin flips).
+      const std::int32_t x = a0[k], y = b0[k], o = o0[k];
+      const std::int32_t hxy = x ^ ((x ^ y) & -(x < y)), lxy = y ^ ((x ^ y) & -(x < y));
+      const std::int32_t hi = hxy ^ ((hxy ^ o) & -(hxy < o)), lo = lxy ^ ((lxy ^ o) & -(o < lxy));
+      r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(static_cast<std::uint32_t>(hi - lo))), kSpread - 1);
+    }
   } else {
     // No parallelogram: an older neighbour, else the previous vertex.
     const std::uint32_t a = c.anchor[v];
     r.pred = a != kNone ? P(a) : v > 0 ? P(v - 1) : IVec3{0, 0, 0};
-    r.cls = 0;
-    r.act = kAct - 1;
+    r.ctx[0] = r.ctx[1] = r.ctx[2] = 0;
   }
   for (int k = 0; k < 3; ++k) r.pred[k] = std::clamp(r.pred[k], 0, max_code);
   return r;
@@ -143,7 +206,7 @@ std::string encode_positions(const Connectivity& conn, std::span<const std::arra
     for (int k = 0; k < 3; ++k) {
       z[k] = zigzag(q[v][k] - pr.pred[k]);
       const std::uint32_t t = token_of(z[k]);
-      enc.put(models.tok[context(pr)], t, 0);
+      enc.put(models.tok[pr.ctx[k]], t, 0);
       if (t >= 16) {
         const int bl = bit_length(z[k]);
         raw.put(z[k], bl - 2);
@@ -200,7 +263,7 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
     for (int k = 0; k < 3; ++k) {
-      const std::uint32_t t = dec.get(models.tok[context(pr)], 0);
+      const std::uint32_t t = dec.get(models.tok[pr.ctx[k]], 0);
       z[k] = kTokens.base[t] | raw.get(kTokens.raw[t]);  // branch-free: get(0) is 0
       // A code outside the grid is corrupt (the encoder's residuals land on it); wrap-free in 64 bits.
       const std::int64_t x = static_cast<std::int64_t>(pr.pred[k]) + unzigzag(z[k]);
