@@ -32,47 +32,9 @@
 
 #include "tessera/codec/edgebreaker/closed_mesh.h"
 #include "tessera/codec/edgebreaker/edgebreaker.h"
+#include "tessera/codec/edgebreaker/loops.h"
 
 namespace tessera::codec::eb {
-namespace {
-
-struct Loops {
-  std::vector<std::uint32_t> vtx, next, prev, he, loop;
-  std::vector<std::uint32_t> free_list;
-  std::vector<std::uint64_t> size;  // per loop id
-  std::uint32_t make(std::uint32_t v, std::uint32_t h, std::uint32_t l) {
-    std::uint32_t n;
-    if (!free_list.empty()) {
-      n = free_list.back();
-      free_list.pop_back();
-      vtx[n] = v;
-      he[n] = h;
-      loop[n] = l;
-    } else {
-      n = static_cast<std::uint32_t>(vtx.size());
-      vtx.push_back(v);
-      next.push_back(kNone);
-      prev.push_back(kNone);
-      he.push_back(h);
-      loop.push_back(l);
-    }
-    return n;
-  }
-  void release(std::uint32_t n) { free_list.push_back(n); }
-  std::uint32_t new_loop(std::uint64_t s) {
-    size.push_back(s);
-    return static_cast<std::uint32_t>(size.size() - 1);
-  }
-  void relabel(std::uint32_t start, std::uint32_t l) {
-    std::uint32_t x = start;
-    do {
-      loop[x] = l;
-      x = next[x];
-    } while (x != start);
-  }
-};
-
-}  // namespace
 
 Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned threads) {
   ConnModels models;
