@@ -109,10 +109,10 @@ struct PgView {
   const std::uint32_t* anchor = nullptr;
 };
 inline PgView view(const Connectivity& c) { return {c.pg.get(), c.pg_count.get(), c.anchor.get()}; }
-// Pipelining (decode with two threads): the connectivity pass publishes its frontier (every vertex below it is
-// created and finished, its slots closed: a parallelogram for a vertex below the frontier is not recorded, on both
-// sides) in `frontier`, kAllVertices at its successful end, kAborted on failure; `started` runs once the per-vertex
-// arrays exist, before the traversal.
+// Pipelining (decode with two threads): the connectivity pass publishes its frontier (the vertices below it have
+// their slots closed: finished, or 2048 vertices older than the newest; a parallelogram for a vertex below the
+// frontier is not recorded, on both sides) in `frontier`, the vertex count at its successful end, kAborted on
+// failure; `started` runs once the per-vertex arrays exist, before the traversal.
 constexpr std::uint64_t kAborted = ~std::uint64_t{0};
 struct Pipeline {
   std::atomic<std::uint64_t>* frontier = nullptr;

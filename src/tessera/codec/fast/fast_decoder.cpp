@@ -6,10 +6,11 @@
 // outgoing edge); C/L/R/E are O(1) pointer updates, S and M walk to the coded offset. Each new triangle
 // T = (b, a, x) across the gate a -> b meets the conquered faces on the edges it shares with the loop; each such
 // pair of faces is a parallelogram for the later of its two tips, recorded on the spot (fast_common.h), so the
-// geometry pass needs neither an opposite-corner table nor fan walks. Departures from the default decoder: no valences, so no ear gate and no candidate filtering of the
-// offsets; each symbol is one rANS lookup (entropy/rans.h).
+// geometry pass needs neither an opposite-corner table nor fan walks. Departures from the default decoder: no
+// valences, so no ear gate and no candidate filtering of the offsets; each symbol is one rANS lookup
+// (entropy/rans.h).
 // Safety: the face and vertex counts are checked against what the section sizes can justify before anything is
-// reserved (a rANS symbol of this stream's models costs at least log2(4096 / 4091) bits), every offset walk
+// reserved (a CLERS symbol costs at least log2(512 / 507) bits: bounded generously), every offset walk
 // against the loop's tracked size, every loop operation against the loop size it needs, every id against the ids
 // decoded so far; the decoder stops at the first read past a section's end (kTruncated).
 #include <algorithm>
