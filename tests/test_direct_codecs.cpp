@@ -45,13 +45,7 @@ TEST_P(DirectCodec, GeneratedMeshes) {
 
 TEST_P(DirectCodec, AwkwardInputs) {
   const CodecId c = GetParam();
-  Mesh m = gen::grid(7, 5);
-  m.add_triangle(0u, 0u, 1u);  // degenerate
-  m.add_triangle(2u, 2u, 2u);
-  const auto t = m.triangle(FaceId(5));
-  m.add_triangle(t[0], t[1], t[2]);  // duplicate
-  m.add_triangle(t[1], t[0], t[2]);  // flipped duplicate
-  m.add_vertex({3, 3, 3});           // isolated
+  Mesh m = tessera::testing::awkward_grid_mesh();
   round_trip(m, c);
   Mesh empty;
   round_trip(empty, c);
@@ -62,20 +56,16 @@ TEST_P(DirectCodec, AwkwardInputs) {
 }
 
 TEST_P(DirectCodec, Corpus) {
-  namespace fs = std::filesystem;
-  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
-  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
-    if (e.path().extension() != ".off") continue;
-    auto m = read_mesh(e.path().string());
-    ASSERT_TRUE(m.ok());
-    // Under the sanitizers (make test-asan) only the smaller meshes, to keep the executable fast.
-    if (std::getenv("TESSERA_SANITIZER_BUILD") && m->num_faces() > 10000) continue;
-    SCOPED_TRACE(e.path().filename().string());
-    const auto st = round_trip(*m, GetParam());
-    if (GetParam() == CodecId::kGtm) {
+  if (tessera::testing::corpus_paths().empty()) GTEST_SKIP() << "no corpus";
+  // Under the sanitizers (make test-asan) only the smaller meshes, to keep the executable fast.
+  const CodecId c = GetParam();
+  const int seen = tessera::testing::for_each_corpus_mesh([c](const Mesh& m) {
+    const auto st = round_trip(m, c);
+    if (c == CodecId::kGtm) {
       EXPECT_LE(double(st.connectivity_bits) / double(st.vertices), 11.0);
     }
-  }
+  });
+  EXPECT_GT(seen, 0);
 }
 
 TEST_P(DirectCodec, PrefixesAndByteFlips) {
@@ -84,20 +74,8 @@ TEST_P(DirectCodec, PrefixesAndByteFlips) {
   opt.codec = GetParam();
   auto enc = encode_mesh(m, opt);
   ASSERT_TRUE(enc.ok());
-  for (std::size_t n = 0; n < enc->size(); ++n) {
-    EXPECT_FALSE(decode_mesh(as_bytes(enc->substr(0, n))).ok()) << n;
-  }
-  std::mt19937 rng(11);
-  DecodeOptions no_crc;
-  no_crc.verify_checksum = false;
-  for (int i = 0; i < 400; ++i) {
-    std::string b = *enc;
-    b[rng() % b.size()] ^= static_cast<char>(1u << (rng() % 8));
-    auto r = decode_mesh(as_bytes(b), no_crc);
-    if (r.ok()) {
-      EXPECT_TRUE(r->validate().ok());
-    }
-  }
+  tessera::testing::expect_prefixes_rejected(*enc);
+  tessera::testing::expect_flips_handled(*enc, 400, 11);
 }
 
 INSTANTIATE_TEST_SUITE_P(Codecs, DirectCodec, ::testing::Values(CodecId::kStrips, CodecId::kGtm),

@@ -128,13 +128,7 @@ TEST(FastCodec, GeneratedMeshes) {
 }
 
 TEST(FastCodec, AwkwardInputs) {
-  Mesh m = gen::grid(7, 5);
-  m.add_triangle(0u, 0u, 1u);  // degenerate
-  m.add_triangle(2u, 2u, 2u);
-  const auto t = m.triangle(FaceId(5));
-  m.add_triangle(t[0], t[1], t[2]);  // duplicate
-  m.add_triangle(t[1], t[0], t[2]);  // flipped duplicate
-  m.add_vertex({3, 3, 3});           // isolated
+  Mesh m = tessera::testing::awkward_grid_mesh();
   round_trip(m);
   Mesh empty;
   round_trip(empty);
@@ -150,19 +144,14 @@ TEST(FastCodec, AwkwardInputs) {
 }
 
 TEST(FastCodec, Corpus) {
-  namespace fs = std::filesystem;
-  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
-  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
-    if (e.path().extension() != ".off") continue;
-    auto m = read_mesh(e.path().string());
-    ASSERT_TRUE(m.ok());
-    if (std::getenv("TESSERA_SANITIZER_BUILD") && m->num_faces() > 10000) continue;
-    SCOPED_TRACE(e.path().filename().string());
-    const auto st = round_trip(*m);
+  if (tessera::testing::corpus_paths().empty()) GTEST_SKIP() << "no corpus";
+  const int seen = tessera::testing::for_each_corpus_mesh([](const Mesh& m) {
+    const auto st = round_trip(m);
     // Edgebreaker's worst case is 3.67 bits per vertex on a closed manifold (Rossignac's bound, before holes and
     // handles); the adaptive contexts stay well under 4.
     EXPECT_LT(double(st.connectivity_bits) / double(st.vertices), 4.0);
-  }
+  });
+  EXPECT_GT(seen, 0);
 }
 
 TEST(FastCodec, PrefixesAndByteFlips) {
@@ -171,24 +160,8 @@ TEST(FastCodec, PrefixesAndByteFlips) {
     opt.codec = CodecId::kFast;
     auto enc = encode_mesh(m, opt);
     ASSERT_TRUE(enc.ok());
-    DecodeOptions no_crc;
-    no_crc.verify_checksum = false;
-    for (std::size_t n = 0; n < enc->size(); ++n) {
-      EXPECT_FALSE(decode_mesh(as_bytes(enc->substr(0, n))).ok()) << n;
-      auto r = decode_mesh(as_bytes(enc->substr(0, n)), no_crc);  // reaches the section decoders
-      if (r.ok()) {
-        EXPECT_TRUE(r->validate().ok());
-      }
-    }
-    std::mt19937 rng(11);
-    for (int i = 0; i < 2000; ++i) {
-      std::string b = *enc;
-      b[rng() % b.size()] ^= static_cast<char>(1u << (rng() % 8));
-      auto r = decode_mesh(as_bytes(b), no_crc);
-      if (r.ok()) {
-        EXPECT_TRUE(r->validate().ok());
-      }
-    }
+    tessera::testing::expect_prefixes_rejected(*enc);
+    tessera::testing::expect_flips_handled(*enc, 2000, 11);
   }
 }
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "codec_test_util.h"
 #include "tessera/codec/gtm/gtm.h"
 #include "tessera/core/generators.h"
 #include "tessera/io/mesh_io.h"
@@ -136,14 +137,7 @@ TEST(Gtm, GeneratedMeshesRoundTrip) {
   round_trip(gen::fin());
   round_trip(gen::triangle_soup(100, 5));
   // Degenerate, duplicate and flipped-duplicate faces, and an unreferenced vertex.
-  Mesh m = gen::grid(6, 6);
-  m.add_triangle(0u, 0u, 1u);
-  m.add_triangle(3u, 3u, 3u);
-  const auto t = m.triangle(FaceId(4));
-  m.add_triangle(t[0], t[1], t[2]);
-  m.add_triangle(t[1], t[0], t[2]);
-  m.add_vertex({9, 9, 9});
-  round_trip(m);
+  round_trip(tessera::testing::awkward_grid_mesh());
   // Other option settings stay lossless.
   gtm::GtmOptions o;
   o.strip_triangles = 0;
@@ -156,19 +150,14 @@ TEST(Gtm, GeneratedMeshesRoundTrip) {
 }
 
 TEST(Gtm, CorpusBitsPerVertex) {
-  namespace fs = std::filesystem;
-  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
-  int n = 0;
-  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
-    if (e.path().extension() != ".off") continue;
-    auto m = read_mesh(e.path().string());
-    ASSERT_TRUE(m.ok());
-    SCOPED_TRACE(e.path().filename().string());
-    const double bpv = round_trip(*m);
-    std::printf("  %-24s gtm %.2f bits/vertex\n", e.path().filename().string().c_str(), bpv);
-    EXPECT_LE(bpv, 11.0);  // the seed's figure for Deering's method
-    ++n;
-  }
+  if (tessera::testing::corpus_paths().empty()) GTEST_SKIP() << "no corpus";
+  const int n = tessera::testing::for_each_corpus_mesh(
+      [](const Mesh& m, const std::string& name) {
+        const double bpv = round_trip(m);
+        std::printf("  %-24s gtm %.2f bits/vertex\n", name.c_str(), bpv);
+        EXPECT_LE(bpv, 11.0);  // the seed's figure for Deering's method
+      },
+      0);
   EXPECT_GT(n, 0);
 }
 

@@ -64,13 +64,7 @@ TEST_P(Guided, CodeCountsOnClosedAndOpenMeshes) {
 
 TEST_P(Guided, AwkwardInputs) {
   const bool pf = GetParam();
-  Mesh m = gen::grid(7, 5);
-  m.add_triangle(0u, 0u, 1u);  // degenerate
-  m.add_triangle(2u, 2u, 2u);
-  const auto t = m.triangle(FaceId(5));
-  m.add_triangle(t[0], t[1], t[2]);  // duplicate
-  m.add_triangle(t[1], t[0], t[2]);  // flipped duplicate
-  m.add_vertex({3, 3, 3});           // isolated
+  Mesh m = tessera::testing::awkward_grid_mesh();
   round_trip(m, pf);
   round_trip(with_isolated(gen::torus(8, 5), 3), pf);
   Mesh empty;
@@ -103,16 +97,9 @@ TEST_P(Guided, AwkwardInputs) {
 }
 
 TEST_P(Guided, Corpus) {
-  namespace fs = std::filesystem;
-  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
-  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
-    if (e.path().extension() != ".off") continue;
-    auto m = read_mesh(e.path().string());
-    ASSERT_TRUE(m.ok());
-    if (std::getenv("TESSERA_SANITIZER_BUILD") && m->num_faces() > 10000) continue;
-    SCOPED_TRACE(e.path().filename().string());
-    round_trip(*m, GetParam());
-  }
+  if (tessera::testing::corpus_paths().empty()) GTEST_SKIP() << "no corpus";
+  const bool pf = GetParam();
+  EXPECT_GT(tessera::testing::for_each_corpus_mesh([pf](const Mesh& m) { round_trip(m, pf); }), 0);
 }
 
 TEST_P(Guided, GridRankingEqualsBruteForce) {

@@ -245,23 +245,15 @@ TEST(Shelling, RandomlyDamagedMeshesRoundTrip) {
 }
 
 TEST(Shelling, Corpus) {
-  namespace fs = std::filesystem;
-  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
-  int seen = 0;
-  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
-    if (e.path().extension() != ".off") continue;
-    auto m = read_mesh(e.path().string());
-    ASSERT_TRUE(m.ok());
-    if (std::getenv("TESSERA_SANITIZER_BUILD") && m->num_faces() > 10000) continue;
-    SCOPED_TRACE(e.path().filename().string());
-    ++seen;
-    const auto st = round_trip(*m);
-    const auto topo = analyze_topology(*m);
+  if (tessera::testing::corpus_paths().empty()) GTEST_SKIP() << "no corpus";
+  const int seen = tessera::testing::for_each_corpus_mesh([](const Mesh& m) {
+    const auto st = round_trip(m);
+    const auto topo = analyze_topology(m);
     ASSERT_TRUE(topo.ok());
     const double bpv = double(st.connectivity_bits) / double(st.vertices);
     // The seed's figures (slides 50 and 52).
     EXPECT_LE(bpv, topo->genus == 0 && topo->boundary_loops == 0 ? 4.5 : 5.5);
-  }
+  });
   EXPECT_GT(seen, 0);
 }
 
@@ -273,21 +265,8 @@ TEST(Shelling, PrefixesAndByteFlipsDecodeCleanly) {
   opt.codec = CodecId::kShelling;
   auto enc = encode_mesh(m, opt);
   ASSERT_TRUE(enc.ok());
-  for (std::size_t n = 0; n < enc->size(); ++n) {
-    EXPECT_FALSE(decode_mesh(as_bytes(enc->substr(0, n))).ok()) << n;
-  }
-  std::mt19937 rng(5);
-  DecodeOptions no_crc;
-  no_crc.verify_checksum = false;
-  for (int i = 0; i < 1000; ++i) {
-    std::string b = *enc;
-    const int flips = 1 + static_cast<int>(rng() % 3);
-    for (int k = 0; k < flips; ++k) b[rng() % b.size()] ^= static_cast<char>(1u << (rng() % 8));
-    auto r = decode_mesh(as_bytes(b), no_crc);
-    if (r.ok()) {
-      EXPECT_TRUE(r->validate().ok());
-    }
-  }
+  tessera::testing::expect_prefixes_rejected(*enc);
+  tessera::testing::expect_flips_handled(*enc, 1000, 5, 3);
 }
 
 TEST(Shelling, CoderRejectsGarbage) {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli_util.h"
+#include "codec_test_util.h"
 #include "tessera/codec/strips/stripify.h"
 #include "tessera/core/generators.h"
 #include "tessera/io/mesh_io.h"
@@ -173,20 +174,15 @@ TEST(Strips, RejectsPolygons) {
 }
 
 TEST(Strips, Corpus) {
-  namespace fs = std::filesystem;
-  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
-  int n = 0;
-  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
-    if (e.path().extension() != ".off") continue;
-    auto m = read_mesh(e.path().string());
-    ASSERT_TRUE(m.ok()) << m.error().message;
-    SCOPED_TRACE(e.path().filename().string());
-    expect_valid(*m);
-    auto s = strips::stripify(*m);
-    ASSERT_TRUE(s.ok());
-    EXPECT_LE(strips::strip_stats(*s).indices_per_triangle, 1.6);  // the target
-    ++n;
-  }
+  if (tessera::testing::corpus_paths().empty()) GTEST_SKIP() << "no corpus";
+  const int n = tessera::testing::for_each_corpus_mesh(
+      [](const Mesh& m) {
+        expect_valid(m);
+        auto s = strips::stripify(m);
+        ASSERT_TRUE(s.ok());
+        EXPECT_LE(strips::strip_stats(*s).indices_per_triangle, 1.6);  // the target
+      },
+      0);
   EXPECT_GT(n, 0);
 }
 

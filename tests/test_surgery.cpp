@@ -69,13 +69,7 @@ TEST(Surgery, BoundariesAndNonManifoldInput) {
 }
 
 TEST(Surgery, AwkwardInputs) {
-  Mesh m = gen::grid(7, 5);
-  m.add_triangle(0u, 0u, 1u);  // degenerate
-  m.add_triangle(2u, 2u, 2u);
-  const auto t = m.triangle(FaceId(5));
-  m.add_triangle(t[0], t[1], t[2]);  // duplicate
-  m.add_triangle(t[1], t[0], t[2]);  // flipped duplicate
-  m.add_vertex({3, 3, 3});           // isolated
+  Mesh m = tessera::testing::awkward_grid_mesh();
   m.add_vertex({-3, 3, 3});
   round_trip(m);
   Mesh torus = gen::torus(8, 6);
@@ -98,20 +92,12 @@ TEST(Surgery, AwkwardInputs) {
 }
 
 TEST(Surgery, Corpus) {
-  namespace fs = std::filesystem;
-  if (!fs::exists(TESSERA_DATA_DIR)) GTEST_SKIP() << "no corpus";
-  int n = 0;
-  for (const auto& e : fs::directory_iterator(TESSERA_DATA_DIR)) {
-    if (e.path().extension() != ".off") continue;
-    auto m = read_mesh(e.path().string());
-    ASSERT_TRUE(m.ok());
-    if (std::getenv("TESSERA_SANITIZER_BUILD") && m->num_faces() > 10000) continue;
-    SCOPED_TRACE(e.path().filename().string());
-    const auto st = round_trip(*m);
+  if (tessera::testing::corpus_paths().empty()) GTEST_SKIP() << "no corpus";
+  const int n = tessera::testing::for_each_corpus_mesh([](const Mesh& m) {
+    const auto st = round_trip(m);
     // The seed's range for topological surgery is 2.5-7 bits/vertex; we must not be above it.
     EXPECT_LE(double(st.connectivity_bits) / double(st.vertices), 7.0);
-    ++n;
-  }
+  });
   EXPECT_GT(n, 0);
 }
 
@@ -180,19 +166,8 @@ TEST(Surgery, PrefixesAndByteFlips) {
     opt.codec = CodecId::kSurgery;
     auto enc = encode_mesh(*mesh, opt);
     ASSERT_TRUE(enc.ok());
-    for (std::size_t n = 0; n < enc->size(); ++n) EXPECT_FALSE(decode_mesh(as_bytes(enc->substr(0, n))).ok()) << n;
-    std::mt19937 rng(5);
-    DecodeOptions no_crc;
-    no_crc.verify_checksum = false;
-    for (int i = 0; i < 3000; ++i) {
-      std::string b = *enc;
-      const int flips = 1 + static_cast<int>(rng() % 3);
-      for (int k = 0; k < flips; ++k) b[rng() % b.size()] ^= static_cast<char>(1u << (rng() % 8));
-      auto r = decode_mesh(as_bytes(b), no_crc);
-      if (r.ok()) {
-        EXPECT_TRUE(r->validate().ok());
-      }
-    }
+    tessera::testing::expect_prefixes_rejected(*enc);
+    tessera::testing::expect_flips_handled(*enc, 3000, 5, 3);
   }
 }
 

@@ -195,88 +195,26 @@ Result<Encoded> encode(const Mesh& mesh, const Quantizer& quant) {
       std::uint32_t next_gate = kNone;
       if (lw == L) {
         // Split: the shorter way round from the gate.
-        std::uint32_t fw = m, bw = n, k = 0;
-        bool forward = false;
-        for (;;) {
-          ++k;
-          fw = lp.next[fw];
-          if (fw == w) {
-            forward = true;
-            break;
-          }
-          bw = lp.prev[bw];
-          if (bw == w) break;
-        }
+        const eb::Loops::Way way = lp.split_way(n, m, w);
         code_symbol(kS, n, m);
         conquer(lp.vtx[n], lp.vtx[m], v);
-        enc.put(models.dir, forward ? 0 : 1);
-        put_uint(enc, raw, models.offset[ConnModels::size_class(s)], k - 1);
-        const std::uint32_t w2 = lp.make(v, cv, L);
-        const std::uint32_t pw = lp.prev[w];
-        lp.he[n] = nt;
-        node_of_he[nt] = n;
-        node_of_he[cv] = w2;
-        lp.next[n] = w, lp.prev[w] = n, lp.next[pw] = w2, lp.prev[w2] = pw, lp.next[w2] = m, lp.prev[m] = w2;
-        // Loop B = {w2, m .. pw}, loop A = {n, w .. p}; relabel the part we walked.
-        std::uint32_t LA = L, LB = L;
-        if (forward) {
-          LB = lp.new_loop(k + 1);
-          lp.size[LA] = s - k;
-          lp.relabel(w2, LB);
-        } else {
-          LA = lp.new_loop(k + 1);
-          lp.size[LB] = s - k;
-          lp.relabel(n, LA);
-        }
-        if (lp.size[LB] > lp.size[LA]) {
-          stack.emplace_back(w2, LB);
-          newL = LA;
-          next_gate = n;
-        } else {
-          stack.emplace_back(n, LA);
-          newL = LB;
-        }
+        enc.put(models.dir, way.forward ? 0 : 1);
+        put_uint(enc, raw, models.offset[ConnModels::size_class(s)], way.steps - 1);
+        const std::uint32_t w2 = lp.splice_apex(n, m, w, v, nt, cv, L, node_of_he.data());
+        std::tie(newL, next_gate) = lp.split_loops(way, s, L, n, w2, stack);
       } else {
         // Merge with a loop waiting on the stack (a handle).
-        std::size_t j = stack.size();
-        while (j > 0 && stack[j - 1].second != lw) --j;
-        assert(j > 0);
-        --j;
-        const std::uint32_t g = stack[j].first;
-        std::uint32_t fw = g, bw = g, k = 0;
-        bool forward = true;
-        if (g != w) {
-          for (;;) {
-            ++k;
-            fw = lp.next[fw];
-            if (fw == w) break;
-            bw = lp.prev[bw];
-            if (bw == w) {
-              forward = false;
-              break;
-            }
-          }
-        }
+        const std::size_t j = eb::stack_position(stack, lw);
+        const eb::Loops::Way way = lp.merge_way(stack[j].first, w);
         code_symbol(kM, n, m);
         conquer(lp.vtx[n], lp.vtx[m], v);
         put_uint(enc, raw, models.stack_index, static_cast<std::uint32_t>(stack.size() - 1 - j));
-        enc.put(models.dir, forward ? 0 : 1);
+        enc.put(models.dir, way.forward ? 0 : 1);
         const std::uint64_t s2 = lp.size[lw];
-        put_uint(enc, raw, models.offset[ConnModels::size_class(s2)], forward ? k : k - 1);
-        if (s2 < s) {
-          lp.relabel(w, L);
-        } else {
-          lp.relabel(n, lw);
-          newL = lw;
-        }
-        lp.size[newL] = s + s2 + 1;
+        put_uint(enc, raw, models.offset[ConnModels::size_class(s2)], way.forward ? way.steps : way.steps - 1);
+        newL = lp.merge_loops(L, s, lw, s2, n, w);
         stack.erase(stack.begin() + static_cast<std::ptrdiff_t>(j));
-        const std::uint32_t w2 = lp.make(v, cv, newL);
-        const std::uint32_t pw = lp.prev[w];
-        lp.he[n] = nt;
-        node_of_he[nt] = n;
-        node_of_he[cv] = w2;
-        lp.next[n] = w, lp.prev[w] = n, lp.next[pw] = w2, lp.prev[w2] = pw, lp.next[w2] = m, lp.prev[m] = w2;
+        lp.splice_apex(n, m, w, v, nt, cv, newL, node_of_he.data());
       }
       face_done[tf] = 1;
       L = newL;
