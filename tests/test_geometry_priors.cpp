@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <cstdlib>
 #include <filesystem>
+#include <random>
+#include <string>
 
 #include "codec_test_util.h"
 #include "tessera/codec/container.h"
@@ -107,6 +110,73 @@ TEST(GeometryPriors, EncoderUsesTheDefaultPriorsAndTheyPay) {
       EXPECT_LE(t.sum_pn[fr][s], t.sum_n[fr][s]);
     }
     EXPECT_GT(n, 1000.0);
+  }
+}
+
+// The geometry stream's header (docs/format.md §7): frame bit, blend flag and weights, then the angle flag and
+// weight W = 8 (a + 1) (0: off).
+int angle_weight_of(const std::string& geom) {
+  entropy::RangeDecoder dec(reinterpret_cast<const std::uint8_t*>(geom.data()), geom.size());
+  dec.decode_direct(1);  // predictor mode
+  if (!dec.decode_direct(1)) return -1;  // world frame: no angle flag
+  if (dec.decode_direct(1))
+    for (int c = 0; c < 16; ++c) dec.decode_direct(6);
+  return dec.decode_direct(1) ? 8 * (static_cast<int>(dec.decode_direct(2)) + 1) : 0;
+}
+
+// The angle prediction is the encoder's per-mesh choice: taken on the isotropic scans (bunny00, and
+// elephant-with-holes, whose border gates keep the parallelogram), left off on the irregular cow and on the
+// CAD cheese (world frame). Its streams decode to the same codes; shortened ones and flipped bytes fail cleanly.
+TEST(GeometryAngle, ChosenPerMeshAndDecodesExactly) {
+  const std::filesystem::path dir = TESSERA_DATA_DIR;
+  if (!std::filesystem::exists(dir / "elephant-with-holes.off")) GTEST_SKIP() << "no dev corpus at " << dir;
+  const bool sanitizer = std::getenv("TESSERA_SANITIZER_BUILD") != nullptr;
+  struct Case {
+    const char* name;
+    int angle;
+  };
+  for (const Case& cs : {Case{"elephant-with-holes", 24}, Case{"bunny00", 24}, Case{"cow", 0}, Case{"cheese", -1}}) {
+    if (sanitizer && std::string(cs.name) == "bunny00") continue;
+    SCOPED_TRACE(cs.name);
+    auto m = read_mesh((dir / (std::string(cs.name) + ".off")).string());
+    ASSERT_TRUE(m.ok());
+    const Problem pr = problem_of(*m);
+    const std::string g = codec::encode_positions(pr.mesh, pr.manifold_faces, pr.opposite, pr.q, pr.max_code);
+    EXPECT_EQ(angle_weight_of(g), cs.angle);
+    auto decode = [&](const std::string& s, std::vector<Vec3f>& codes) {
+      codes.assign(pr.q.size(), Vec3f{});
+      entropy::RangeDecoder dec(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
+      return codec::decode_position_codes(pr.mesh.indices(), pr.manifold_faces, pr.opposite, pr.max_code, dec, codes);
+    };
+    std::vector<Vec3f> codes;
+    ASSERT_TRUE(decode(g, codes).ok());
+    for (std::size_t v = 0; v < pr.q.size(); ++v)
+      for (int k = 0; k < 3; ++k)
+        ASSERT_EQ(static_cast<std::int32_t>(std::bit_cast<std::uint32_t>(codes[v][k]) & 0xFFFFFFu), pr.q[v][k]) << v;
+    if (cs.angle <= 0) continue;
+    // Every prefix up to 90 % of the stream runs out of bytes (kTruncated), 64 of them.
+    for (int i = 0; i < 64; ++i) {
+      const std::size_t n = g.size() * 9 / 10 * static_cast<std::size_t>(i) / 63;
+      const Status st = decode(g.substr(0, n), codes);
+      EXPECT_FALSE(st.ok()) << "prefix " << n;
+    }
+    // Flipped bytes after the header: an error or codes on the grid, and never the same codes for all flips.
+    std::mt19937_64 rng(7);
+    int changed = 0;
+    for (int i = 0; i < 64; ++i) {
+      std::string b = g;
+      b[16 + rng() % (b.size() - 16)] ^= static_cast<char>(1 + rng() % 255);
+      const Status st = decode(b, codes);
+      bool same = st.ok();
+      for (std::size_t v = 0; st.ok() && v < pr.q.size(); ++v)
+        for (int k = 0; k < 3; ++k) {
+          const auto c = static_cast<std::int32_t>(std::bit_cast<std::uint32_t>(codes[v][k]) & 0xFFFFFFu);
+          EXPECT_LE(c, pr.max_code);
+          same &= c == pr.q[v][k];
+        }
+      changed += !same;
+    }
+    EXPECT_GT(changed, 48);
   }
 }
 

@@ -70,6 +70,32 @@
 //   CALIC 1997, the LOCO-I bias correction) of the normal slot, a running mean per blend class x sign class
 //   subtracted from the prediction: 164380..165681 (lost: the per-class blend already removes the mean
 //   overshoot and the sign context the local skew); a LOCO-I-like median tracker 163071..163957.
+// - Angle prediction (rotated frame, one flag per mesh, session 9): each parallelogram is replaced by a mix of it
+//   and the apex of the triangle on the gate x-y whose angles at x and y are the angles still missing there
+//   (2 pi minus the coded faces' angles, split evenly over the faces not yet coded), in the gate triangle's plane
+//   (Vasa & Brunnett 2013 predict the tangential part from the decoded fan's angles; they also weight by the
+//   remaining faces, which lost here, below). The encoder adds a fourth trial (rotated, angle weight 24/32, its
+//   own blend fit) and keeps it when smaller. Corpus 162329 -> 158747 B (-2.2 %): bunny00 -5.0 %,
+//   elephant-with-holes -1.4 %, the others keep the parallelogram (+0..1 B for the flag). Decode instructions on
+//   bunny00 +24.7 % (187.2M -> 233.5M, callgrind), +2.1 % on a mesh without it (cow, 19.37M -> 19.77M); encode
+//   +14.6 % (bunny00), +24 % (cow), +28 % (bones: the angle trial's blend fit walks 2048 of its 2154 vertices).
+//   A template flag compiling the angle work out of the passes without it: cow decode +5.5 % (the per-vertex
+//   callback was no longer inlined). libm's atan2 / sin / cos instead
+//   of the polynomials: same bytes, bunny00 decode +57 %. Measured and dropped (corpus bytes, mode forced on
+//   every mesh unless said): weight 32/32 158846, 16 and 32 both tried 158847 (16 never won), the trial's blend
+//   weights reused from the parallelogram trial instead of refitted 159820; angles forced on every mesh 179042
+//   (32/32), 173255 (16/32), 169380 (8/32): irregular and CAD triangulations (cheese +33 %, knot1 +34 %, fandisk
+//   +46 %, and cow +3.3 %, bones +2.2 % at 32/32) are better served by the parallelogram; the border vertices'
+//   angles predicted from a total of pi instead of skipped: elephant +1.9 %; the split angle mixed with the
+//   parallelogram's own angle by the number of faces left at x (weights 1/left, 2/(left+1), 1 / 0.5 / 0.25, 1
+//   when one is left else 0.5): 171899..174630 forced on, bunny00 -2.4..-4.3 % only (the even split alone -5.0 %).
+//   Also measured this session and dropped (mode forced on): a normal-slot correction from a least-squares
+//   quadratic height field over v's coded 1-ring and the parallelograms' z in the rotated frame, fitted height at P
+//   (isotropic a + b.s + c|s|^2 from 4 or 6 points, full quadratic from 7; weights 1/2 and 1): 162477..166605
+//   (every organic mesh larger: the per-class blend already removes the mean curvature overshoot, and the
+//   normal slot is only ~30 % of the geometry's cost on cow and bones, sum log2(1 + |r|) 8.7k normal against
+//   21.7k tangential on cow); continuing the gate's bending (the mean slot-0 error of the parallelograms that
+//   predict the gate triangle's other two neighbours, weights 1/2 and 1): 164778..167291.
 // Residuals go through an Exp-Golomb-style adaptive binarisation (entropy::SIntModel) with warm-up counters.
 // - Priors: every model starts from a trained probability and update count (geometry_priors.h, per frame and
 //   model; a partner's prior is shared by its fan-size classes), like the context initialisation tables of
@@ -698,7 +724,92 @@ struct RunState {
   std::size_t step = 0;
   bool started = false;
   Prediction p;
+  // Angle prediction (AnglePredict): its weight in 1/32 (0: off); per vertex the corner count, a border flag, and
+  // the angle sum and number of its faces whose three vertices are coded.
+  int angle = 0;
+  std::vector<std::uint8_t> adeg, aborder, acnt;
+  std::vector<double> asum;
 };
+
+// The angle-based tangential prediction (Vasa & Brunnett 2013, who predict the angles of v's triangle at the gate
+// from the angles already decoded around the gate's vertices): the angle of v's triangle at x is the angle still
+// missing at x (2 pi minus its coded faces' angles) split evenly over x's faces not yet coded, likewise at y;
+// v is then placed in the gate triangle's plane, on the side away from z, at the apex of the triangle on x-y
+// with these two angles, and mixed with the parallelogram x + y - z with weight `angle`/32. Border gates (x or y
+// on a border) keep the parallelogram. Doubles with + - * / and sqrt only (correctly rounded in IEEE binary64)
+// and polynomial arctangent / sine / cosine (about 1e-5 rad; libm's atan2, sin and cos cost +30 % decode
+// instructions on bunny00 and may differ between libraries): encoder and decoder evaluate the same expressions
+// in the same order.
+constexpr double kPi = 3.14159265358979323846;
+// atan(a) for a in [0, 1] (Abramowitz & Stegun 4.4.47, |error| <= 1e-5).
+inline double atan01(double a) {
+  const double a2 = a * a;
+  return a * (0.9998660 + a2 * (-0.3302995 + a2 * (0.1801410 + a2 * (-0.0851330 + a2 * 0.0208351))));
+}
+// The angle between two vectors with cross-product length yy >= 0 and dot product xx, in [0, pi].
+inline double vec_angle(double yy, double xx) {
+  const double ax = xx < 0 ? -xx : xx;
+  if (yy == 0 && ax == 0) return 0;
+  double r = yy <= ax ? atan01(yy / ax) : kPi / 2 - atan01(ax / yy);
+  return xx < 0 ? kPi - r : r;
+}
+// sin and cos of t in [0, pi] (Taylor series to degree 10/11 on [0, pi/2], |error| < 1e-7).
+inline void sin_cos(double t, double& sn, double& cs) {
+  const bool hi = t > kPi / 2;
+  const double u = hi ? kPi - t : t, u2 = u * u;
+  sn = u * (1 + u2 * (-1.0 / 6 + u2 * (1.0 / 120 + u2 * (-1.0 / 5040 + u2 * (1.0 / 362880 - u2 / 39916800)))));
+  const double c = 1 + u2 * (-0.5 + u2 * (1.0 / 24 + u2 * (-1.0 / 720 + u2 * (1.0 / 40320 - u2 / 3628800))));
+  cs = hi ? -c : c;
+}
+template <class QF>
+[[gnu::noinline]] void angle_predict(const RunState& rs, std::uint32_t x, std::uint32_t y, std::uint32_t z, QF&& Q, std::int64_t* t) {
+  if (rs.aborder[x] || rs.aborder[y]) return;
+  const int lx = static_cast<int>(rs.adeg[x]) - static_cast<int>(rs.acnt[x]);
+  const int ly = static_cast<int>(rs.adeg[y]) - static_cast<int>(rs.acnt[y]);
+  if (lx <= 0 || ly <= 0) return;
+  const double al = (2 * kPi - rs.asum[x]) / lx, be = (2 * kPi - rs.asum[y]) / ly;
+  if (!(al > 0.05 && be > 0.05 && al + be < kPi - 0.05)) return;
+  double e[3], g[3];
+  for (int k = 0; k < 3; ++k) e[k] = Q(y, k) - Q(x, k), g[k] = Q(z, k) - Q(x, k);
+  const double l2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+  if (l2 <= 0) return;
+  const double ge = (g[0] * e[0] + g[1] * e[1] + g[2] * e[2]) / l2;
+  double f[3];
+  for (int k = 0; k < 3; ++k) f[k] = ge * e[k] - g[k];  // in the gate's plane, perpendicular to e, away from z
+  const double fl2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+  if (fl2 <= 0) return;
+  // Apex: the foot at cot(al) / (cot(al) + cot(be)) of x-y, the height |xy| / (cot(al) + cot(be)).
+  double sa, ca, sb, cb;
+  sin_cos(al, sa, ca);
+  sin_cos(be, sb, cb);
+  const double den = ca * sb + cb * sa;  // sin(al + be) > 0: cot(al) + cot(be) = den / (sa sb)
+  if (!(den > 1e-3)) return;
+  const double fe = ca * sb / den, fh = sa * sb / den * std::sqrt(l2 / fl2);
+  const double w = rs.angle / 32.0;
+  std::int64_t r[3];
+  for (int k = 0; k < 3; ++k) {
+    const double a = w * (Q(x, k) + fe * e[k] + fh * f[k]) + (1 - w) * static_cast<double>(t[k]);
+    if (!(a > -33554432.0 && a < 67108864.0)) return;  // far off the grid (a degenerate gate): the parallelogram
+    r[k] = static_cast<std::int64_t>(a + 33554432.5) - 33554432;  // round half up, truncation of a positive value
+  }
+  for (int k = 0; k < 3; ++k) t[k] = r[k];
+}
+// Adds the angles of the triangle (a, b, c) to the sums of its vertices: one cross product (twice the area, the
+// same at every corner), two angles, the third pi minus them.
+template <class QF>
+[[gnu::noinline]] void add_angles(RunState& rs, std::uint32_t a, std::uint32_t b, std::uint32_t c, QF&& Q) {
+  double e1[3], e2[3], e3[3];
+  for (int k = 0; k < 3; ++k) e1[k] = Q(b, k) - Q(a, k), e2[k] = Q(c, k) - Q(a, k), e3[k] = Q(c, k) - Q(b, k);
+  const double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2], cz = e1[0] * e2[1] - e1[1] * e2[0];
+  const double yy = std::sqrt(cx * cx + cy * cy + cz * cz);
+  const double ta = vec_angle(yy, e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2]);
+  const double tb = vec_angle(yy, -(e1[0] * e3[0] + e1[1] * e3[1] + e1[2] * e3[2]));
+  rs.asum[a] += ta;
+  rs.asum[b] += tb;
+  rs.asum[c] += std::max(0.0, kPi - ta - tb);
+  for (const std::uint32_t u : {a, b, c})
+    if (rs.acnt[u] < 255) ++rs.acnt[u];
+}
 
 // Runs the prediction over all n vertices in coding order (from rs.step, up to `limit` steps in all);
 // `code(v, prediction)` encodes or decodes vertex v's residual and must leave q[v] and act[v] set. Returns false
@@ -714,6 +825,15 @@ bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::s
     for (std::uint32_t c = 0; c < nc; ++c) st.set_corner(V[c].value, c);
     rs.budget = 2ull * nc + 16;
     rs.started = true;
+    if (rs.angle) {
+      rs.adeg.assign(n, 0), rs.aborder.assign(n, 0), rs.acnt.assign(n, 0), rs.asum.assign(n, 0.0);
+      for (std::uint32_t c = 0; c < nc; ++c) {
+        const std::uint32_t u = V[c].value;
+        if (u >= n) return false;
+        if (rs.adeg[u] < 255) ++rs.adeg[u];
+        if (opp[c] == kNone) rs.aborder[V[next_c(c)].value % n] = rs.aborder[V[prev_c(c)].value % n] = 1;
+      }
+    }
   }
   // A local copy of the corner budget (stored back on the way out): through the reference it would be reloaded
   // and stored at every corner (the order's char-sized state stores may alias it).
@@ -754,6 +874,7 @@ bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::s
     }
   };
   Prediction& p = rs.p;
+  const bool angle_on = rs.angle != 0;
   for (std::size_t& step = rs.step; step < n && step < limit; ++step) {
     const std::uint32_t v = order.pop();
     if (v == kNone) return false;  // cannot happen: n pops for n vertices
@@ -766,6 +887,9 @@ bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::s
     // One walk of v's fan both predicts v and updates the order: the new parallelograms depend only on which
     // vertices are coded (v now is), so they can be counted before v's residual is coded.
     std::uint32_t deg = 0;  // corners in v's fan
+    constexpr int kMaxFaces = 32;  // faces (v, x, y) completed by v whose angles enter the sums (the first 32)
+    std::uint32_t fx[kMaxFaces], fy[kMaxFaces];
+    int nfaces = 0;
     p.snap = !rotate;
     p.nn = 0;
     auto visit = [&](std::uint32_t c) {
@@ -787,10 +911,11 @@ bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::s
           std::int64_t t[3], a[3], b[3];
           for (int k = 0; k < 3; ++k) {
             t[k] = static_cast<std::int64_t>(Q(x, k)) + Q(y, k) - Q(z, k);
-            ps[k] += t[k];
             a[k] = Q(z, k) - Q(x, k);
             b[k] = Q(z, k) - Q(y, k);
           }
+          if (angle_on) angle_predict(rs, x, y, z, Q, t);
+          for (int k = 0; k < 3; ++k) ps[k] += t[k];
           // Normal of the neighbour triangle (y, x, z), oriented like v's face (v, x, y).
           // Wrapping sums: each term is < 2^50, but a huge fan of a corrupt or adversarial stream could overflow
           // a signed sum (undefined behaviour); wrapped, the normal is merely a poor one, the same on both sides.
@@ -806,6 +931,7 @@ bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::s
           ++np;
         }
         for (int k = 0; k < 3; ++k) ms[k] += static_cast<std::int64_t>(Q(x, k)) + Q(y, k);
+        if (angle_on && nfaces < kMaxFaces) fx[nfaces] = x, fy[nfaces] = y, ++nfaces;
         ++nm;
         for (int k = 0; k < 3; ++k) actsum[k] += st.act(x, k) + st.act(y, k);
         for (int k = 0; k < 3; ++k) sgnsum[k] += st.sgn(x, k) + st.sgn(y, k);
@@ -909,6 +1035,7 @@ bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::s
         p.spread[j] = std::clamp(entropy::bit_length(static_cast<std::uint32_t>(std::min<std::int64_t>(sa[j] * kRecip[m] >> 16, 1 << 24))) - 1, 0, kSpreadNone - 1);
     }
     if (!code(v, p)) return false;
+    for (int i = 0; i < nfaces; ++i) add_angles(rs, v, fx[i], fy[i], Q);
     last = v;
   }
   return true;
@@ -1024,8 +1151,10 @@ struct FitPairs {
 
 // One encoder pass's state (models, store, traversal), kept between encode_mode calls to resume a trial.
 struct ModeState {
-  ModeState(std::span<const IVec3> q, const GeometryPriors* priors, bool rotate)
-      : models(make_models(priors, rotate)), st(const_cast<IVec3*>(q.data()), q.size()), rs(q.size()) {}
+  ModeState(std::span<const IVec3> q, const GeometryPriors* priors, bool rotate, int angle = 0)
+      : models(make_models(priors, rotate)), st(const_cast<IVec3*>(q.data()), q.size()), rs(q.size()) {
+    rs.angle = angle;
+  }
   std::unique_ptr<Models> models;
   SeparateStore st;  // the store never writes codes on the encoder side (set_act only)
   RunState rs;
@@ -1049,6 +1178,9 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
     if (any)
       for (int c = 0; c < 2 * kBlendClasses; ++c)
         enc.encode_direct(static_cast<std::uint32_t>(w[c] + 32), kBlendBits);
+    // The angle prediction's weight (rotated frame only): a flag, then angle / 8 - 1 in 2 bits.
+    if (rotate) enc.encode_direct(ms.rs.angle ? 1u : 0u, 1);
+    if (rotate && ms.rs.angle) enc.encode_direct(static_cast<std::uint32_t>(ms.rs.angle / 8 - 1), 2);
   }
   run(mesh.indices(), manifold_faces, opposite, q.size(), max_code, single, rotate, limit, st,
       [&](std::uint32_t v, const Prediction& p) {
@@ -1114,8 +1246,8 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
 }
 void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                  std::span<const IVec3> q, std::int32_t max_code, bool single, bool rotate, const Blend& w,
-                 entropy::RangeEncoder& enc, const GeometryPriors* priors, std::size_t limit = SIZE_MAX) {
-  ModeState ms(q, priors, rotate);
+                 entropy::RangeEncoder& enc, const GeometryPriors* priors, int angle = 0, std::size_t limit = SIZE_MAX) {
+  ModeState ms(q, priors, rotate, angle);
   encode_mode(mesh, manifold_faces, opposite, q, max_code, single, rotate, w, enc, limit, ms);
 }
 
@@ -1185,18 +1317,23 @@ Blend blend_weights(const Mesh& mesh, std::uint64_t manifold_faces, std::span<co
 // in sequence, on a second std::thread with threads > 1 while this one runs the first. The choice compares the
 // same byte counts in the same order whatever the thread count, so the stream is identical.
 bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
-                     std::span<const IVec3> q, std::int32_t max_code, Blend& w, std::string* whole, unsigned threads,
-                     const GeometryPriors* priors, GeometryModelTally* tally = nullptr) {
+                     std::span<const IVec3> q, std::int32_t max_code, Blend& w, int& angle, std::string* whole,
+                     unsigned threads, const GeometryPriors* priors, GeometryModelTally* tally = nullptr) {
   const std::size_t limit = std::max<std::size_t>(kTrialMin, q.size() / kTrialDiv);
   // Candidates: world axes without blend, rotated without blend, rotated with the fitted blend. A blend fitted
   // to the mean of all parallelograms lost on the CAD meshes (cheese +3 % in the world frame, fandisk +1.5 %
   // rotated): their encoder mostly drops the crease parallelograms.
-  Blend ws[3] = {Blend{}, Blend{}, Blend{}};
-  std::string out[3];
-  std::size_t bytes[3];
+  // Trials 3.. : rotated with trial 2's blend and the angle prediction at the weights kAngles.
+  constexpr int kAngles[] = {24};
+  constexpr int kT = 3 + static_cast<int>(std::size(kAngles));
+  Blend ws[kT] = {};
+  int angles[kT] = {};
+  for (int t = 3; t < kT; ++t) angles[t] = kAngles[t - 3];
+  std::string out[kT];
+  std::size_t bytes[kT];
   // With `whole`, each trial keeps its encoder and state so that the winner can go on to the end.
-  std::optional<entropy::RangeEncoder> encs[3];
-  std::unique_ptr<ModeState> states[3];
+  std::optional<entropy::RangeEncoder> encs[kT];
+  std::unique_ptr<ModeState> states[kT];
   // Trial 1 (rotated, no blend) records the fit's samples for its prefix; the fit goes on from a copy of its
   // traversal (the walk of the prefix is not repeated).
   FitPairs fit;
@@ -1205,7 +1342,7 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
   auto trial = [&](int t) {
     encs[t].emplace(out[t]);
     entropy::RangeEncoder& enc = *encs[t];
-    states[t] = std::make_unique<ModeState>(q, priors, t != 0);
+    states[t] = std::make_unique<ModeState>(q, priors, t != 0, angles[t]);
     encode_mode(mesh, manifold_faces, opposite, q, max_code, false, t != 0, ws[t], enc, limit, *states[t],
                 t == 1 ? &fit : nullptr);
     if (t == 1) {
@@ -1216,7 +1353,7 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     if (!whole && !tally) states[t].reset();
     bytes[t] = enc.bytes_so_far();
     // On a prefix, leave the weights' fixed cost out: the blend pays over the whole mesh.
-    if (t == 2 && limit < q.size()) bytes[t] -= std::min<std::size_t>(bytes[t], 2 * kBlendClasses * kBlendBits / 8);
+    if (t >= 2 && limit < q.size()) bytes[t] -= std::min<std::size_t>(bytes[t], 2 * kBlendClasses * kBlendBits / 8);
   };
   auto fitted_trial = [&] {
     trial(1);
@@ -1226,6 +1363,16 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     fit_rs.reset();
     trial(2);
   };
+  // An angle trial: the blend fitted to its own prediction (a walk of the fit's sample from the start), then the
+  // trial with it.
+  auto angle_trial = [&](int t) {
+    FitPairs f;
+    SeparateStore fs(const_cast<IVec3*>(q.data()), q.size());
+    RunState frs(q.size());
+    frs.angle = angles[t];
+    ws[t] = blend_weights(mesh, manifold_faces, opposite, q, max_code, f, fs, frs, true);
+    trial(t);
+  };
   std::thread helper;
   if (threads > 1 && q.size() >= kParallelTrialMin) {
     try {
@@ -1234,18 +1381,21 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     }
   }
   trial(0);
+  angle_trial(3);
   if (helper.joinable())
     helper.join();
   else
     fitted_trial();
+  for (int t = 4; t < kT; ++t) angle_trial(t);
   int best = 0;
-  for (int t = 1; t < 3; ++t)
+  for (int t = 1; t < kT; ++t)
     if (bytes[t] < bytes[best]) best = t;
   w = ws[best];
+  angle = angles[best];
   if (whole) {
     if (limit < q.size()) {
       // Resume the winner: the same models, order and encoder as a fresh pass would have at step `limit`.
-      for (int t = 0; t < 3; ++t)
+      for (int t = 0; t < kT; ++t)
         if (t != best) states[t].reset();
       encode_mode(mesh, manifold_faces, opposite, q, max_code, false, best != 0, ws[best], *encs[best], SIZE_MAX,
                   *states[best]);
@@ -1288,10 +1438,11 @@ std::string encode_positions_with(const Mesh& mesh, std::uint64_t manifold_faces
   // nothing. The decoder still reads both.
   std::string out;
   Blend w;
-  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, &out, threads, priors, tally);
+  int angle = 0;
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, angle, &out, threads, priors, tally);
   if (!out.empty()) return out;
   entropy::RangeEncoder enc(out);
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc, priors);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc, priors, angle);
   enc.finish();
   return out;
 }
@@ -1300,8 +1451,9 @@ void encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<
                       std::span<const IVec3> q, std::int32_t max_code, entropy::RangeEncoder& enc) {
   Blend w;
   const GeometryPriors* priors = &default_geometry_priors();
-  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, nullptr, 1, priors);
-  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc, priors);
+  int angle = 0;
+  const bool rotate = choose_rotation(mesh, manifold_faces, opposite, q, max_code, w, angle, nullptr, 1, priors);
+  encode_mode(mesh, manifold_faces, opposite, q, max_code, false, rotate, w, enc, priors, angle);
 }
 
 namespace {
@@ -1317,6 +1469,8 @@ Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_fac
   Blend w{};
   if (rotate && dec.decode_direct(1))
     for (int c = 0; c < 2 * kBlendClasses; ++c) w[c] = static_cast<int>(dec.decode_direct(kBlendBits)) - 32;
+  RunState rs(n);
+  if (rotate && dec.decode_direct(1)) rs.angle = 8 * (static_cast<int>(dec.decode_direct(2)) + 1);
   const bool ok = run(corners, manifold_faces, opposite, n, max_code, single, rotate, n, st,
                       [&](std::uint32_t v, const Prediction& p) {
                         IVec3 pred = p.pred;
@@ -1369,7 +1523,7 @@ Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_fac
                         if (dec.overrun()) return false;
                         st.set(v, x, p.stored_act(rc));
                         return true;
-                      });
+                      }, rs);
   if (dec.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
   if (out_of_grid) return make_error(ErrorCode::kCorrupt, "geometry section: a position leaves the quantization grid");
   if (!ok) return make_error(ErrorCode::kCorrupt, "geometry section: corrupt parallelogram choice or corner table");

@@ -4,7 +4,8 @@
 // Contract: vertices are coded in a greedy order computed from the connectivity alone (most parallelograms
 // available first; positions come back indexed by vertex id); vertex v is predicted from the faces around it whose
 // other two vertices are already coded: the mean of every parallelogram x + y - z whose opposite vertex z is also
-// coded (or, with 2..4 of them, the encoder's chosen subset), else the mean of such edges' midpoints, else a coded
+// coded (in the angle mode each mixed with the apex predicted from the angles around x and y; or, with 2..4 of
+// them, the encoder's chosen subset), else the mean of such edges' midpoints, else a coded
 // neighbour, else the previously coded vertex. `opposite` must come from
 // decode_connectivity (so both sides see the same corners); a fan walk is bounded, so inconsistent corner data
 // from a corrupt stream yields kCorrupt, never a hang. O(V + F) time, O(V) extra memory.
@@ -28,8 +29,8 @@ using IVec3 = std::array<std::int32_t, 3>;
 // of `mesh`. The stream starts with one direct bit choosing the predictor (0: mean of all parallelograms,
 // 1: the parallelogram of v's creation triangle, i.e. of its lowest corner; this encoder writes 0, decoders read
 // both), then one direct bit choosing the residual frame (0: world axes, 1: rotated so the normal is axis 0;
-// then a flag and, if set, the 16 blend weights; docs/format.md §7). threads > 1: the encoder's per-mesh trials
-// run on two threads (same bytes for every thread count).
+// then a flag and, if set, the 16 blend weights, then the angle prediction's flag and weight; docs/format.md §7).
+// threads > 1: the encoder's per-mesh trials run on two threads (same bytes for every thread count).
 std::string encode_positions(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const std::uint32_t> opposite,
                              std::span<const IVec3> q, std::int32_t max_code, unsigned threads = 1);
 // The same into an existing stream with the multi-parallelogram predictor (mode bit 0), no trial.
