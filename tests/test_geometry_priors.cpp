@@ -135,7 +135,7 @@ TEST(GeometryAngle, ChosenPerMeshAndDecodesExactly) {
     const char* name;
     int angle;
   };
-  for (const Case& cs : {Case{"elephant-with-holes", 24}, Case{"bunny00", 24}, Case{"cow", 0}, Case{"cheese", -1}}) {
+  for (const Case& cs : {Case{"elephant-with-holes", 32}, Case{"bunny00", 32}, Case{"cow", 0}, Case{"cheese", -1}}) {
     if (sanitizer && std::string(cs.name) == "bunny00") continue;
     SCOPED_TRACE(cs.name);
     auto m = read_mesh((dir / (std::string(cs.name) + ".off")).string());

@@ -72,23 +72,26 @@
 //   overshoot and the sign context the local skew); a LOCO-I-like median tracker 163071..163957.
 // - Angle prediction (rotated frame, one flag per mesh, session 9): each parallelogram is replaced by a mix of it
 //   and the apex of the triangle on the gate x-y whose angles at x and y are the angles still missing there
-//   (2 pi minus the coded faces' angles, split evenly over the faces not yet coded), in the gate triangle's plane
-//   (Vasa & Brunnett 2013 predict the tangential part from the decoded fan's angles; they also weight by the
-//   remaining faces, which lost here, below). The encoder adds a fourth trial (rotated, angle weight 24/32, its
-//   own blend fit) and keeps it when smaller. Corpus 162329 -> 158747 B (-2.2 %): bunny00 -5.0 %,
-//   elephant-with-holes -1.4 %, the others keep the parallelogram (+0..1 B for the flag). Decode instructions on
-//   bunny00 +24.7 % (187.2M -> 233.5M, callgrind), +2.1 % on a mesh without it (cow, 19.37M -> 19.77M); encode
-//   +14.6 % (bunny00), +24 % (cow), +28 % (bones: the angle trial's blend fit walks 2048 of its 2154 vertices).
+//   (2 pi minus the coded faces' angles, split evenly over the faces not yet coded), scaled together with v's
+//   own angle 2 pi / (v's corners) to a sum of pi, in the gate triangle's plane (Vasa & Brunnett 2013 predict
+//   the tangential part from the decoded fan's angles and the valences; they also weight by the remaining
+//   faces, which lost here, below). The encoder adds a fourth trial (rotated, angle weight 32/32, its own blend
+//   fit) and keeps it when smaller. Corpus 162329 -> 156972 B (-3.3 %): bunny00 -7.6 %, elephant-with-holes
+//   -1.8 %, the others keep the parallelogram (+0..1 B for the flag). Decode instructions on bunny00 +25.2 %
+//   (187.2M -> 234.4M, callgrind), +2.1 % on a mesh without it (cow, 19.37M -> 19.77M); encode +13.7 %
+//   (bunny00), +24 % (cow), +28 % (bones: the angle trial's blend fit walks 2048 of its 2154 vertices).
 //   A template flag compiling the angle work out of the passes without it: cow decode +5.5 % (the per-vertex
-//   callback was no longer inlined). libm's atan2 / sin / cos instead
-//   of the polynomials: same bytes, bunny00 decode +57 %. Measured and dropped (corpus bytes, mode forced on
-//   every mesh unless said): weight 32/32 158846, 16 and 32 both tried 158847 (16 never won), the trial's blend
-//   weights reused from the parallelogram trial instead of refitted 159820; angles forced on every mesh 179042
-//   (32/32), 173255 (16/32), 169380 (8/32): irregular and CAD triangulations (cheese +33 %, knot1 +34 %, fandisk
-//   +46 %, and cow +3.3 %, bones +2.2 % at 32/32) are better served by the parallelogram; the border vertices'
-//   angles predicted from a total of pi instead of skipped: elephant +1.9 %; the split angle mixed with the
-//   parallelogram's own angle by the number of faces left at x (weights 1/left, 2/(left+1), 1 / 0.5 / 0.25, 1
-//   when one is left else 0.5): 171899..174630 forced on, bunny00 -2.4..-4.3 % only (the even split alone -5.0 %).
+//   callback was no longer inlined). libm's atan2 / sin / cos instead of the polynomials: same bytes, bunny00
+//   decode +57 %. Measured and dropped (corpus bytes): without v's angle (x's and y's split angles alone) 158747
+//   at weight 24/32 (its best), 158846 at 32/32, 16 and 32 both tried 158847 (16 never won), the trial's blend
+//   weights reused from the parallelogram trial instead of refitted 159820; with v's angle, weight 24/32 157209
+//   (bones takes it, -24 B, bunny00 +260), the scaling extrapolated 11/8 and 14/8 of the way (weight 24/32)
+//   157030 / 157022; angles (without v's) forced on every mesh 179042 (32/32), 173255 (16/32), 169380 (8/32):
+//   irregular and CAD triangulations (cheese +33 %, knot1 +34 %, fandisk +46 %, cow +3.3 %, bones +2.2 % at
+//   32/32) are better served by the parallelogram; the border vertices' angles predicted from a total of pi
+//   instead of skipped: elephant +1.9 %; the split angle mixed with the parallelogram's own angle by the number
+//   of faces left at x (weights 1/left, 2/(left+1), 1 / 0.5 / 0.25, 1 when one is left else 0.5): 171899..174630
+//   forced on, bunny00 -2.4..-4.3 % only (the even split alone -5.0 %).
 //   Also measured this session and dropped (mode forced on): a normal-slot correction from a least-squares
 //   quadratic height field over v's coded 1-ring and the parallelograms' z in the rotated frame, fitted height at P
 //   (isotropic a + b.s + c|s|^2 from 4 or 6 points, full quadratic from 7; weights 1/2 and 1): 162477..166605
@@ -762,12 +765,16 @@ inline void sin_cos(double t, double& sn, double& cs) {
   cs = hi ? -c : c;
 }
 template <class QF>
-[[gnu::noinline]] void angle_predict(const RunState& rs, std::uint32_t x, std::uint32_t y, std::uint32_t z, QF&& Q, std::int64_t* t) {
+[[gnu::noinline]] void angle_predict(const RunState& rs, std::uint32_t v, std::uint32_t x, std::uint32_t y, std::uint32_t z, QF&& Q, std::int64_t* t) {
   if (rs.aborder[x] || rs.aborder[y]) return;
   const int lx = static_cast<int>(rs.adeg[x]) - static_cast<int>(rs.acnt[x]);
   const int ly = static_cast<int>(rs.adeg[y]) - static_cast<int>(rs.acnt[y]);
   if (lx <= 0 || ly <= 0) return;
-  const double al = (2 * kPi - rs.asum[x]) / lx, be = (2 * kPi - rs.asum[y]) / ly;
+  double al = (2 * kPi - rs.asum[x]) / lx, be = (2 * kPi - rs.asum[y]) / ly;
+  if (!rs.aborder[v] && rs.adeg[v] >= 3) {  // with v's angle 2 pi / (v's corners), scaled to a sum of pi
+    const double sc = kPi / (al + be + 2 * kPi / rs.adeg[v]);
+    al *= sc, be *= sc;
+  }
   if (!(al > 0.05 && be > 0.05 && al + be < kPi - 0.05)) return;
   double e[3], g[3];
   for (int k = 0; k < 3; ++k) e[k] = Q(y, k) - Q(x, k), g[k] = Q(z, k) - Q(x, k);
@@ -914,7 +921,7 @@ bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::s
             a[k] = Q(z, k) - Q(x, k);
             b[k] = Q(z, k) - Q(y, k);
           }
-          if (angle_on) angle_predict(rs, x, y, z, Q, t);
+          if (angle_on) angle_predict(rs, v, x, y, z, Q, t);
           for (int k = 0; k < 3; ++k) ps[k] += t[k];
           // Normal of the neighbour triangle (y, x, z), oriented like v's face (v, x, y).
           // Wrapping sums: each term is < 2^50, but a huge fan of a corrupt or adversarial stream could overflow
@@ -1324,7 +1331,7 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
   // to the mean of all parallelograms lost on the CAD meshes (cheese +3 % in the world frame, fandisk +1.5 %
   // rotated): their encoder mostly drops the crease parallelograms.
   // Trials 3.. : rotated with trial 2's blend and the angle prediction at the weights kAngles.
-  constexpr int kAngles[] = {24};
+  constexpr int kAngles[] = {32};  // {24}: 157209 B against 156972 (docs in the opening comment)
   constexpr int kT = 3 + static_cast<int>(std::size(kAngles));
   Blend ws[kT] = {};
   int angles[kT] = {};
