@@ -19,7 +19,7 @@
 
 namespace tessera::codec {
 
-constexpr std::uint8_t kFormatVersion = 4;  // 4: progressive header v2, codec 8; 3: compact section table; 2: trained model priors; older is rejected
+constexpr std::uint8_t kFormatVersion = 5;  // 5: angle prediction flag in the geometry header; 4: progressive header v2, codec 8; 3: compact section table; 2: trained model priors; older is rejected
 constexpr std::uint8_t kCodecEdgebreaker = 1;
 constexpr std::uint8_t kCodecStrips = 2;  // codec/direct: strip_coder connectivity
 constexpr std::uint8_t kCodecGtm = 3;     // codec/direct: Deering generalized triangle mesh
