@@ -13,13 +13,14 @@
 //
 // Contract:
 // - RansModel<K> codes symbols 0..n-1 of an alphabet declared with n <= K active symbols (init(n)); every active
-//   symbol keeps a frequency >= 1, so any of them stays codable; symbols >= n must not be coded.
+//   symbol keeps a frequency >= 1, so any of them stays codable; symbols >= n must not be coded. The default
+//   constructor is init(K); RansModel(Deferred{}) leaves the model unset until init() / init_counts().
 // - RansEncoder<L>: put(model, s, lane) in forward order, then finish() appends the stream (L 4-byte states +
 //   16-bit words, little-endian) to a std::string. The decoder must use the same lane for each symbol.
 // - RansDecoder never reads outside [data, data + size): past the end it feeds zero words and sets overrun(),
 //   which callers turn into ErrorCode::kTruncated. get(model) returns a symbol < n whatever the input bytes.
 // - BitWriter / BitReader: raw bits, LSB first, up to 32 per call; the reader feeds zeros past the end and sets
-//   overrun().
+//   overrun(). ensure(m) then take() calls of at most m bits in all read without a check per call.
 // - All operations are O(1) per symbol (amortised O(K + 4096 / period) for the rebuilds), allocation-free but
 //   for the encoder's record vector and the output strings.
 #pragma once
@@ -53,6 +54,10 @@ struct RansModel {
   std::uint8_t slot[kScale];
 
   RansModel() { init(K); }
+  // Left unset: init() or init_counts() must come before any use (for arrays of models that start from counts,
+  // which would otherwise build every table twice).
+  struct Deferred {};
+  explicit RansModel(Deferred) {}
   // Active symbols 0..active-1, each with count `c0` (a flat start).
   void init(int active, std::uint32_t c0 = 16) {
     n = static_cast<std::uint16_t>(std::clamp(active, 2, K));
@@ -244,6 +249,18 @@ class BitReader {
       acc_ = 0, fill_ = 0;
       return v & (n == 32 ? 0xFFFFFFFFu : (1u << n) - 1u);
     }
+    const std::uint32_t v = static_cast<std::uint32_t>(acc_ & ((std::uint64_t{1} << n) - 1));
+    acc_ >>= n;
+    fill_ -= n;
+    return v;
+  }
+  // Makes n <= 56 bits available to take() (false near the end of the stream: use get() there).
+  __attribute__((always_inline)) bool ensure(int n) {
+    if (fill_ < n) refill();
+    return fill_ >= n;
+  }
+  // n bits after ensure(m) with n summed over the takes since then <= m; n = 0 returns 0.
+  __attribute__((always_inline)) std::uint32_t take(int n) {
     const std::uint32_t v = static_cast<std::uint32_t>(acc_ & ((std::uint64_t{1} << n) - 1));
     acc_ >>= n;
     fill_ -= n;

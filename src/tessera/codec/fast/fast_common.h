@@ -74,12 +74,7 @@ struct ConnModels {
   entropy::RansModel<6, 9> sym[6 * 3 * kDoneClasses];  // 512-slot tables: 90 of them stay in L2
   entropy::RansModel<2> hole, glue, dir;
   LengthModel offset[5], stack_index;
-  ConnModels() {
-    for (auto& m : sym) m.init(6);
-    hole.init(2), glue.init(2), dir.init(2);
-    for (auto& m : offset) m.init(33);
-    stack_index.init(33);
-  }
+  // Every model starts flat over its whole alphabet: the default constructor's init(K), done once.
   static int size_class(std::uint64_t loop_size) {
     return bit_length(static_cast<std::uint32_t>(std::min<std::uint64_t>(loop_size, 255))) / 2;
   }

@@ -106,7 +106,9 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
   // Sized up front (the counts are justified above) and written through pointers: the emit below is the
   // decoder's innermost step.
   auto& corners = out.corners;
-  corners.resize(static_cast<std::size_t>(3 * limits.num_faces));
+  // (A fill with a value, not resize(): VertexId's default member initialiser made that a scalar loop, ~4
+  // instructions per corner.)
+  corners.assign(static_cast<std::size_t>(3 * limits.num_faces), VertexId(0));
   const std::size_t nv = static_cast<std::size_t>(limits.num_vertices);
   out.pg.reset(new std::uint32_t[3 * kMaxPg * nv]);
   out.pg_count.reset(new std::uint8_t[nv]);
@@ -395,24 +397,29 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
     // frontier (on the bunny it trails the newest vertex by ~2 %).
     pos.resize(n);
     std::atomic<std::uint64_t> frontier{0};
+    // Whoever claims the geometry pass first runs it: the worker as soon as it runs, or this thread once the
+    // connectivity pass is done if the worker has not started by then (a new thread may take longer to be
+    // scheduled than a small mesh's whole connectivity pass; the result is the same either way).
+    std::atomic<bool> claimed{false};
     Status gstatus;
     std::thread worker;
     Pipeline pipe;
     pipe.frontier = &frontier;
     pipe.started = [&](const Connectivity& conn) {
       try {
-        worker = std::thread([&gstatus, &frontier, &pos, geometry, bits = quant.bits, v = view(conn)] {
+        worker = std::thread([&gstatus, &frontier, &claimed, &pos, geometry, bits = quant.bits, v = view(conn)] {
+          if (claimed.exchange(true, std::memory_order_acq_rel)) return;
           gstatus = decode_positions(v, geometry, bits, pos, &frontier);
         });
       } catch (...) {  // no thread: decode the geometry after the connectivity below
       }
     };
     Status cs = decode_connectivity(connectivity, limits, conn_store, &pipe);
-    const bool ran = worker.joinable();
-    if (ran) worker.join();
+    const bool mine = !claimed.exchange(true, std::memory_order_acq_rel);
+    if (cs.ok() && mine) gstatus = decode_positions(view(*c), geometry, quant.bits, pos);
+    if (worker.joinable()) worker.join();
     if (!cs.ok()) return cs.take_error();
-    if (!ran) TESSERA_TRY(decode_positions(view(*c), geometry, quant.bits, pos));
-    else if (!gstatus.ok()) return gstatus.take_error();
+    if (!gstatus.ok()) return gstatus.take_error();
   } else {
     TESSERA_TRY(decode_connectivity(connectivity, limits, conn_store));
     pos.resize(n);

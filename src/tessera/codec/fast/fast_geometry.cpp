@@ -33,7 +33,10 @@ constexpr int kSpread = 12;       // spread / extent classes (a bit length, clam
 constexpr int kSpreadAct = 4;     // the activity only splits below / from 4
 // Models: 1 without a parallelogram (its activity is fixed), 2 x kSpread with one, 2 x kSpread with two.
 constexpr int kOne = 1, kTwo = 1 + 2 * kSpread, kCtx = 1 + 4 * kSpread;
-using TokenModel = entropy::RansModel<64>;
+// Built once from its prior (Models), not first flat and then again from the prior.
+struct TokenModel : entropy::RansModel<64> {
+  TokenModel() : RansModel(Deferred{}) {}
+};
 
 inline std::uint32_t zigzag(std::int32_t r) {
   return (static_cast<std::uint32_t>(r) << 1) ^ static_cast<std::uint32_t>(r >> 31);
@@ -153,11 +156,13 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
   if (cnt == 2) {
     // The mean of the two parallelograms; each axis's model by their spread there.
     const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]), a1 = P(g[3]), b1 = P(g[4]), o1 = P(g[5]);
-    const int base = kTwo + (div_round(act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]], 4) >= kSpreadAct ? kSpread : 0);
+    // round(sum / 4) >= 4 (halves away from zero), i.e. sum >= 14.
+    const int base = kTwo + (act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]] >= 4 * kSpreadAct - 2 ? kSpread : 0);
     for (int k = 0; k < 3; ++k) {
       const std::int64_t p0 = static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k];
       const std::int64_t p1 = static_cast<std::int64_t>(a1[k]) + b1[k] - o1[k];
-      r.pred[k] = div_round(p0 + p1, 2);
+      const std::int64_t sum = p0 + p1;
+      r.pred[k] = static_cast<std::int32_t>((sum + (sum >= 0)) >> 1);  // div_round(sum, 2) without the division
       const std::int64_t sd = p1 - p0, m = sd >> 63;
       const std::uint64_t d = static_cast<std::uint64_t>((sd ^ m) - m);  // |p1 - p0| < 2^33, branch-free
       r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(d)), kSpread - 1);
@@ -166,7 +171,8 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
     const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]);
     for (int k = 0; k < 3; ++k) r.pred[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k]);
     // Each axis's model by the extent of the neighbour triangle (x, y, o) there: 0 on a face normal to the axis.
-    const int base = kOne + (div_round(act[g[0]] + act[g[1]], 2) >= kSpreadAct ? kSpread : 0);
+    // round(sum / 2) >= 4, i.e. sum >= 7.
+    const int base = kOne + (act[g[0]] + act[g[1]] >= 2 * kSpreadAct - 1 ? kSpread : 0);
     for (int k = 0; k < 3; ++k) {
       // max - min of three codes in [0, 2^bits): branch-free (the comparisons are data-dependent coin flips).
       const std::int32_t x = a0[k], y = b0[k], o = o0[k];
@@ -242,6 +248,9 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
     return IVec3{std::bit_cast<std::int32_t>(out[i][0]), std::bit_cast<std::int32_t>(out[i][1]),
                  std::bit_cast<std::int32_t>(out[i][2])};
   };
+  // Raw bits per coordinate: at most those of the last active token (the models decode no other).
+  const int raw_max = kTokens.raw[num_tokens(bits) - 1];
+  const bool few_raw = 3 * raw_max <= 56;
   std::uint64_t avail = frontier ? 0 : n;
   for (std::uint32_t v = 0; v < n; ++v) {
     for (int spins = 0; v >= avail; ++spins) {  // wait for the connectivity pass (pipelined decode)
@@ -262,9 +271,12 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
     }
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
+    // The raw bits of the three coordinates fit one refill (12-bit codes: 3 x 11): one check per vertex.
+    const bool one_refill = few_raw && raw.ensure(3 * raw_max);
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t t = dec.get(models.tok[pr.ctx[k]], 0);
-      z[k] = kTokens.base[t] | raw.get(kTokens.raw[t]);  // branch-free: get(0) is 0
+      const int nr = kTokens.raw[t];
+      z[k] = kTokens.base[t] | (one_refill ? raw.take(nr) : raw.get(nr));  // branch-free: get(0) is 0
       // A code outside the grid is corrupt (the encoder's residuals land on it); wrap-free in 64 bits.
       const std::int64_t x = static_cast<std::int64_t>(pr.pred[k]) + unzigzag(z[k]);
       if (x < 0 || x > max_code) return make_error(ErrorCode::kCorrupt, "geometry section: position off the grid");
