@@ -190,8 +190,10 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
   return r;
 }
 
+// The bit length of the largest z, as that of their OR (std::max over an initializer list compiled to
+// data-dependent branches).
 inline std::uint8_t activity(const std::uint32_t z[3]) {
-  return static_cast<std::uint8_t>(bit_length(std::max({z[0], z[1], z[2]})));
+  return static_cast<std::uint8_t>(bit_length(z[0] | z[1] | z[2]));
 }
 
 }  // namespace
@@ -244,9 +246,10 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
   const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
   Models models(bits);
   std::vector<std::uint8_t> act(n, 0);
+  // Named members, not Vec3::operator[] (a chain of selects on the index).
   auto P = [&](std::uint32_t i) {
-    return IVec3{std::bit_cast<std::int32_t>(out[i][0]), std::bit_cast<std::int32_t>(out[i][1]),
-                 std::bit_cast<std::int32_t>(out[i][2])};
+    return IVec3{std::bit_cast<std::int32_t>(out[i].x), std::bit_cast<std::int32_t>(out[i].y),
+                 std::bit_cast<std::int32_t>(out[i].z)};
   };
   // Raw bits per coordinate: at most those of the last active token (the models decode no other).
   const int raw_max = kTokens.raw[num_tokens(bits) - 1];
@@ -271,17 +274,21 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
     }
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
+    std::int32_t code[3];
     // The raw bits of the three coordinates fit one refill (12-bit codes: 3 x 11): one check per vertex.
     const bool one_refill = few_raw && raw.ensure(3 * raw_max);
+#pragma GCC unroll 3
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t t = dec.get(models.tok[pr.ctx[k]], 0);
       const int nr = kTokens.raw[t];
       z[k] = kTokens.base[t] | (one_refill ? raw.take(nr) : raw.get(nr));  // branch-free: get(0) is 0
       // A code outside the grid is corrupt (the encoder's residuals land on it); wrap-free in 64 bits.
       const std::int64_t x = static_cast<std::int64_t>(pr.pred[k]) + unzigzag(z[k]);
-      if (x < 0 || x > max_code) return make_error(ErrorCode::kCorrupt, "geometry section: position off the grid");
-      out[v][k] = std::bit_cast<float>(static_cast<std::int32_t>(x));
+      if (static_cast<std::uint64_t>(x) > static_cast<std::uint64_t>(max_code))  // x < 0 or above the grid
+        return make_error(ErrorCode::kCorrupt, "geometry section: position off the grid");
+      code[k] = static_cast<std::int32_t>(x);
     }
+    out[v] = Vec3f{std::bit_cast<float>(code[0]), std::bit_cast<float>(code[1]), std::bit_cast<float>(code[2])};
     act[v] = activity(z);
     if (dec.overrun() || raw.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
   }
