@@ -106,9 +106,7 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
   // Sized up front (the counts are justified above) and written through pointers: the emit below is the
   // decoder's innermost step.
   auto& corners = out.corners;
-  // (A fill with a value, not resize(): VertexId's default member initialiser made that a scalar loop, ~4
-  // instructions per corner.)
-  corners.assign(static_cast<std::size_t>(3 * limits.num_faces), VertexId(0));
+  corners.resize(static_cast<std::size_t>(3 * limits.num_faces));
   const std::size_t nv = static_cast<std::size_t>(limits.num_vertices);
   out.pg.reset(new std::uint32_t[3 * kMaxPg * nv]);
   out.pg_count.reset(new std::uint8_t[nv]);
@@ -155,7 +153,7 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
   // Appends triangle (a, b, c) if real and within the header's count; returns its first corner or kNone.
   auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) __attribute__((always_inline)) -> std::uint32_t {
     ++faces;
-    if (a == kDummy || b == kDummy || c == kDummy) {
+    if ((a == kDummy) | (b == kDummy) | (c == kDummy)) {  // one branch, not three
       for (const std::uint32_t x : {a, b, c})
         if (x != kDummy) ++done[x];
       return kNone;
@@ -179,7 +177,8 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
     const std::uint32_t vo = cw[old].value, vn = vt[k];
     const std::uint32_t x = vt[k == 2 ? 0 : k + 1], y = vt[k == 0 ? 2 : k - 1];
     const std::uint32_t tip = std::max(vo, vn), o = std::min(vo, vn);
-    if (x < tip && y < tip && o < tip && pc[tip] < kMaxPg && tip >= frontier) {
+    // One branch for the five tests (tip is a real vertex, so pc[tip] is readable).
+    if ((x < tip) & (y < tip) & (o < tip) & (pc[tip] < kMaxPg) & (tip >= frontier)) {
       std::uint32_t* r = pw + 3 * (kMaxPg * static_cast<std::size_t>(tip) + pc[tip]++);
       r[0] = x, r[1] = y, r[2] = o;
     }
@@ -212,8 +211,6 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
     std::uint64_t size = 3;
     stack.clear();
     for (;;) {
-      // (The last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an error.)
-      if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
       const std::uint32_t n = gate, m = pool.nodes[n].next, p = pool.nodes[n].prev;
       const std::uint32_t s = dec.get(models.sym[ctx]);  // < 6 by the model; overrun checked every 64 faces
       const std::uint32_t a = pool.nodes[n].vtx, b = pool.nodes[m].vtx;
@@ -336,8 +333,11 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
         stack.pop_back();
         ctx = ConnModels::sym_context(kE, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
       }
-      // Every 64 faces (both sides do the same): the frontier, the published frontier, a read past the end.
+      // Every 64 faces (both sides do the same): the frontier, the published frontier, a read past the end, too
+      // many faces (the last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an
+      // error; an extra face is never stored, and 128 of them at most are decoded before this stops).
       if ((faces & 63) == 0) {
+        if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
         while (finished < nfinal && occ_store[finished] == 0) ++finished;
         frontier = std::max(finished, nfinal > kSlotWindow ? nfinal - kSlotWindow : 0);
         if (pipe && frontier >= published + 512) {
