@@ -136,6 +136,16 @@ struct Models {
   }
 };
 
+// Branch-free forms for the per-axis work (the library forms compiled to data-dependent branches here, measured
+// with callgrind's branch simulation): the bit length of v < 2^63 (std::bit_width tests v = 0 without lzcnt), and
+// v clamped to [0, max_code] for |v| < 2^30 (std::clamp).
+inline int bit_width_nb(std::uint64_t v) { return 63 - __builtin_clzll(v << 1 | 1); }
+inline std::int32_t clamp_code(std::int32_t v, std::int32_t max_code) {
+  v &= ~(v >> 31);  // below 0: 0
+  const std::int32_t d = v - max_code;
+  return v - (d & ~(d >> 31));  // above max_code: max_code
+}
+
 // The prediction of vertex v and the context of its residual symbols. `P(i)` returns vertex i's code (i < v).
 struct Prediction {
   IVec3 pred;
@@ -165,7 +175,7 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
       r.pred[k] = static_cast<std::int32_t>((sum + (sum >= 0)) >> 1);  // div_round(sum, 2) without the division
       const std::int64_t sd = p1 - p0, m = sd >> 63;
       const std::uint64_t d = static_cast<std::uint64_t>((sd ^ m) - m);  // |p1 - p0| < 2^33, branch-free
-      r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(d)), kSpread - 1);
+      r.ctx[k] = base + std::min(bit_width_nb(d), kSpread - 1);
     }
   } else if (cnt == 1) {
     const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]);
@@ -178,7 +188,7 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
       const std::int32_t x = a0[k], y = b0[k], o = o0[k];
       const std::int32_t hxy = x ^ ((x ^ y) & -(x < y)), lxy = y ^ ((x ^ y) & -(x < y));
       const std::int32_t hi = hxy ^ ((hxy ^ o) & -(hxy < o)), lo = lxy ^ ((lxy ^ o) & -(o < lxy));
-      r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(static_cast<std::uint32_t>(hi - lo))), kSpread - 1);
+      r.ctx[k] = base + std::min(bit_width_nb(static_cast<std::uint32_t>(hi - lo)), kSpread - 1);
     }
   } else {
     // No parallelogram: an older neighbour, else the previous vertex.
@@ -186,14 +196,14 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
     r.pred = a != kNone ? P(a) : v > 0 ? P(v - 1) : IVec3{0, 0, 0};
     r.ctx[0] = r.ctx[1] = r.ctx[2] = 0;
   }
-  for (int k = 0; k < 3; ++k) r.pred[k] = std::clamp(r.pred[k], 0, max_code);
+  for (int k = 0; k < 3; ++k) r.pred[k] = clamp_code(r.pred[k], max_code);
   return r;
 }
 
 // The bit length of the largest z, as that of their OR (std::max over an initializer list compiled to
 // data-dependent branches).
 inline std::uint8_t activity(const std::uint32_t z[3]) {
-  return static_cast<std::uint8_t>(bit_length(z[0] | z[1] | z[2]));
+  return static_cast<std::uint8_t>(bit_width_nb(z[0] | z[1] | z[2]));
 }
 
 }  // namespace
