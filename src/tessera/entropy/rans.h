@@ -45,12 +45,16 @@ struct RansModel {
   static constexpr int kBits = kScaleBits;
   static constexpr std::uint32_t kScale = 1u << kScaleBits;
   static_assert(K < static_cast<int>(kScale) / 2, "RansModel: too many symbols for the scale");
-  std::uint16_t freq[K];
-  std::uint16_t start[K];
-  std::uint32_t count[K];
+  // A symbol's decoding step reads its frequency and start and bumps its count: one record, one cache line
+  // (three separate arrays put them on three lines).
+  struct Sym {
+    std::uint16_t freq, start;
+    std::uint32_t count;
+  };
   std::uint32_t total = 0;
   std::uint16_t n = K;
   std::uint16_t left = 0, period = 0;
+  Sym sym[K];
   std::uint8_t slot[kScale];
 
   RansModel() { init(K); }
@@ -61,7 +65,7 @@ struct RansModel {
   // Active symbols 0..active-1, each with count `c0` (a flat start).
   void init(int active, std::uint32_t c0 = 16) {
     n = static_cast<std::uint16_t>(std::clamp(active, 2, K));
-    for (int i = 0; i < K; ++i) count[i] = i < n ? c0 : 0;
+    for (int i = 0; i < K; ++i) sym[i].count = i < n ? c0 : 0;
     total = static_cast<std::uint32_t>(c0) * n;
     period = 16;
     rebuild();
@@ -71,14 +75,14 @@ struct RansModel {
     n = static_cast<std::uint16_t>(std::clamp(active, 2, K));
     total = 0;
     for (int i = 0; i < K; ++i) {
-      count[i] = i < n ? std::clamp<std::uint32_t>(counts[i], 1, kMaxTotal / K) : 0;
-      total += count[i];
+      sym[i].count = i < n ? std::clamp<std::uint32_t>(counts[i], 1, kMaxTotal / K) : 0;
+      total += sym[i].count;
     }
     period = 16;
     rebuild();
   }
   void update(std::uint32_t s) {
-    count[s] += kIncrement;  // the total is summed at the rebuild
+    sym[s].count += kIncrement;  // the total is summed at the rebuild
     if (--left == 0) rebuild();
   }
 
@@ -88,12 +92,12 @@ struct RansModel {
   static constexpr std::uint32_t kMaxTotal = 1u << 16;
   void rebuild() {
     total = 0;
-    for (int i = 0; i < n; ++i) total += count[i];
+    for (int i = 0; i < n; ++i) total += sym[i].count;
     if (total > kMaxTotal) {
       total = 0;
       for (int i = 0; i < n; ++i) {
-        count[i] = (count[i] + 1) >> 1;
-        total += count[i];
+        sym[i].count = (sym[i].count + 1) >> 1;
+        total += sym[i].count;
       }
     }
     // freq_i = 1 + count_i * (4096 - n) / total (floor, by a 32-bit reciprocal), the rest to the largest count.
@@ -101,17 +105,17 @@ struct RansModel {
     const std::uint64_t recip = (static_cast<std::uint64_t>(spare) << 32) / total;
     std::uint32_t sum = 0, best = 0;
     for (int i = 0; i < n; ++i) {
-      const std::uint32_t f = 1 + static_cast<std::uint32_t>((count[i] * recip) >> 32);
-      freq[i] = static_cast<std::uint16_t>(f);
+      const std::uint32_t f = 1 + static_cast<std::uint32_t>((sym[i].count * recip) >> 32);
+      sym[i].freq = static_cast<std::uint16_t>(f);
       sum += f;
-      if (count[i] > count[best]) best = static_cast<std::uint32_t>(i);
+      if (sym[i].count > sym[best].count) best = static_cast<std::uint32_t>(i);
     }
-    freq[best] = static_cast<std::uint16_t>(freq[best] + (kScale - sum));
+    sym[best].freq = static_cast<std::uint16_t>(sym[best].freq + (kScale - sum));
     std::uint32_t c = 0;
     for (int i = 0; i < n; ++i) {
-      start[i] = static_cast<std::uint16_t>(c);
-      std::memset(slot + c, i, freq[i]);
-      c += freq[i];
+      sym[i].start = static_cast<std::uint16_t>(c);
+      std::memset(slot + c, i, sym[i].freq);
+      c += sym[i].freq;
     }
     left = period;
     if (period < 1024) period = static_cast<std::uint16_t>(period * 2);
@@ -128,7 +132,7 @@ class RansEncoder {
   template <class Model>
   void put(Model& m, std::uint32_t s, int lane = 0) {
     ops_.push_back(static_cast<std::uint32_t>(lane) << 28 | static_cast<std::uint32_t>(Model::kBits) << 24 |
-                   static_cast<std::uint32_t>(m.start[s]) << 12 | m.freq[s]);
+                   static_cast<std::uint32_t>(m.sym[s].start) << 12 | m.sym[s].freq);
     m.update(s);
   }
   std::size_t symbols() const { return ops_.size(); }
@@ -177,7 +181,8 @@ class RansDecoder {
     std::uint32_t x = x_[lane];
     const std::uint32_t sl = x & (Model::kScale - 1);
     const std::uint32_t s = m.slot[sl];
-    x = m.freq[s] * (x >> Model::kBits) + sl - m.start[s];
+    const auto e = m.sym[s];
+    x = e.freq * (x >> Model::kBits) + sl - e.start;
     if (x < kRansLow) {
       if (end_ - p_ >= 2) {
         x = (x << 16) | static_cast<std::uint32_t>(p_[0] | p_[1] << 8);
