@@ -55,7 +55,7 @@ struct RansModel {
   std::uint16_t n = K;
   std::uint16_t left = 0, period = 0;
   Sym sym[K];
-  std::uint8_t slot[kScale];
+  std::uint8_t slot[kScale + 16];  // 16 bytes of slack for rebuild()'s short fills
 
   RansModel() { init(K); }
   // Left unset: init() or init_counts() must come before any use (for arrays of models that start from counts,
@@ -114,8 +114,15 @@ struct RansModel {
     std::uint32_t c = 0;
     for (int i = 0; i < n; ++i) {
       sym[i].start = static_cast<std::uint16_t>(c);
-      std::memset(slot + c, i, sym[i].freq);
-      c += sym[i].freq;
+      const std::uint32_t f = sym[i].freq;
+      if (f <= 16) {  // two 8-byte stores instead of a memset call (the overshoot is overwritten next, or slack)
+        const std::uint64_t pattern = 0x0101010101010101ull * static_cast<std::uint64_t>(i);
+        std::memcpy(slot + c, &pattern, 8);
+        std::memcpy(slot + c + 8, &pattern, 8);
+      } else {
+        std::memset(slot + c, i, f);
+      }
+      c += f;
     }
     left = period;
     if (period < 1024) period = static_cast<std::uint16_t>(period * 2);
