@@ -222,8 +222,19 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
           const std::uint32_t v = visit(hole);
           if (v == kNone) return bad_vertex();
           const std::uint32_t t = emit(b, a, v);
-          link(pool.nodes[n].oc, t, 2, b, a, v);
-          if (v + 1 == nfinal && !glued_last) aw[v] = a != kDummy ? a : b != kDummy ? b : kNone;
+          if (v + 1 == nfinal && !glued_last) {
+            // A new vertex: the newest of the four, no slot used yet, above the frontier, so link()'s tests all
+            // hold and the parallelogram across the gate is its first (the most frequent record, written here).
+            aw[v] = a != kDummy ? a : b != kDummy ? b : kNone;
+            const std::uint32_t old = pool.nodes[n].oc;
+            if (t != kNone && old != kNone) {
+              std::uint32_t* r = pw + 3 * kMaxPg * static_cast<std::size_t>(v);
+              r[0] = b, r[1] = a, r[2] = cw[old].value;
+              pc[v] = 1;
+            }
+          } else {
+            link(pool.nodes[n].oc, t, 2, b, a, v);
+          }
           const std::uint32_t w = pool.make(v, corner(t, 1));
           pool.nodes[n].oc = corner(t, 0);
           pool.nodes[n].next = w, pool.nodes[w].prev = n, pool.nodes[w].next = m, pool.nodes[m].prev = w;
