@@ -138,12 +138,11 @@ struct Models {
 
 // Branch-free forms for the per-axis work (the library forms compiled to data-dependent branches here, measured
 // with callgrind's branch simulation): the bit length of v < 2^63 (std::bit_width tests v = 0 without lzcnt), and
-// v clamped to [0, max_code] for |v| < 2^30 (std::clamp).
+// v clamped to [0, max_code] (std::clamp).
 inline int bit_width_nb(std::uint64_t v) { return 63 - __builtin_clzll(v << 1 | 1); }
 inline std::int32_t clamp_code(std::int32_t v, std::int32_t max_code) {
-  v &= ~(v >> 31);  // below 0: 0
-  const std::int32_t d = v - max_code;
-  return v - (d & ~(d >> 31));  // above max_code: max_code
+  v = v < 0 ? 0 : v;  // two conditional moves
+  return v > max_code ? max_code : v;
 }
 
 // The prediction of vertex v and the context of its residual symbols. `P(i)` returns vertex i's code (i < v).
@@ -195,6 +194,7 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
     const std::uint32_t a = c.anchor[v];
     r.pred = a != kNone ? P(a) : v > 0 ? P(v - 1) : IVec3{0, 0, 0};
     r.ctx[0] = r.ctx[1] = r.ctx[2] = 0;
+    return r;  // a decoded code (or 0): on the grid already
   }
   for (int k = 0; k < 3; ++k) r.pred[k] = clamp_code(r.pred[k], max_code);
   return r;
