@@ -110,6 +110,39 @@ TEST(Rans, TruncatedOrGarbledStreamsStayBounded) {
   }
 }
 
+// The checked reads (get) and the unchecked ones after ensure (take) return the same bits from the same positions,
+// including next to the end of the stream, where ensure() declines and get() feeds zeros.
+TEST(Rans, BitReaderTakeAfterEnsureMatchesGet) {
+  std::mt19937 rng(9);
+  std::vector<int> widths;
+  std::string bytes;
+  entropy::BitWriter w(bytes);
+  std::vector<std::uint32_t> values;
+  for (int i = 0; i < 3000; ++i) {
+    const int n = static_cast<int>(rng() % 12);  // 0..11: the geometry pass's raw bits for 12-bit codes
+    const std::uint32_t v = n == 0 ? 0 : rng() & ((1u << n) - 1u);
+    widths.push_back(n), values.push_back(v);
+    w.put(v, n);
+  }
+  w.finish();
+  entropy::BitReader a(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+  entropy::BitReader b(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+  int declined = 0;
+  for (std::size_t i = 0; i + 3 <= widths.size(); i += 3) {
+    const bool fast = b.ensure(33);
+    declined += !fast;
+    for (std::size_t k = i; k < i + 3; ++k) {
+      const std::uint32_t x = a.get(widths[k]), y = fast ? b.take(widths[k]) : b.get(widths[k]);
+      ASSERT_EQ(x, values[k]) << k;
+      ASSERT_EQ(y, values[k]) << k;
+    }
+  }
+  EXPECT_GT(declined, 0);  // the last few vertices' worth of bits took the checked path
+  EXPECT_FALSE(a.overrun());
+  EXPECT_FALSE(b.overrun());
+  EXPECT_EQ(a.get(32), b.get(32));  // both at the same position: the zero tail
+}
+
 EncodeStats round_trip(const Mesh& in, int bits = 12) {
   return tessera::testing::round_trip_with(in, tessera::testing::codec_options(CodecId::kFast, bits));
 }
