@@ -71,10 +71,24 @@ struct ConnModels {
     const std::uint32_t da = a == kDummy ? 256u : done[a], db = b == kDummy ? 256u : done[b];
     return last * (3 * kDoneClasses) + kClassA[da] + kClassB[db];
   }
-  entropy::RansModel<6, 9> sym[6 * 3 * kDoneClasses];  // 512-slot tables: 90 of them stay in L2
+  struct SymModel : entropy::RansModel<6, 9> {
+    SymModel() : RansModel(Deferred{}) {}
+  };
+  struct OffsetModel : LengthModel {
+    OffsetModel() : LengthModel(Deferred{}) {}
+  };
+  SymModel sym[6 * 3 * kDoneClasses];  // 512-slot tables: 90 of them stay in L2
   entropy::RansModel<2> hole, glue, dir;
-  LengthModel offset[5], stack_index;
-  // Every model starts flat over its whole alphabet: the default constructor's init(K), done once.
+  OffsetModel offset[5];
+  LengthModel stack_index;
+  // Every model starts flat over its whole alphabet (init(K)); the 90 symbol models and the offset models are
+  // copies of one built model (a copy is a few vector moves, a build six table fills).
+  ConnModels() {
+    sym[0].init(6);
+    for (std::size_t i = 1; i < std::size(sym); ++i) sym[i] = sym[0];
+    offset[0].init(33);
+    for (std::size_t i = 1; i < std::size(offset); ++i) offset[i] = offset[0];
+  }
   static int size_class(std::uint64_t loop_size) {
     return bit_length(static_cast<std::uint32_t>(std::min<std::uint64_t>(loop_size, 255))) / 2;
   }
