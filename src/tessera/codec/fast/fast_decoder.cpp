@@ -153,7 +153,7 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
   // Appends triangle (a, b, c) if real and within the header's count; returns its first corner or kNone.
   auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) __attribute__((always_inline)) -> std::uint32_t {
     ++faces;
-    if (a == kDummy || b == kDummy || c == kDummy) {
+    if ((a == kDummy) | (b == kDummy) | (c == kDummy)) {  // one branch, not three
       for (const std::uint32_t x : {a, b, c})
         if (x != kDummy) ++done[x];
       return kNone;
@@ -177,7 +177,8 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
     const std::uint32_t vo = cw[old].value, vn = vt[k];
     const std::uint32_t x = vt[k == 2 ? 0 : k + 1], y = vt[k == 0 ? 2 : k - 1];
     const std::uint32_t tip = std::max(vo, vn), o = std::min(vo, vn);
-    if (x < tip && y < tip && o < tip && pc[tip] < kMaxPg && tip >= frontier) {
+    // One branch for the five tests (tip is a real vertex, so pc[tip] is readable).
+    if ((x < tip) & (y < tip) & (o < tip) & (pc[tip] < kMaxPg) & (tip >= frontier)) {
       std::uint32_t* r = pw + 3 * (kMaxPg * static_cast<std::size_t>(tip) + pc[tip]++);
       r[0] = x, r[1] = y, r[2] = o;
     }
@@ -210,8 +211,6 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
     std::uint64_t size = 3;
     stack.clear();
     for (;;) {
-      // (The last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an error.)
-      if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
       const std::uint32_t n = gate, m = pool.nodes[n].next, p = pool.nodes[n].prev;
       const std::uint32_t s = dec.get(models.sym[ctx]);  // < 6 by the model; overrun checked every 64 faces
       const std::uint32_t a = pool.nodes[n].vtx, b = pool.nodes[m].vtx;
@@ -223,8 +222,19 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
           const std::uint32_t v = visit(hole);
           if (v == kNone) return bad_vertex();
           const std::uint32_t t = emit(b, a, v);
-          link(pool.nodes[n].oc, t, 2, b, a, v);
-          if (v + 1 == nfinal && !glued_last) aw[v] = a != kDummy ? a : b != kDummy ? b : kNone;
+          if (v + 1 == nfinal && !glued_last) {
+            // A new vertex: the newest of the four, no slot used yet, above the frontier, so link()'s tests all
+            // hold and the parallelogram across the gate is its first (the most frequent record, written here).
+            aw[v] = a != kDummy ? a : b != kDummy ? b : kNone;
+            const std::uint32_t old = pool.nodes[n].oc;
+            if (t != kNone && old != kNone) {
+              std::uint32_t* r = pw + 3 * kMaxPg * static_cast<std::size_t>(v);
+              r[0] = b, r[1] = a, r[2] = cw[old].value;
+              pc[v] = 1;
+            }
+          } else {
+            link(pool.nodes[n].oc, t, 2, b, a, v);
+          }
           const std::uint32_t w = pool.make(v, corner(t, 1));
           pool.nodes[n].oc = corner(t, 0);
           pool.nodes[n].next = w, pool.nodes[w].prev = n, pool.nodes[w].next = m, pool.nodes[m].prev = w;
@@ -334,8 +344,11 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
         stack.pop_back();
         ctx = ConnModels::sym_context(kE, pool.nodes[gate].vtx, pool.nodes[pool.nodes[gate].next].vtx, done);
       }
-      // Every 64 faces (both sides do the same): the frontier, the published frontier, a read past the end.
+      // Every 64 faces (both sides do the same): the frontier, the published frontier, a read past the end, too
+      // many faces (the last faces of a piece may be a hole's dummy faces: only exceeding the header's count is an
+      // error; an extra face is never stored, and 128 of them at most are decoded before this stops).
       if ((faces & 63) == 0) {
+        if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
         while (finished < nfinal && occ_store[finished] == 0) ++finished;
         frontier = std::max(finished, nfinal > kSlotWindow ? nfinal - kSlotWindow : 0);
         if (pipe && frontier >= published + 512) {
@@ -395,24 +408,29 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
     // frontier (on the bunny it trails the newest vertex by ~2 %).
     pos.resize(n);
     std::atomic<std::uint64_t> frontier{0};
+    // Whoever claims the geometry pass first runs it: the worker as soon as it runs, or this thread once the
+    // connectivity pass is done if the worker has not started by then (a new thread may take longer to be
+    // scheduled than a small mesh's whole connectivity pass; the result is the same either way).
+    std::atomic<bool> claimed{false};
     Status gstatus;
     std::thread worker;
     Pipeline pipe;
     pipe.frontier = &frontier;
     pipe.started = [&](const Connectivity& conn) {
       try {
-        worker = std::thread([&gstatus, &frontier, &pos, geometry, bits = quant.bits, v = view(conn)] {
+        worker = std::thread([&gstatus, &frontier, &claimed, &pos, geometry, bits = quant.bits, v = view(conn)] {
+          if (claimed.exchange(true, std::memory_order_acq_rel)) return;
           gstatus = decode_positions(v, geometry, bits, pos, &frontier);
         });
       } catch (...) {  // no thread: decode the geometry after the connectivity below
       }
     };
     Status cs = decode_connectivity(connectivity, limits, conn_store, &pipe);
-    const bool ran = worker.joinable();
-    if (ran) worker.join();
+    const bool mine = !claimed.exchange(true, std::memory_order_acq_rel);
+    if (cs.ok() && mine) gstatus = decode_positions(view(*c), geometry, quant.bits, pos);
+    if (worker.joinable()) worker.join();
     if (!cs.ok()) return cs.take_error();
-    if (!ran) TESSERA_TRY(decode_positions(view(*c), geometry, quant.bits, pos));
-    else if (!gstatus.ok()) return gstatus.take_error();
+    if (!gstatus.ok()) return gstatus.take_error();
   } else {
     TESSERA_TRY(decode_connectivity(connectivity, limits, conn_store));
     pos.resize(n);

@@ -33,7 +33,10 @@ constexpr int kSpread = 12;       // spread / extent classes (a bit length, clam
 constexpr int kSpreadAct = 4;     // the activity only splits below / from 4
 // Models: 1 without a parallelogram (its activity is fixed), 2 x kSpread with one, 2 x kSpread with two.
 constexpr int kOne = 1, kTwo = 1 + 2 * kSpread, kCtx = 1 + 4 * kSpread;
-using TokenModel = entropy::RansModel<64>;
+// Built once from its prior (Models), not first flat and then again from the prior.
+struct TokenModel : entropy::RansModel<64> {
+  TokenModel() : RansModel(Deferred{}) {}
+};
 
 inline std::uint32_t zigzag(std::int32_t r) {
   return (static_cast<std::uint32_t>(r) << 1) ^ static_cast<std::uint32_t>(r >> 31);
@@ -133,6 +136,15 @@ struct Models {
   }
 };
 
+// Branch-free forms for the per-axis work (the library forms compiled to data-dependent branches here, measured
+// with callgrind's branch simulation): the bit length of v < 2^63 (std::bit_width tests v = 0 without lzcnt), and
+// v clamped to [0, max_code] (std::clamp).
+inline int bit_width_nb(std::uint64_t v) { return 63 - __builtin_clzll(v << 1 | 1); }
+inline std::int32_t clamp_code(std::int32_t v, std::int32_t max_code) {
+  v = v < 0 ? 0 : v;  // two conditional moves
+  return v > max_code ? max_code : v;
+}
+
 // The prediction of vertex v and the context of its residual symbols. `P(i)` returns vertex i's code (i < v).
 struct Prediction {
   IVec3 pred;
@@ -153,39 +165,45 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
   if (cnt == 2) {
     // The mean of the two parallelograms; each axis's model by their spread there.
     const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]), a1 = P(g[3]), b1 = P(g[4]), o1 = P(g[5]);
-    const int base = kTwo + (div_round(act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]], 4) >= kSpreadAct ? kSpread : 0);
+    // round(sum / 4) >= 4 (halves away from zero), i.e. sum >= 14.
+    const int base = kTwo + (act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]] >= 4 * kSpreadAct - 2 ? kSpread : 0);
     for (int k = 0; k < 3; ++k) {
       const std::int64_t p0 = static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k];
       const std::int64_t p1 = static_cast<std::int64_t>(a1[k]) + b1[k] - o1[k];
-      r.pred[k] = div_round(p0 + p1, 2);
+      const std::int64_t sum = p0 + p1;
+      r.pred[k] = static_cast<std::int32_t>((sum + (sum >= 0)) >> 1);  // div_round(sum, 2) without the division
       const std::int64_t sd = p1 - p0, m = sd >> 63;
       const std::uint64_t d = static_cast<std::uint64_t>((sd ^ m) - m);  // |p1 - p0| < 2^33, branch-free
-      r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(d)), kSpread - 1);
+      r.ctx[k] = base + std::min(bit_width_nb(d), kSpread - 1);
     }
   } else if (cnt == 1) {
     const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]);
     for (int k = 0; k < 3; ++k) r.pred[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k]);
     // Each axis's model by the extent of the neighbour triangle (x, y, o) there: 0 on a face normal to the axis.
-    const int base = kOne + (div_round(act[g[0]] + act[g[1]], 2) >= kSpreadAct ? kSpread : 0);
+    // round(sum / 2) >= 4, i.e. sum >= 7.
+    const int base = kOne + (act[g[0]] + act[g[1]] >= 2 * kSpreadAct - 1 ? kSpread : 0);
     for (int k = 0; k < 3; ++k) {
       // max - min of three codes in [0, 2^bits): branch-free (the comparisons are data-dependent coin flips).
       const std::int32_t x = a0[k], y = b0[k], o = o0[k];
       const std::int32_t hxy = x ^ ((x ^ y) & -(x < y)), lxy = y ^ ((x ^ y) & -(x < y));
       const std::int32_t hi = hxy ^ ((hxy ^ o) & -(hxy < o)), lo = lxy ^ ((lxy ^ o) & -(o < lxy));
-      r.ctx[k] = base + std::min(static_cast<int>(std::bit_width(static_cast<std::uint32_t>(hi - lo))), kSpread - 1);
+      r.ctx[k] = base + std::min(bit_width_nb(static_cast<std::uint32_t>(hi - lo)), kSpread - 1);
     }
   } else {
     // No parallelogram: an older neighbour, else the previous vertex.
     const std::uint32_t a = c.anchor[v];
     r.pred = a != kNone ? P(a) : v > 0 ? P(v - 1) : IVec3{0, 0, 0};
     r.ctx[0] = r.ctx[1] = r.ctx[2] = 0;
+    return r;  // a decoded code (or 0): on the grid already
   }
-  for (int k = 0; k < 3; ++k) r.pred[k] = std::clamp(r.pred[k], 0, max_code);
+  for (int k = 0; k < 3; ++k) r.pred[k] = clamp_code(r.pred[k], max_code);
   return r;
 }
 
+// The bit length of the largest z, as that of their OR (std::max over an initializer list compiled to
+// data-dependent branches).
 inline std::uint8_t activity(const std::uint32_t z[3]) {
-  return static_cast<std::uint8_t>(bit_length(std::max({z[0], z[1], z[2]})));
+  return static_cast<std::uint8_t>(bit_width_nb(z[0] | z[1] | z[2]));
 }
 
 }  // namespace
@@ -238,10 +256,14 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
   const std::int32_t max_code = static_cast<std::int32_t>((1u << bits) - 1u);
   Models models(bits);
   std::vector<std::uint8_t> act(n, 0);
+  // Named members, not Vec3::operator[] (a chain of selects on the index).
   auto P = [&](std::uint32_t i) {
-    return IVec3{std::bit_cast<std::int32_t>(out[i][0]), std::bit_cast<std::int32_t>(out[i][1]),
-                 std::bit_cast<std::int32_t>(out[i][2])};
+    return IVec3{std::bit_cast<std::int32_t>(out[i].x), std::bit_cast<std::int32_t>(out[i].y),
+                 std::bit_cast<std::int32_t>(out[i].z)};
   };
+  // Raw bits per coordinate: at most those of the last active token (the models decode no other).
+  const int raw_max = kTokens.raw[num_tokens(bits) - 1];
+  const bool few_raw = 3 * raw_max <= 56;
   std::uint64_t avail = frontier ? 0 : n;
   for (std::uint32_t v = 0; v < n; ++v) {
     for (int spins = 0; v >= avail; ++spins) {  // wait for the connectivity pass (pipelined decode)
@@ -262,14 +284,21 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
     }
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
+    std::int32_t code[3];
+    // The raw bits of the three coordinates fit one refill (12-bit codes: 3 x 11): one check per vertex.
+    const bool one_refill = few_raw && raw.ensure(3 * raw_max);
+#pragma GCC unroll 3
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t t = dec.get(models.tok[pr.ctx[k]], 0);
-      z[k] = kTokens.base[t] | raw.get(kTokens.raw[t]);  // branch-free: get(0) is 0
+      const int nr = kTokens.raw[t];
+      z[k] = kTokens.base[t] | (one_refill ? raw.take(nr) : raw.get(nr));  // branch-free: get(0) is 0
       // A code outside the grid is corrupt (the encoder's residuals land on it); wrap-free in 64 bits.
       const std::int64_t x = static_cast<std::int64_t>(pr.pred[k]) + unzigzag(z[k]);
-      if (x < 0 || x > max_code) return make_error(ErrorCode::kCorrupt, "geometry section: position off the grid");
-      out[v][k] = std::bit_cast<float>(static_cast<std::int32_t>(x));
+      if (static_cast<std::uint64_t>(x) > static_cast<std::uint64_t>(max_code))  // x < 0 or above the grid
+        return make_error(ErrorCode::kCorrupt, "geometry section: position off the grid");
+      code[k] = static_cast<std::int32_t>(x);
     }
+    out[v] = Vec3f{std::bit_cast<float>(code[0]), std::bit_cast<float>(code[1]), std::bit_cast<float>(code[2])};
     act[v] = activity(z);
     if (dec.overrun() || raw.overrun()) return make_error(ErrorCode::kTruncated, "geometry section: stream ends early");
   }
