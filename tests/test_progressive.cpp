@@ -24,6 +24,7 @@
 #include "tessera/codec/verify.h"
 #include "tessera/core/generators.h"
 #include "tessera/io/mesh_io.h"
+#include "tessera/metric/hausdorff.h"
 
 using namespace tessera;
 using tessera::testing::as_bytes;
@@ -635,6 +636,62 @@ TEST(Progressive, BaseShareAndBudgetLods) {
     EXPECT_EQ(d->num_vertices(), h->lods[k].vertices);
     EXPECT_EQ(d->num_faces(), h->lods[k].faces);
   }
+}
+
+// The simplifier's distance bound (ProgressiveStats::lod_bounds, the per-face bounds carried through the
+// collapses that ProgressiveOptions::bound_quantile vetoes by) is never below the distance it bounds: at full
+// precision every LOD's certified lower bound and sampled value of the symmetric Hausdorff distance to the full
+// mesh are at most the LOD's bound; the bounds only fall from LOD to LOD and end at 0. With and without the veto.
+TEST(Progressive, DistanceBoundIsNeverBelowTheMeasuredDistance) {
+  Mesh bumpy = gen::icosphere(4);
+  for (Vec3f& p : bumpy.mutable_positions()) {
+    const float r = 1.0f + 0.15f * std::sin(5.0f * p.x) * std::cos(4.0f * p.y) + 0.05f * std::sin(9.0f * p.z);
+    p = p * r;
+  }
+  double worst_ratio = 0, best_ratio = 1;
+  for (const double veto : {0.0, 0.75})
+    for (const Mesh& m : {bumpy, gen::torus(40, 16), gen::genus_surface(3, 3)}) {
+      if (sanitizer() && m.num_vertices() > 1500) continue;  // the measures dominate
+      SCOPED_TRACE(veto);
+      ProgressiveOptions o;
+      o.bound_quantile = veto;
+      o.coarse_step_fraction = 0;  // every LOD on the full grid: the bound is of the decoded LODs
+      o.hausdorff_samples = 0;
+      o.base_share = 0;
+      o.budget_shares = {0, 0, 0};
+      ProgressiveStats ps;
+      auto r = progressive_encode(m, o, nullptr, &ps);
+      ASSERT_TRUE(r.ok()) << r.error().message;
+      auto h = progressive_lods(as_bytes(*r));
+      ASSERT_TRUE(h.ok()) << h.error().message;
+      ASSERT_EQ(ps.lod_bounds.size(), h->lods.size());
+      ASSERT_GE(h->lods.size(), 3u);
+      EXPECT_EQ(ps.lod_bounds.back(), 0.0);
+      auto full = progressive_decode(as_bytes(*r));
+      ASSERT_TRUE(full.ok()) << full.error().message;
+      const double step = static_cast<double>(h->side) / 4095.0;
+      for (std::size_t k = 0; k + 1 < h->lods.size(); ++k) {
+        SCOPED_TRACE(k);
+        if (k > 0) {
+          EXPECT_LE(ps.lod_bounds[k], ps.lod_bounds[k - 1]);
+        }
+        auto lod = progressive_decode(as_bytes(*r), static_cast<int>(k));
+        ASSERT_TRUE(lod.ok()) << lod.error().message;
+        metric::MeasureOptions mo;
+        mo.samples = 5 * std::max(full->num_faces(), lod->num_faces());
+        mo.tolerance = 1e-3;
+        mo.threads = 1;
+        auto d = metric::measure_distance(*full, *lod, mo);
+        ASSERT_TRUE(d.ok()) << d.error().message;
+        EXPECT_GT(d->hausdorff, 0.0);
+        const double slack = 1e-6 * ps.lod_bounds[k] + 1e-3 * step;  // float positions
+        EXPECT_LE(d->hausdorff, ps.lod_bounds[k] + slack);
+        EXPECT_LE(d->hausdorff_lower, ps.lod_bounds[k] + slack);
+        worst_ratio = std::max(worst_ratio, d->hausdorff / ps.lod_bounds[k]);
+        best_ratio = std::min(best_ratio, d->hausdorff / ps.lod_bounds[k]);
+      }
+    }
+  std::printf("measured / bound: %.3f .. %.3f\n", best_ratio, worst_ratio);
 }
 
 TEST(ProgressiveCli, EncodeListDecode) {

@@ -53,6 +53,10 @@ struct ProgressiveOptions {
   std::uint32_t max_batches = 40;         // at most this many refinement batches (LODs = batches + 1)
   double min_batch_fraction = 0.01;       // stop simplifying when a batch would remove fewer vertices than this
   double cost_quantile = 0.5;             // a batch only performs collapses priced below this quantile
+  // kCollapse: of those, a collapse whose distance bound (full mesh <-> its new fan, both ways, carried per face
+  // through the collapses) exceeds this quantile of theirs and the mesh's bound so far waits for a later pass.
+  // 0 or 1: no veto.
+  double bound_quantile = 0.75;
   double removal_cost_quantile = 0.75;    // kRemoval: a batch only removes vertices priced below this quantile
   std::uint64_t hausdorff_samples = 8000;  // per direction and LOD; 0 skips the measure (stores 0)
   // kCollapse: coarse LODs at reduced precision. LOD k's precision is the smallest number of bits whose grid's
@@ -119,6 +123,10 @@ struct ProgressiveStats {
   // side stream of its own (so the two add up to about, not exactly, the batches' connectivity bytes).
   std::uint64_t split_bits = 0, cut_bits = 0;
   double simplify_seconds = 0, code_seconds = 0, measure_seconds = 0;
+  // kCollapse: per LOD, the simplifier's bound (model units) on the Hausdorff distance between the LOD's
+  // connectivity on the full-precision positions and the full quantized mesh (the last LOD's is 0); the LOD's
+  // coarser grid (LodInfo::bits) adds to it. Empty for kRemoval.
+  std::vector<double> lod_bounds;
 };
 
 Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOptions& options = {},

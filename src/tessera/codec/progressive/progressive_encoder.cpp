@@ -68,6 +68,7 @@ constexpr double kBudgetMinRoom = 0.1;
 struct Collapse {
   std::uint32_t u, v, ra, rb;  // u merges into v; faces (u, v, ra) and (u, rb, v) disappear
   double err = 0;              // squared distance (grid units) of u to v's fan just after the collapse
+  double bound = 0;            // distance bound (grid units) of v's new fan to the full mesh, both ways
 };
 
 Vec3d pos(const Topo& m, std::uint32_t v) {
@@ -83,6 +84,8 @@ class Simplifier {
     lock_.assign(nv, 0);
     mark_.assign(nv, 0);
     alive_face_.assign(m.tri.size(), 1);
+    fwd_.assign(m.tri.size(), 0.0);
+    rev_.assign(m.tri.size(), 0.0);
     double total_area = 0;
     std::size_t nondeg = 0;
     for (const auto& t : m.tri) {
@@ -114,8 +117,10 @@ class Simplifier {
     struct Cand {
       double cost;
       std::uint32_t u, v;
+      double bound;
     };
     std::vector<Cand> cand;
+    std::vector<double> bounds;
     const std::size_t nv = m_.q.size();
     for (std::uint32_t pass = 1; pass <= opt_.max_batches; ++pass) {
       cand.clear();
@@ -124,7 +129,7 @@ class Simplifier {
         if (dead_[u] || !ring_of(m_, u, r)) continue;
         for (std::uint32_t i = 0; i < r.k; ++i) {
           const std::uint32_t v = r.v[i];
-          cand.push_back({(quad_[u] + quad_[v]).eval(pos(m_, v)), u, v});
+          cand.push_back({(quad_[u] + quad_[v]).eval(pos(m_, v)), u, v, 0.0});
         }
       }
       if (cand.empty()) break;
@@ -135,16 +140,37 @@ class Simplifier {
       });
       const double q = std::clamp(opt_.cost_quantile, 0.0, 1.0);
       const double cut = cand[std::min(cand.size() - 1, static_cast<std::size_t>(q * static_cast<double>(cand.size())))].cost;
+      // Distance veto (ProgressiveOptions::bound_quantile): the candidates below the cost cut whose distance bound
+      // (collapse_bound) exceeds both the mesh's current bound and that quantile of theirs wait for a later,
+      // coarser pass, so that the pass raises the mesh's largest error as little as its quadric order allows.
+      const double bound_q = opt_.bound_quantile;
+      double veto = std::numeric_limits<double>::infinity();
+      if (bound_q > 0 && bound_q < 1) {
+        std::size_t n_below = 0;
+        while (n_below < cand.size() && cand[n_below].cost <= cut) ++n_below;
+        bounds.clear();
+        for (std::size_t i = 0; i < n_below; ++i) {
+          cand[i].bound = collapse_bound(cand[i].u, cand[i].v);
+          bounds.push_back(cand[i].bound);
+        }
+        if (!bounds.empty()) {
+          const auto at = std::min(bounds.size() - 1, static_cast<std::size_t>(bound_q * static_cast<double>(bounds.size())));
+          std::nth_element(bounds.begin(), bounds.begin() + static_cast<std::ptrdiff_t>(at), bounds.end());
+          veto = std::max(bounds[at], mesh_bound_);
+        }
+      }
       std::vector<Collapse> done;
       const bool capped = pass == opt_.max_batches;
       for (const Cand& c : cand) {
         if (c.cost > cut || (capped && done.size() >= last_cap_)) break;
+        if (c.bound > veto) continue;
         if (lock_[c.u] == pass || lock_[c.v] == pass || dead_[c.u] || dead_[c.v]) continue;
         Collapse col;
         if (!try_collapse(c.u, c.v, pass, col)) continue;
         done.push_back(col);
       }
       if (done.empty()) break;
+      for (const Collapse& col : done) mesh_bound_ = std::max(mesh_bound_, col.bound);
       alive_vertices_ -= done.size();
       const bool small = static_cast<double>(done.size()) < opt_.min_batch_fraction * static_cast<double>(alive_vertices_);
       batches.push_back(std::move(done));
@@ -191,6 +217,8 @@ class Simplifier {
       if (!(l_new > 1e-12 * l_old) || !(l_new > 0)) return false;
       if (dot(n_old, n_new) <= 0.0) return false;
     }
+    // Distance bounds of the faces that change (before the collapse moves them).
+    const double bound = collapse_bound(u, v, true);
     // Collapse.
     for (const std::uint32_t f : m_.vf[u]) {
       auto& t = m_.tri[f];
@@ -217,8 +245,38 @@ class Simplifier {
       const auto& t = m_.tri[f];
       err = std::min(err, metric::point_triangle_distance2(pu, pos(m_, t[0]), pos(m_, t[1]), pos(m_, t[2])));
     }
-    out = {u, v, ra, rb, std::isfinite(err) ? err : 0.0};
+    out = {u, v, ra, rb, std::isfinite(err) ? err : 0.0, bound};
     return true;
+  }
+
+  // Bound on the distance, both ways, between the full mesh and v's fan after collapsing u onto v (grid units;
+  // Klein, Liebich & Strasser 1996, with per-face bounds carried through the collapses as in Ciampalini et al.
+  // 1997). Face f of u becomes f' (u replaced by v). A point x of f is a convex combination with weight a at u, so
+  // its distance to f' is at most a |u - f'| (distance to a triangle is convex and the other two corners are
+  // shared): the full mesh's points within fwd(f) of f are within fwd(f) + |u - f'| of f', and those of the two
+  // vanishing faces (u, v, ra), (u, rb, v) likewise of the f' through v and ra (rb): fwd(f') = max(fwd(f), fwd of
+  // the vanishing faces) + |u - f'|. The other way, a point of f' is within |v - f| of f, which is within rev(f)
+  // of the full mesh: rev(f') = rev(f) + |v - f|. Faces of v without u keep theirs. With `commit` the new values
+  // are stored. Returns the largest of the new values.
+  double collapse_bound(std::uint32_t u, std::uint32_t v, bool commit = false) {
+    const Vec3d pu = pos(m_, u), pv = pos(m_, v);
+    double gone = 0;
+    for (const std::uint32_t f : m_.vf[u]) {
+      const auto& t = m_.tri[f];
+      if (t[0] == v || t[1] == v || t[2] == v) gone = std::max(gone, fwd_[f]);
+    }
+    double worst = 0;
+    for (const std::uint32_t f : m_.vf[u]) {
+      const auto& t = m_.tri[f];
+      if (t[0] == v || t[1] == v || t[2] == v) continue;
+      const Vec3d a = pos(m_, t[0]), b = pos(m_, t[1]), c = pos(m_, t[2]);
+      const Vec3d a2 = t[0] == u ? pv : a, b2 = t[1] == u ? pv : b, c2 = t[2] == u ? pv : c;
+      const double fw = std::max(fwd_[f], gone) + std::sqrt(metric::point_triangle_distance2(pu, a2, b2, c2));
+      const double rv = rev_[f] + std::sqrt(metric::point_triangle_distance2(pv, a, b, c));
+      if (commit) fwd_[f] = fw, rev_[f] = rv;
+      worst = std::max({worst, fw, rv});
+    }
+    return worst;
   }
 
   std::size_t corner(std::uint32_t f, std::uint32_t x) const {
@@ -239,6 +297,8 @@ class Simplifier {
   const ProgressiveOptions& opt_;
   std::vector<Quadric> quad_;
   std::vector<std::uint8_t> dead_, alive_face_;
+  std::vector<double> fwd_, rev_;  // per face: distance bounds full mesh -> face's region, face -> full mesh
+  double mesh_bound_ = 0;          // largest bound of a performed collapse
   std::vector<std::uint32_t> lock_, mark_, slot_;
   std::uint32_t stamp_ = 0;
   std::size_t alive_vertices_ = 0;
@@ -857,6 +917,15 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     pstats->base_vertices = lods[0].vertices;
     pstats->base_faces = lods[0].faces;
     pstats->batches = static_cast<std::uint32_t>(batches.size());
+    // LOD k still has batches[0 .. nb-k-1] collapsed: its bound is the largest of their collapses'.
+    const std::size_t nb = batches.size();
+    std::vector<double> upto(nb + 1, 0.0);
+    for (std::size_t j = 0; j < nb; ++j) {
+      upto[j + 1] = upto[j];
+      for (const Collapse& c : batches[j]) upto[j + 1] = std::max(upto[j + 1], c.bound);
+    }
+    pstats->lod_bounds.assign(lods.size(), 0.0);
+    for (std::size_t k = 0; k < lods.size() && k <= nb; ++k) pstats->lod_bounds[k] = upto[nb - k] * quant.step();
     pstats->split_bits = 8 * side_sel_bytes;
     pstats->cut_bits = 8 * side_cut_bytes;
     pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count() + resimplify_seconds;
