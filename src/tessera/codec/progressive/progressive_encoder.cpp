@@ -64,6 +64,8 @@ constexpr double kBaseShareMargin = 0.995;
 constexpr double kBudgetFill = 0.9;
 constexpr double kBudgetSlackBytes = 8;
 constexpr double kBudgetMinRoom = 0.1;
+// The simplifier's distance veto takes its quantile from about this many candidates per pass.
+constexpr std::size_t kBoundSamples = 4096;
 
 struct Collapse {
   std::uint32_t u, v, ra, rb;  // u merges into v; faces (u, v, ra) and (u, rb, v) disappear
@@ -117,7 +119,6 @@ class Simplifier {
     struct Cand {
       double cost;
       std::uint32_t u, v;
-      double bound;
     };
     std::vector<Cand> cand;
     std::vector<double> bounds;
@@ -129,7 +130,7 @@ class Simplifier {
         if (dead_[u] || !ring_of(m_, u, r)) continue;
         for (std::uint32_t i = 0; i < r.k; ++i) {
           const std::uint32_t v = r.v[i];
-          cand.push_back({(quad_[u] + quad_[v]).eval(pos(m_, v)), u, v, 0.0});
+          cand.push_back({(quad_[u] + quad_[v]).eval(pos(m_, v)), u, v});
         }
       }
       if (cand.empty()) break;
@@ -148,11 +149,11 @@ class Simplifier {
       if (bound_q > 0 && bound_q < 1) {
         std::size_t n_below = 0;
         while (n_below < cand.size() && cand[n_below].cost <= cut) ++n_below;
+        // The quantile from at most ~kBoundSamples candidates spread evenly over the cost order; a candidate's own
+        // bound is computed only when it comes up (below).
         bounds.clear();
-        for (std::size_t i = 0; i < n_below; ++i) {
-          cand[i].bound = collapse_bound(cand[i].u, cand[i].v);
-          bounds.push_back(cand[i].bound);
-        }
+        const std::size_t stride = std::max<std::size_t>(1, n_below / kBoundSamples);
+        for (std::size_t i = 0; i < n_below; i += stride) bounds.push_back(collapse_bound(cand[i].u, cand[i].v));
         if (!bounds.empty()) {
           const auto at = std::min(bounds.size() - 1, static_cast<std::size_t>(bound_q * static_cast<double>(bounds.size())));
           std::nth_element(bounds.begin(), bounds.begin() + static_cast<std::ptrdiff_t>(at), bounds.end());
@@ -163,8 +164,8 @@ class Simplifier {
       const bool capped = pass == opt_.max_batches;
       for (const Cand& c : cand) {
         if (c.cost > cut || (capped && done.size() >= last_cap_)) break;
-        if (c.bound > veto) continue;
         if (lock_[c.u] == pass || lock_[c.v] == pass || dead_[c.u] || dead_[c.v]) continue;
+        if (veto < std::numeric_limits<double>::infinity() && over_bound(c.u, c.v, veto)) continue;
         Collapse col;
         if (!try_collapse(c.u, c.v, pass, col)) continue;
         done.push_back(col);
@@ -258,6 +259,23 @@ class Simplifier {
   // the vanishing faces) + |u - f'|. The other way, a point of f' is within |v - f| of f, which is within rev(f)
   // of the full mesh: rev(f') = rev(f) + |v - f|. Faces of v without u keep theirs. With `commit` the new values
   // are stored. Returns the largest of the new values.
+  // collapse_bound(u, v) > limit, decided without the distances when the old bounds settle it: each new value is
+  // an old one plus a distance of at most |u - v| (u lies on f, v on f').
+  bool over_bound(std::uint32_t u, std::uint32_t v, double limit) {
+    double gone = 0, old = 0;
+    for (const std::uint32_t f : m_.vf[u]) {
+      const auto& t = m_.tri[f];
+      if (t[0] == v || t[1] == v || t[2] == v)
+        gone = std::max(gone, fwd_[f]);
+      else
+        old = std::max({old, fwd_[f], rev_[f]});
+    }
+    old = std::max(old, gone);
+    if (old > limit) return true;
+    if (old + norm(pos(m_, u) - pos(m_, v)) <= limit) return false;
+    return collapse_bound(u, v) > limit;
+  }
+
   double collapse_bound(std::uint32_t u, std::uint32_t v, bool commit = false) {
     const Vec3d pu = pos(m_, u), pv = pos(m_, v);
     double gone = 0;
