@@ -25,6 +25,14 @@
 // the base may move up (base_share: the finest first-pass LOD, or a partly undone pass, whose single-rate coding
 // fits 1 % of the stream; the simplification is rerun to stop there), and one more pass without measure finds the
 // batches spanning the budget shares, which are cut in two LODs (budget_shares).
+// Distance veto (bound_quantile): each face carries bounds on its distance to the full mesh both ways, carried
+// through the collapses as in Klein, Liebich & Strasser (1996, "Mesh reduction with error control") and
+// Ciampalini et al. (1997, "Multiresolution decimation based on global error"); a pass skips the candidates whose
+// bound exceeds the 0.75 quantile of its candidates' and the mesh's bound so far. Departures: per-face bounds
+// instead of per-sample distances, used to defer collapses, never to stop. Measured and rejected (bench_rd cells
+// won of 12, corpus bytes; docs/progressive.md "Distance veto"): quantile 0.5: 4, 238808 B; 0.9: 4; passes ordered
+// by the bound instead of the quadric: 2 cells, bunny +4.0 %; the budget cut's first part by the bound instead of
+// Collapse::err: the same 12 distances.
 #include <algorithm>
 #include <memory>
 #include <chrono>
