@@ -65,7 +65,8 @@ struct ProgressiveOptions {
   // LOD has `bits`. 0: every LOD at `bits`.
   double coarse_step_fraction = 0.25;
   // The same rule with this fraction (when > 0) at the LODs of at most small_lod_share x the full mesh's vertices.
-  double coarse_small_fraction = 0;
+  // 0.4 since the distance veto (docs/progressive.md "Distance veto"): fandisk's 5 % cell; 0 = off.
+  double coarse_small_fraction = 0.4;
   double small_lod_share = 0.05;
   // kCollapse, with coarse levels and a measure (two passes): the base mesh is the finest LOD of the first pass
   // whose single-rate (Edgebreaker) coding at its own precision lets header + base record fit in this share of
