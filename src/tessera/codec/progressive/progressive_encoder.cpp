@@ -267,23 +267,6 @@ class Simplifier {
   // the vanishing faces) + |u - f'|. The other way, a point of f' is within |v - f| of f, which is within rev(f)
   // of the full mesh: rev(f') = rev(f) + |v - f|. Faces of v without u keep theirs. With `commit` the new values
   // are stored. Returns the largest of the new values.
-  // collapse_bound(u, v) > limit, decided without the distances when the old bounds settle it: each new value is
-  // an old one plus a distance of at most |u - v| (u lies on f, v on f').
-  bool over_bound(std::uint32_t u, std::uint32_t v, double limit) {
-    double gone = 0, old = 0;
-    for (const std::uint32_t f : m_.vf[u]) {
-      const auto& t = m_.tri[f];
-      if (t[0] == v || t[1] == v || t[2] == v)
-        gone = std::max(gone, fwd_[f]);
-      else
-        old = std::max({old, fwd_[f], rev_[f]});
-    }
-    old = std::max(old, gone);
-    if (old > limit) return true;
-    if (old + norm(pos(m_, u) - pos(m_, v)) <= limit) return false;
-    return collapse_bound(u, v) > limit;
-  }
-
   double collapse_bound(std::uint32_t u, std::uint32_t v, bool commit = false) {
     const Vec3d pu = pos(m_, u), pv = pos(m_, v);
     double gone = 0;
@@ -303,6 +286,23 @@ class Simplifier {
       worst = std::max({worst, fw, rv});
     }
     return worst;
+  }
+
+  // collapse_bound(u, v) > limit, decided without the distances when the old bounds settle it: each new value is
+  // an old one plus a distance of at most |u - v| (u lies on f, v on f').
+  bool over_bound(std::uint32_t u, std::uint32_t v, double limit) {
+    double gone = 0, old = 0;
+    for (const std::uint32_t f : m_.vf[u]) {
+      const auto& t = m_.tri[f];
+      if (t[0] == v || t[1] == v || t[2] == v)
+        gone = std::max(gone, fwd_[f]);
+      else
+        old = std::max({old, fwd_[f], rev_[f]});
+    }
+    old = std::max(old, gone);
+    if (old > limit) return true;
+    if (old + norm(pos(m_, u) - pos(m_, v)) <= limit) return false;
+    return collapse_bound(u, v) > limit;
   }
 
   std::size_t corner(std::uint32_t f, std::uint32_t x) const {
