@@ -25,6 +25,14 @@
 // the base may move up (base_share: the finest first-pass LOD, or a partly undone pass, whose single-rate coding
 // fits 1 % of the stream; the simplification is rerun to stop there), and one more pass without measure finds the
 // batches spanning the budget shares, which are cut in two LODs (budget_shares).
+// Distance veto (bound_quantile): each face carries bounds on its distance to the full mesh both ways, carried
+// through the collapses as in Klein, Liebich & Strasser (1996, "Mesh reduction with error control") and
+// Ciampalini et al. (1997, "Multiresolution decimation based on global error"); a pass skips the candidates whose
+// bound exceeds the 0.75 quantile of its candidates' and the mesh's bound so far. Departures: per-face bounds
+// instead of per-sample distances, used to defer collapses, never to stop. Measured and rejected (bench_rd cells
+// won of 12, corpus bytes; docs/progressive.md "Distance veto"): quantile 0.5: 4, 238808 B; 0.9: 4; passes ordered
+// by the bound instead of the quadric: 2 cells, bunny +4.0 %; the budget cut's first part by the bound instead of
+// Collapse::err: the same 12 distances.
 #include <algorithm>
 #include <memory>
 #include <chrono>
@@ -64,10 +72,13 @@ constexpr double kBaseShareMargin = 0.995;
 constexpr double kBudgetFill = 0.9;
 constexpr double kBudgetSlackBytes = 8;
 constexpr double kBudgetMinRoom = 0.1;
+// The simplifier's distance veto takes its quantile from about this many candidates per pass.
+constexpr std::size_t kBoundSamples = 4096;
 
 struct Collapse {
   std::uint32_t u, v, ra, rb;  // u merges into v; faces (u, v, ra) and (u, rb, v) disappear
   double err = 0;              // squared distance (grid units) of u to v's fan just after the collapse
+  double bound = 0;            // distance bound (grid units) of v's new fan to the full mesh, both ways
 };
 
 Vec3d pos(const Topo& m, std::uint32_t v) {
@@ -83,6 +94,8 @@ class Simplifier {
     lock_.assign(nv, 0);
     mark_.assign(nv, 0);
     alive_face_.assign(m.tri.size(), 1);
+    fwd_.assign(m.tri.size(), 0.0);
+    rev_.assign(m.tri.size(), 0.0);
     double total_area = 0;
     std::size_t nondeg = 0;
     for (const auto& t : m.tri) {
@@ -116,6 +129,7 @@ class Simplifier {
       std::uint32_t u, v;
     };
     std::vector<Cand> cand;
+    std::vector<double> bounds;
     const std::size_t nv = m_.q.size();
     for (std::uint32_t pass = 1; pass <= opt_.max_batches; ++pass) {
       cand.clear();
@@ -135,16 +149,37 @@ class Simplifier {
       });
       const double q = std::clamp(opt_.cost_quantile, 0.0, 1.0);
       const double cut = cand[std::min(cand.size() - 1, static_cast<std::size_t>(q * static_cast<double>(cand.size())))].cost;
+      // Distance veto (ProgressiveOptions::bound_quantile): the candidates below the cost cut whose distance bound
+      // (collapse_bound) exceeds both the mesh's current bound and that quantile of theirs wait for a later,
+      // coarser pass, so that the pass raises the mesh's largest error as little as its quadric order allows.
+      const double bound_q = opt_.bound_quantile;
+      double veto = std::numeric_limits<double>::infinity();
+      if (bound_q > 0 && bound_q < 1) {
+        std::size_t n_below = 0;
+        while (n_below < cand.size() && cand[n_below].cost <= cut) ++n_below;
+        // The quantile from at most ~kBoundSamples candidates spread evenly over the cost order; a candidate's own
+        // bound is computed only when it comes up (below).
+        bounds.clear();
+        const std::size_t stride = std::max<std::size_t>(1, n_below / kBoundSamples);
+        for (std::size_t i = 0; i < n_below; i += stride) bounds.push_back(collapse_bound(cand[i].u, cand[i].v));
+        if (!bounds.empty()) {
+          const auto at = std::min(bounds.size() - 1, static_cast<std::size_t>(bound_q * static_cast<double>(bounds.size())));
+          std::nth_element(bounds.begin(), bounds.begin() + static_cast<std::ptrdiff_t>(at), bounds.end());
+          veto = std::max(bounds[at], mesh_bound_);
+        }
+      }
       std::vector<Collapse> done;
       const bool capped = pass == opt_.max_batches;
       for (const Cand& c : cand) {
         if (c.cost > cut || (capped && done.size() >= last_cap_)) break;
         if (lock_[c.u] == pass || lock_[c.v] == pass || dead_[c.u] || dead_[c.v]) continue;
+        if (veto < std::numeric_limits<double>::infinity() && over_bound(c.u, c.v, veto)) continue;
         Collapse col;
         if (!try_collapse(c.u, c.v, pass, col)) continue;
         done.push_back(col);
       }
       if (done.empty()) break;
+      for (const Collapse& col : done) mesh_bound_ = std::max(mesh_bound_, col.bound);
       alive_vertices_ -= done.size();
       const bool small = static_cast<double>(done.size()) < opt_.min_batch_fraction * static_cast<double>(alive_vertices_);
       batches.push_back(std::move(done));
@@ -191,6 +226,8 @@ class Simplifier {
       if (!(l_new > 1e-12 * l_old) || !(l_new > 0)) return false;
       if (dot(n_old, n_new) <= 0.0) return false;
     }
+    // Distance bounds of the faces that change (before the collapse moves them).
+    const double bound = collapse_bound(u, v, true);
     // Collapse.
     for (const std::uint32_t f : m_.vf[u]) {
       auto& t = m_.tri[f];
@@ -217,8 +254,55 @@ class Simplifier {
       const auto& t = m_.tri[f];
       err = std::min(err, metric::point_triangle_distance2(pu, pos(m_, t[0]), pos(m_, t[1]), pos(m_, t[2])));
     }
-    out = {u, v, ra, rb, std::isfinite(err) ? err : 0.0};
+    out = {u, v, ra, rb, std::isfinite(err) ? err : 0.0, bound};
     return true;
+  }
+
+  // Bound on the distance, both ways, between the full mesh and v's fan after collapsing u onto v (grid units;
+  // Klein, Liebich & Strasser 1996, with per-face bounds carried through the collapses as in Ciampalini et al.
+  // 1997). Face f of u becomes f' (u replaced by v). A point x of f is a convex combination with weight a at u, so
+  // its distance to f' is at most a |u - f'| (distance to a triangle is convex and the other two corners are
+  // shared): the full mesh's points within fwd(f) of f are within fwd(f) + |u - f'| of f', and those of the two
+  // vanishing faces (u, v, ra), (u, rb, v) likewise of the f' through v and ra (rb): fwd(f') = max(fwd(f), fwd of
+  // the vanishing faces) + |u - f'|. The other way, a point of f' is within |v - f| of f, which is within rev(f)
+  // of the full mesh: rev(f') = rev(f) + |v - f|. Faces of v without u keep theirs. With `commit` the new values
+  // are stored. Returns the largest of the new values.
+  double collapse_bound(std::uint32_t u, std::uint32_t v, bool commit = false) {
+    const Vec3d pu = pos(m_, u), pv = pos(m_, v);
+    double gone = 0;
+    for (const std::uint32_t f : m_.vf[u]) {
+      const auto& t = m_.tri[f];
+      if (t[0] == v || t[1] == v || t[2] == v) gone = std::max(gone, fwd_[f]);
+    }
+    double worst = 0;
+    for (const std::uint32_t f : m_.vf[u]) {
+      const auto& t = m_.tri[f];
+      if (t[0] == v || t[1] == v || t[2] == v) continue;
+      const Vec3d a = pos(m_, t[0]), b = pos(m_, t[1]), c = pos(m_, t[2]);
+      const Vec3d a2 = t[0] == u ? pv : a, b2 = t[1] == u ? pv : b, c2 = t[2] == u ? pv : c;
+      const double fw = std::max(fwd_[f], gone) + std::sqrt(metric::point_triangle_distance2(pu, a2, b2, c2));
+      const double rv = rev_[f] + std::sqrt(metric::point_triangle_distance2(pv, a, b, c));
+      if (commit) fwd_[f] = fw, rev_[f] = rv;
+      worst = std::max({worst, fw, rv});
+    }
+    return worst;
+  }
+
+  // collapse_bound(u, v) > limit, decided without the distances when the old bounds settle it: each new value is
+  // an old one plus a distance of at most |u - v| (u lies on f, v on f').
+  bool over_bound(std::uint32_t u, std::uint32_t v, double limit) {
+    double gone = 0, old = 0;
+    for (const std::uint32_t f : m_.vf[u]) {
+      const auto& t = m_.tri[f];
+      if (t[0] == v || t[1] == v || t[2] == v)
+        gone = std::max(gone, fwd_[f]);
+      else
+        old = std::max({old, fwd_[f], rev_[f]});
+    }
+    old = std::max(old, gone);
+    if (old > limit) return true;
+    if (old + norm(pos(m_, u) - pos(m_, v)) <= limit) return false;
+    return collapse_bound(u, v) > limit;
   }
 
   std::size_t corner(std::uint32_t f, std::uint32_t x) const {
@@ -239,6 +323,8 @@ class Simplifier {
   const ProgressiveOptions& opt_;
   std::vector<Quadric> quad_;
   std::vector<std::uint8_t> dead_, alive_face_;
+  std::vector<double> fwd_, rev_;  // per face: distance bounds full mesh -> face's region, face -> full mesh
+  double mesh_bound_ = 0;          // largest bound of a performed collapse
   std::vector<std::uint32_t> lock_, mark_, slot_;
   std::uint32_t stamp_ = 0;
   std::size_t alive_vertices_ = 0;
@@ -857,6 +943,15 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
     pstats->base_vertices = lods[0].vertices;
     pstats->base_faces = lods[0].faces;
     pstats->batches = static_cast<std::uint32_t>(batches.size());
+    // LOD k still has batches[0 .. nb-k-1] collapsed: its bound is the largest of their collapses'.
+    const std::size_t nb = batches.size();
+    std::vector<double> upto(nb + 1, 0.0);
+    for (std::size_t j = 0; j < nb; ++j) {
+      upto[j + 1] = upto[j];
+      for (const Collapse& c : batches[j]) upto[j + 1] = std::max(upto[j + 1], c.bound);
+    }
+    pstats->lod_bounds.assign(lods.size(), 0.0);
+    for (std::size_t k = 0; k < lods.size() && k <= nb; ++k) pstats->lod_bounds[k] = upto[nb - k] * quant.step();
     pstats->split_bits = 8 * side_sel_bytes;
     pstats->cut_bits = 8 * side_cut_bytes;
     pstats->simplify_seconds = std::chrono::duration<double>(t1 - t0).count() + resimplify_seconds;
