@@ -727,11 +727,12 @@ struct RunState {
   std::size_t step = 0;
   bool started = false;
   Prediction p;
-  // Angle prediction (AnglePredict): its weight in 1/32 (0: off); per vertex the corner count, a border flag, and
-  // the angle sum and number of its faces whose three vertices are coded.
+  // Angle prediction (AnglePredict): its weight in 1/32 (0: off); per vertex the corner count (0 on a border),
+  // and the angle sum (fixed point, kAngleOne per radian, saturating) and number of its faces whose three
+  // vertices are coded: 6 bytes per vertex, which keeps the decoder's peak under 2x the indexed mesh.
   int angle = 0;
-  std::vector<std::uint8_t> adeg, aborder, acnt;
-  std::vector<double> asum;
+  std::vector<std::uint8_t> adeg, acnt;
+  std::vector<std::uint32_t> asum;
 };
 
 // The angle-based tangential prediction (Vasa & Brunnett 2013, who predict the angles of v's triangle at the gate
@@ -744,6 +745,12 @@ struct RunState {
 // instructions on bunny00 and may differ between libraries): encoder and decoder evaluate the same expressions
 // in the same order.
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kAngleOne = 268435456.0;  // 2^28 per radian: sums up to 16 rad in a u32, steps of 4e-9 rad
+// Adds angle t in [0, pi] to a fixed-point sum (saturating; rounding half up is exact in doubles).
+inline void add_angle(std::uint32_t& sum, double t) {
+  const std::uint64_t s = sum + static_cast<std::uint64_t>(t * kAngleOne + 0.5);
+  sum = s > 0xFFFFFFFFull ? 0xFFFFFFFFu : static_cast<std::uint32_t>(s);
+}
 // atan(a) for a in [0, 1] (Abramowitz & Stegun 4.4.47, |error| <= 1e-5).
 inline double atan01(double a) {
   const double a2 = a * a;
@@ -766,12 +773,11 @@ inline void sin_cos(double t, double& sn, double& cs) {
 }
 template <class QF>
 [[gnu::noinline]] void angle_predict(const RunState& rs, std::uint32_t v, std::uint32_t x, std::uint32_t y, std::uint32_t z, QF&& Q, std::int64_t* t) {
-  if (rs.aborder[x] || rs.aborder[y]) return;
   const int lx = static_cast<int>(rs.adeg[x]) - static_cast<int>(rs.acnt[x]);
   const int ly = static_cast<int>(rs.adeg[y]) - static_cast<int>(rs.acnt[y]);
-  if (lx <= 0 || ly <= 0) return;
-  double al = (2 * kPi - rs.asum[x]) / lx, be = (2 * kPi - rs.asum[y]) / ly;
-  if (!rs.aborder[v] && rs.adeg[v] >= 3) {  // with v's angle 2 pi / (v's corners), scaled to a sum of pi
+  if (lx <= 0 || ly <= 0) return;  // also x or y on a border (corner count 0)
+  double al = (2 * kPi - rs.asum[x] / kAngleOne) / lx, be = (2 * kPi - rs.asum[y] / kAngleOne) / ly;
+  if (rs.adeg[v] >= 3) {  // (not on a border)  // with v's angle 2 pi / (v's corners), scaled to a sum of pi
     const double sc = kPi / (al + be + 2 * kPi / rs.adeg[v]);
     al *= sc, be *= sc;
   }
@@ -811,9 +817,9 @@ template <class QF>
   const double yy = std::sqrt(cx * cx + cy * cy + cz * cz);
   const double ta = vec_angle(yy, e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2]);
   const double tb = vec_angle(yy, -(e1[0] * e3[0] + e1[1] * e3[1] + e1[2] * e3[2]));
-  rs.asum[a] += ta;
-  rs.asum[b] += tb;
-  rs.asum[c] += std::max(0.0, kPi - ta - tb);
+  add_angle(rs.asum[a], ta);
+  add_angle(rs.asum[b], tb);
+  add_angle(rs.asum[c], std::max(0.0, kPi - ta - tb));
   for (const std::uint32_t u : {a, b, c})
     if (rs.acnt[u] < 255) ++rs.acnt[u];
 }
@@ -833,13 +839,15 @@ bool run(std::span<const VertexId> corners, std::uint64_t manifold_faces, std::s
     rs.budget = 2ull * nc + 16;
     rs.started = true;
     if (rs.angle) {
-      rs.adeg.assign(n, 0), rs.aborder.assign(n, 0), rs.acnt.assign(n, 0), rs.asum.assign(n, 0.0);
+      rs.adeg.assign(n, 0), rs.acnt.assign(n, 0), rs.asum.assign(n, 0);
       for (std::uint32_t c = 0; c < nc; ++c) {
         const std::uint32_t u = V[c].value;
         if (u >= n) return false;
         if (rs.adeg[u] < 255) ++rs.adeg[u];
-        if (opp[c] == kNone) rs.aborder[V[next_c(c)].value % n] = rs.aborder[V[prev_c(c)].value % n] = 1;
+        if (opp[c] == kNone) rs.acnt[V[next_c(c)].value % n] = rs.acnt[V[prev_c(c)].value % n] = 1;  // border
       }
+      for (std::size_t u = 0; u < n; ++u)
+        if (rs.acnt[u]) rs.adeg[u] = 0, rs.acnt[u] = 0;
     }
   }
   // A local copy of the corner budget (stored back on the way out): through the reference it would be reloaded
