@@ -42,9 +42,9 @@ struct Limits {
 // threads: 0 = std::thread::hardware_concurrency(), 1 = this thread only; with two or more (and at least
 // kPipelineMinVertices vertices) the geometry pass runs on a second thread behind the connectivity pass, or on
 // this one after it if that thread has not started by then (whichever claims it first). The output is the same
-// for every value. (Below ~4k vertices the second thread does not pay: on the 2-core VM it was measured on, a new
-// thread ran ~0.3 ms after its creation, about cow's whole one-thread decode; docs/fast.md has the figures.)
-constexpr std::uint64_t kPipelineMinVertices = 4096;
+// for every value. (Below ~16k vertices the second thread does not pay: on the 2-core VM it measured, a new
+// thread ran ~0.3 ms after its creation, fandisk's whole one-thread decode takes 0.5 ms.)
+constexpr std::uint64_t kPipelineMinVertices = 16384;
 Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
                     const Quantizer& quant, const Limits& limits, unsigned threads = 0);
 
