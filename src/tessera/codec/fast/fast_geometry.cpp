@@ -71,20 +71,6 @@ int num_tokens(int bits) {
   const std::uint32_t zmax = 2u * ((1u << bits) - 1u);
   return std::max<int>(16, static_cast<int>(token_of(zmax)) + 1);
 }
-// s / c rounded (half away from zero), c >= 1; up to 64 by a 32.32 reciprocal instead of a division (|s| < 2^31
-// then: 25-bit coordinates times at most 64 parallelograms). Encoder and decoder share it, so only determinism
-// matters, not the exact rounding of ties.
-constexpr std::array<std::uint64_t, 65> kRecip = [] {
-  std::array<std::uint64_t, 65> t{};
-  for (std::uint64_t c = 1; c <= 64; ++c) t[c] = ((std::uint64_t{1} << 32) + c - 1) / c;
-  return t;
-}();
-inline std::int32_t div_round(std::int64_t s, std::int64_t c) {
-  const std::uint64_t m = static_cast<std::uint64_t>(s < 0 ? -s : s) + static_cast<std::uint64_t>(c / 2);
-  const std::uint64_t q = c <= 64 && m < (std::uint64_t{1} << 31) ? (m * kRecip[static_cast<std::size_t>(c)]) >> 32
-                                                                  : m / static_cast<std::uint64_t>(c);
-  return s < 0 ? -static_cast<std::int32_t>(q) : static_cast<std::int32_t>(q);
-}
 
 // Priors: each model starts from the counts of a geometric distribution of z, P(z) ~ theta^z with theta = mu / (mu
 // + 1), whose mean mu follows the context's scale class e (the spread or extent bit length): mu = 2^(e - 1), at
@@ -171,7 +157,7 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
       const std::int64_t p0 = static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k];
       const std::int64_t p1 = static_cast<std::int64_t>(a1[k]) + b1[k] - o1[k];
       const std::int64_t sum = p0 + p1;
-      r.pred[k] = static_cast<std::int32_t>((sum + (sum >= 0)) >> 1);  // div_round(sum, 2) without the division
+      r.pred[k] = static_cast<std::int32_t>((sum + (sum >= 0)) >> 1);  // sum / 2 rounded, halves away from zero
       const std::int64_t sd = p1 - p0, m = sd >> 63;
       const std::uint64_t d = static_cast<std::uint64_t>((sd ^ m) - m);  // |p1 - p0| < 2^33, branch-free
       r.ctx[k] = base + std::min(bit_width_nb(d), kSpread - 1);
