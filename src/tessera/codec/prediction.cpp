@@ -777,7 +777,7 @@ template <class QF>
   const int ly = static_cast<int>(rs.adeg[y]) - static_cast<int>(rs.acnt[y]);
   if (lx <= 0 || ly <= 0) return;  // also x or y on a border (corner count 0)
   double al = (2 * kPi - rs.asum[x] / kAngleOne) / lx, be = (2 * kPi - rs.asum[y] / kAngleOne) / ly;
-  if (rs.adeg[v] >= 3) {  // (not on a border)  // with v's angle 2 pi / (v's corners), scaled to a sum of pi
+  if (rs.adeg[v] >= 3) {  // v not on a border: with v's angle 2 pi / (v's corners), scaled to a sum of pi
     const double sc = kPi / (al + be + 2 * kPi / rs.adeg[v]);
     al *= sc, be *= sc;
   }
@@ -1338,12 +1338,11 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
   // Candidates: world axes without blend, rotated without blend, rotated with the fitted blend. A blend fitted
   // to the mean of all parallelograms lost on the CAD meshes (cheese +3 % in the world frame, fandisk +1.5 %
   // rotated): their encoder mostly drops the crease parallelograms.
-  // Trials 3.. : rotated with trial 2's blend and the angle prediction at the weights kAngles.
-  constexpr int kAngles[] = {32};  // {24}: 157209 B against 156972 (docs in the opening comment)
-  constexpr int kT = 3 + static_cast<int>(std::size(kAngles));
+  // Trial 3: rotated, with the angle prediction at weight kAngleWeight and a blend fitted to it.
+  constexpr int kAngleWeight = 32;  // 24: 157209 B against 156972 (docs in the opening comment)
+  constexpr int kT = 4;
   Blend ws[kT] = {};
-  int angles[kT] = {};
-  for (int t = 3; t < kT; ++t) angles[t] = kAngles[t - 3];
+  int angles[kT] = {0, 0, 0, kAngleWeight};
   std::string out[kT];
   std::size_t bytes[kT];
   // With `whole`, each trial keeps its encoder and state so that the winner can go on to the end.
@@ -1378,15 +1377,15 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     fit_rs.reset();
     trial(2);
   };
-  // An angle trial: the blend fitted to its own prediction (a walk of the fit's sample from the start), then the
+  // The angle trial: the blend fitted to its own prediction (a walk of the fit's sample from the start), then the
   // trial with it.
-  auto angle_trial = [&](int t) {
+  auto angle_trial = [&] {
     FitPairs f;
     SeparateStore fs(const_cast<IVec3*>(q.data()), q.size());
     RunState frs(q.size());
-    frs.angle = angles[t];
-    ws[t] = blend_weights(mesh, manifold_faces, opposite, q, max_code, f, fs, frs, true);
-    trial(t);
+    frs.angle = angles[3];
+    ws[3] = blend_weights(mesh, manifold_faces, opposite, q, max_code, f, fs, frs, true);
+    trial(3);
   };
   std::thread helper;
   if (threads > 1 && q.size() >= kParallelTrialMin) {
@@ -1396,12 +1395,11 @@ bool choose_rotation(const Mesh& mesh, std::uint64_t manifold_faces, std::span<c
     }
   }
   trial(0);
-  angle_trial(3);
+  angle_trial();
   if (helper.joinable())
     helper.join();
   else
     fitted_trial();
-  for (int t = 4; t < kT; ++t) angle_trial(t);
   int best = 0;
   for (int t = 1; t < kT; ++t)
     if (bytes[t] < bytes[best]) best = t;
