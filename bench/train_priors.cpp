@@ -62,12 +62,11 @@ bool load(const std::string& path, Problem& pr) {
   const auto* data = reinterpret_cast<const std::uint8_t*>(bytes->data());
   auto pc = codec::parse_container({data, bytes->size()});
   if (!pc.ok()) return false;
-  const codec::SectionView* meta = pc->find(codec::kSectionMeta);
   const codec::SectionView* conn = pc->find(codec::kSectionConnectivity);
   const codec::SectionView* geom = pc->find(codec::kSectionGeometry);
-  if (!meta || !conn || !geom) return false;
+  if (!conn || !geom) return false;
   codec::eb::DecodeLimits lim{pc->header.num_vertices, pc->header.num_faces};
-  auto c = codec::eb::decode_connectivity(meta->bytes, conn->bytes, lim);
+  auto c = codec::eb::decode_connectivity(conn->bytes, lim);
   if (!c.ok()) return std::fprintf(stderr, "%s: %s\n", path.c_str(), c.error().message.c_str()), false;
   pr.max_code = static_cast<std::int32_t>((1u << pc->header.bits) - 1u);
   std::vector<Vec3f> codes(c->num_vertices);

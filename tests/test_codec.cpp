@@ -148,10 +148,9 @@ TEST(Codec, IsolatedDuplicateAndDegenerateFaces) {
   round_trip(m);
 }
 
-// An Edgebreaker file's meta and connectivity sections and the decode limits from its header.
+// An Edgebreaker file's connectivity section and the decode limits from its header.
 struct ConnSections {
   Result<codec::ParsedContainer> pc = make_error(ErrorCode::kInternal, "not parsed");
-  const codec::SectionView* meta = nullptr;
   const codec::SectionView* conn = nullptr;
   codec::eb::DecodeLimits limits;
   std::string file;
@@ -161,30 +160,38 @@ struct ConnSections {
     file = std::move(*enc);
     pc = codec::parse_container(as_bytes(file));
     if (!pc.ok()) return false;
-    meta = pc->find(codec::kSectionMeta);
     conn = pc->find(codec::kSectionConnectivity);
     limits.num_vertices = pc->header.num_vertices;
     limits.num_faces = pc->header.num_faces;
-    return meta && conn;
+    return conn && pc->sections.size() == 2 && !pc->find(codec::kSectionMeta);
   }
 };
 
-// Edgebreaker's counts open the connectivity section (format.md §5): the meta section is empty, a non-empty one
-// is rejected, and the counts decode to the exact face split (degenerate faces after the traversal's).
+// Edgebreaker's counts open the connectivity section (format.md §5): there is no meta section (a file with one,
+// i.e. three sections, is rejected), and the counts decode to the exact face split (degenerate faces after the
+// traversal's).
 TEST(Codec, EdgebreakerCountsInConnectivitySection) {
   Mesh m = with_isolated(gen::fin(), 2);
   m.add_triangle(0, 0, 1);
   ConnSections cs;
   ASSERT_TRUE(cs.from_mesh(m));
-  EXPECT_EQ(cs.meta->bytes.size(), 0u);
-  auto c = codec::eb::decode_connectivity(cs.meta->bytes, cs.conn->bytes, cs.limits);
+  auto c = codec::eb::decode_connectivity(cs.conn->bytes, cs.limits);
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->manifold_faces, m.num_faces() - 1);
   EXPECT_EQ(c->corners.size(), 3 * m.num_faces());
-  const std::uint8_t one = 0;
-  auto bad = codec::eb::decode_connectivity({&one, 1}, cs.conn->bytes, cs.limits);
+  const auto* geom = cs.pc->find(codec::kSectionGeometry);
+  ASSERT_NE(geom, nullptr);
+  auto view = [](const codec::SectionView* s) {
+    return std::string_view(reinterpret_cast<const char*>(s->bytes.data()), s->bytes.size());
+  };
+  const codec::SectionInput three[] = {
+      {codec::kSectionMeta, ""}, {codec::kSectionConnectivity, view(cs.conn)}, {codec::kSectionGeometry, view(geom)}};
+  const std::string with_meta = codec::write_container(cs.pc->header, three);
+  auto bad = decode_mesh(as_bytes(with_meta));
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.error().code, ErrorCode::kCorrupt);
+  const codec::SectionInput two[] = {{codec::kSectionConnectivity, view(cs.conn)}, {codec::kSectionGeometry, view(geom)}};
+  EXPECT_EQ(codec::write_container(cs.pc->header, two), cs.file);  // the writer is the encoder's
 }
 
 // The decoded opposite table (the geometry pass walks it): every link is symmetric and joins the two corners that
@@ -194,10 +201,9 @@ TEST(Codec, EdgebreakerOppositeTableAndWrongCounts) {
   for (const Mesh& m : {gen::torus(12, 8), gen::grid(9, 7), with_isolated(gen::genus_surface(2, 3), 1)}) {
     ConnSections cs;
     ASSERT_TRUE(cs.from_mesh(m));
-    const auto* meta = cs.meta;
     const auto* conn = cs.conn;
     const codec::eb::DecodeLimits& limits = cs.limits;
-    auto c = codec::eb::decode_connectivity(meta->bytes, conn->bytes, limits);
+    auto c = codec::eb::decode_connectivity(conn->bytes, limits);
     ASSERT_TRUE(c.ok()) << c.error().message;
     ASSERT_EQ(c->opposite.size(), 3 * c->manifold_faces);
     std::size_t unlinked = 0;
@@ -221,7 +227,7 @@ TEST(Codec, EdgebreakerOppositeTableAndWrongCounts) {
       codec::eb::DecodeLimits wrong = limits;
       wrong.num_vertices = static_cast<std::uint64_t>(static_cast<std::int64_t>(limits.num_vertices) + dv);
       wrong.num_faces = static_cast<std::uint64_t>(static_cast<std::int64_t>(limits.num_faces) + df);
-      auto w = codec::eb::decode_connectivity(meta->bytes, conn->bytes, wrong);
+      auto w = codec::eb::decode_connectivity(conn->bytes, wrong);
       ASSERT_FALSE(w.ok()) << "vertices " << dv << " faces " << df;
       EXPECT_TRUE(w.error().code == ErrorCode::kCorrupt || w.error().code == ErrorCode::kTruncated);
     }
@@ -503,6 +509,7 @@ TEST(Container, SectionTableRoundTripsAndRejectsBadTables) {
   codec::ContainerHeader h;
   h.num_vertices = 3;
   h.bits = 12;
+  const std::size_t fixed = codec::kFixedHeaderBytes + 3;  // + V = 3 and F = 0 as one-byte varints + the count
   const std::string big(300, 'x');  // a two-byte size varint
   const std::vector<std::vector<codec::SectionInput>> cases = {
       {}, {{3, ""}}, {{1, ""}, {2, big}, {3, "geom"}}, {{1, "a"}, {2, ""}, {3, ""}}};
@@ -512,10 +519,10 @@ TEST(Container, SectionTableRoundTripsAndRejectsBadTables) {
     for (const auto& s : sections) payload += s.bytes.size();
     std::size_t table = 0;
     for (std::size_t i = 0; i < sections.size(); ++i) table += 1 + (i + 1 < sections.size() ? (sections[i].bytes.size() >= 128 ? 2 : 1) : 0);
-    EXPECT_EQ(file.size(), codec::kFixedHeaderBytes + table + payload);
+    EXPECT_EQ(file.size(), fixed + table + payload);
     auto pc = codec::parse_container(as_bytes(file));
     ASSERT_TRUE(pc.ok()) << pc.error().message;
-    EXPECT_EQ(pc->header_bytes, codec::kFixedHeaderBytes + table);
+    EXPECT_EQ(pc->header_bytes, fixed + table);
     ASSERT_EQ(pc->sections.size(), sections.size());
     for (std::size_t i = 0; i < sections.size(); ++i) {
       EXPECT_EQ(pc->sections[i].id, sections[i].id);
@@ -529,21 +536,61 @@ TEST(Container, SectionTableRoundTripsAndRejectsBadTables) {
   // Without the checksum: a middle section larger than the file is kTruncated, a 11-byte varint kCorrupt,
   // a repeated id kCorrupt, a trailing byte after zero sections kCorrupt.
   std::string file = codec::write_container(h, cases[2]);
-  std::string cut = file.substr(0, codec::kFixedHeaderBytes + 10);
+  std::string cut = file.substr(0, fixed + 10);
   auto e = codec::parse_container(as_bytes(cut), false);
   ASSERT_FALSE(e.ok());
   EXPECT_EQ(e.error().code, ErrorCode::kTruncated);
-  std::string longvar = file.substr(0, codec::kFixedHeaderBytes + 1) + std::string(11, '\x80') + "\x01" + std::string(20, 'y');
+  std::string longvar = file.substr(0, fixed + 1) + std::string(11, '\x80') + "\x01" + std::string(20, 'y');
   e = codec::parse_container(as_bytes(longvar), false);
   ASSERT_FALSE(e.ok());
   EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
   std::string dup = file;
-  dup[codec::kFixedHeaderBytes + 2] = 1;  // the connectivity entry's id := the meta entry's
+  dup[fixed + 2] = 1;  // the connectivity entry's id := the meta entry's
   e = codec::parse_container(as_bytes(dup), false);
   ASSERT_FALSE(e.ok());
   EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
   std::string trailing = codec::write_container(h, cases[0]) + "z";
   e = codec::parse_container(as_bytes(trailing), false);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
+}
+
+// The counts (docs/format.md §1): LEB128 varints up to 2^32 - 1; a larger value or an 11-byte varint is
+// kCorrupt, a header cut inside them or before the section count kTruncated; the CRC covers them.
+TEST(Container, CountVarintsRoundTripAndAreChecked) {
+  codec::ContainerHeader h;
+  h.bits = 16;
+  h.origin = {1.5f, -2.0f, 0.25f};
+  h.side = 3.0f;
+  const codec::SectionInput one[] = {{3, "geometry"}};
+  for (const auto& [nv, nf] : {std::pair<std::uint32_t, std::uint32_t>{0, 0}, {127, 128}, {16384, 0xFFFFFFFFu}}) {
+    h.num_vertices = nv;
+    h.num_faces = nf;
+    const std::string file = codec::write_container(h, one);
+    auto pc = codec::parse_container(as_bytes(file));
+    ASSERT_TRUE(pc.ok()) << pc.error().message;
+    EXPECT_EQ(pc->header.num_vertices, nv);
+    EXPECT_EQ(pc->header.num_faces, nf);
+    EXPECT_EQ(pc->header.bits, 16);
+    EXPECT_EQ(pc->header.side, 3.0f);
+    for (std::size_t n = codec::kFixedHeaderBytes; n < pc->header_bytes; ++n) {
+      auto e = codec::parse_container(as_bytes(file.substr(0, n)), false);
+      ASSERT_FALSE(e.ok()) << n;
+      EXPECT_EQ(e.error().code, ErrorCode::kTruncated) << n;
+    }
+    std::string flipped = file;
+    flipped[codec::kFixedHeaderBytes] ^= 1;  // V's first byte: the CRC catches it
+    auto e = codec::parse_container(as_bytes(flipped));
+    ASSERT_FALSE(e.ok());
+    EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
+  }
+  std::string big = codec::write_container(h, one).substr(0, codec::kFixedHeaderBytes);
+  big += std::string("\x80\x80\x80\x80\x10", 5) + "\x00\x01\x03geometry";  // V = 2^32
+  auto e = codec::parse_container(as_bytes(big), false);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
+  std::string longvar = big.substr(0, codec::kFixedHeaderBytes) + std::string(11, '\x80') + "\x01\x00\x01\x03geometry";
+  e = codec::parse_container(as_bytes(longvar), false);
   ASSERT_FALSE(e.ok());
   EXPECT_EQ(e.error().code, ErrorCode::kCorrupt);
 }

@@ -59,11 +59,10 @@ Problem problem_of(const Mesh& in) {
   EXPECT_TRUE(bytes.ok());
   auto pc = codec::parse_container(as_bytes(*bytes));
   EXPECT_TRUE(pc.ok());
-  const codec::SectionView* meta = pc->find(codec::kSectionMeta);
   const codec::SectionView* conn = pc->find(codec::kSectionConnectivity);
   const codec::SectionView* geom = pc->find(codec::kSectionGeometry);
-  EXPECT_TRUE(meta && conn && geom);
-  auto c = codec::eb::decode_connectivity(meta->bytes, conn->bytes, {pc->header.num_vertices, pc->header.num_faces});
+  EXPECT_TRUE(conn && geom);
+  auto c = codec::eb::decode_connectivity(conn->bytes, {pc->header.num_vertices, pc->header.num_faces});
   EXPECT_TRUE(c.ok());
   pr.max_code = static_cast<std::int32_t>((1u << pc->header.bits) - 1u);
   std::vector<Vec3f> codes(c->num_vertices);

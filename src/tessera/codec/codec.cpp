@@ -171,8 +171,7 @@ Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options, 
       auto encoded = codec::eb::encode(mesh, quant, encode_threads(options));
       if (!encoded.ok()) return encoded.take_error();
       codec::eb::EncodedStreams& streams = *encoded;
-      const codec::SectionInput sections[] = {{codec::kSectionMeta, streams.meta},
-                                              {codec::kSectionConnectivity, streams.connectivity},
+      const codec::SectionInput sections[] = {{codec::kSectionConnectivity, streams.connectivity},
                                               {codec::kSectionGeometry, streams.geometry}};
       return package(mesh, quant, codec::kCodecEdgebreaker, sections, std::move(streams.final_to_input), stats);
     }
@@ -191,7 +190,7 @@ codec::Quantizer quantizer_of(const codec::ContainerHeader& h) {
   return q;
 }
 
-// The connectivity and geometry sections of the two-section codecs (2-6).
+// The connectivity and geometry sections (every codec but the progressive one).
 struct TwoSections {
   std::span<const std::uint8_t> connectivity, geometry;
 };
@@ -222,23 +221,20 @@ Result<Mesh> decode_two_section(const codec::ParsedContainer& pc, unsigned threa
 }
 
 Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
-  const auto* meta = pc.find(codec::kSectionMeta);
-  const auto* conn = pc.find(codec::kSectionConnectivity);
-  const auto* geom = pc.find(codec::kSectionGeometry);
-  if (!meta || !conn || !geom || pc.sections.size() != 3)
-    return make_error(ErrorCode::kCorrupt, "section table: need exactly the meta, connectivity and geometry sections");
+  auto s = two_sections(pc);
+  if (!s.ok()) return s.take_error();
   const codec::Quantizer quant = quantizer_of(pc.header);
   codec::eb::DecodeLimits limits;
   limits.num_vertices = pc.header.num_vertices;
   limits.num_faces = pc.header.num_faces;
-  return codec::eb::decode(meta->bytes, conn->bytes, geom->bytes, quant, limits);
+  return codec::eb::decode(s->connectivity, s->geometry, quant, limits);
 }
 
 }  // namespace
 
 Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
-  // The progressive stream has its own layout after the common 40-byte header (per-LOD CRCs, so that a prefix
-  // stays decodable); decode_mesh wants the whole mesh, so a stream cut inside a later LOD is kTruncated here
+  // The progressive stream has its own layout after the common magic, version and codec bytes (per-LOD CRCs,
+  // so that a prefix stays decodable); decode_mesh wants the whole mesh, so a stream cut inside a later LOD is kTruncated here
   // (progressive_decode gives the LOD).
   if (bytes.size() > 5 && bytes[0] == 'T' && bytes[1] == 'E' && bytes[2] == 'S' && bytes[3] == 'S' &&
       bytes[5] == codec::kCodecProgressive) {

@@ -4,6 +4,9 @@
 // Section table (version 3): per section a u8 id and, except for the last section, a LEB128 size; the last
 // section takes the rest of the file. 6-7 bytes for the Edgebreaker codec's three sections instead of version
 // 2's fixed 8 bytes per entry (24), i.e. -17.5 bytes per file (-0.12 % of the dev corpus total).
+// Header (version 6): the counts as varints, the CRC moved next to the codec id, one flags byte, no reserved
+// bytes, and the Edgebreaker codec without its empty meta section: 46 -> 36..37 bytes per file (dev corpus
+// -107 B, -0.07 %).
 #include "tessera/codec/container.h"
 
 #include <cmath>
@@ -17,7 +20,7 @@ namespace tessera::codec {
 namespace {
 
 constexpr char kMagic[4] = {'T', 'E', 'S', 'S'};
-constexpr std::size_t kCrcOffset = 36;
+constexpr std::size_t kCrcOffset = 6;
 
 std::uint32_t file_crc(std::span<const std::uint8_t> b) {
   std::uint32_t c = entropy::crc32(b.data(), kCrcOffset);
@@ -32,17 +35,16 @@ std::string write_container(const ContainerHeader& h, std::span<const SectionInp
   for (char c : kMagic) w.u8(static_cast<std::uint8_t>(c));
   w.u8(h.version);
   w.u8(h.codec);
-  w.u16(h.flags);
-  w.u32(h.num_vertices);
-  w.u32(h.num_faces);
+  w.u32(0);  // CRC, patched below
+  w.u8(h.flags);
   w.u8(h.bits);
-  w.u8(static_cast<std::uint8_t>(sections.size()));
-  w.u16(0);
   w.f32(h.origin.x);
   w.f32(h.origin.y);
   w.f32(h.origin.z);
   w.f32(h.side);
-  w.u32(0);  // CRC, patched below
+  w.varint(h.num_vertices);
+  w.varint(h.num_faces);
+  w.u8(static_cast<std::uint8_t>(sections.size()));
   for (std::size_t i = 0; i < sections.size(); ++i) {
     w.u8(sections[i].id);
     if (i + 1 < sections.size()) w.varint(sections[i].bytes.size());
@@ -61,36 +63,41 @@ Result<ParsedContainer> parse_container(std::span<const std::uint8_t> bytes, boo
     return make_error(ErrorCode::kParse, "not a .tess file (bad magic)");
   if (bytes.size() < kFixedHeaderBytes)
     return make_error(ErrorCode::kTruncated, fmt::format("header: {} bytes, need {}", bytes.size(), kFixedHeaderBytes));
-  std::uint8_t m, nsec, bits;
-  std::uint16_t reserved;
+  std::uint8_t m, nsec = 0, bits;
   std::uint32_t crc;
   auto& h = pc.header;
   (void)r.u8(m), (void)r.u8(m), (void)r.u8(m), (void)r.u8(m);
   (void)r.u8(h.version);
   (void)r.u8(h.codec);
-  (void)r.u16(h.flags);
-  (void)r.u32(h.num_vertices);
-  (void)r.u32(h.num_faces);
+  (void)r.u32(crc);
+  (void)r.u8(h.flags);
   (void)r.u8(bits);
-  (void)r.u8(nsec);
-  (void)r.u16(reserved);
   (void)r.f32(h.origin.x);
   (void)r.f32(h.origin.y);
   (void)r.f32(h.origin.z);
   (void)r.f32(h.side);
-  (void)r.u32(crc);
   h.bits = bits;
   if (h.version != kFormatVersion)
     return make_error(ErrorCode::kUnsupported, fmt::format("header byte 4: format version {} (this build reads {})",
                                                            h.version, kFormatVersion));
   if (h.codec < 1 || h.codec > kMaxCodecId)
     return make_error(ErrorCode::kUnsupported, fmt::format("header byte 5: unknown codec id {}", h.codec));
-  if (h.flags != 0) return make_error(ErrorCode::kUnsupported, fmt::format("header byte 6: unknown flags {:#x}", h.flags));
-  if (bits < 1 || bits > 24) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 16: bits {} not in 1..24", bits));
-  if (nsec > kMaxSections) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 17: {} sections", nsec));
-  if (reserved != 0) return make_error(ErrorCode::kCorrupt, "header byte 18: reserved field is not zero");
+  if (h.flags != 0) return make_error(ErrorCode::kUnsupported, fmt::format("header byte 10: unknown flags {:#x}", h.flags));
+  if (bits < 1 || bits > 24) return make_error(ErrorCode::kCorrupt, fmt::format("header byte 11: bits {} not in 1..24", bits));
   if (!is_finite(h.origin) || !std::isfinite(h.side) || h.side < 0)
-    return make_error(ErrorCode::kCorrupt, "header byte 20: origin/side not finite");
+    return make_error(ErrorCode::kCorrupt, "header byte 12: origin/side not finite");
+  for (std::uint32_t* count : {&h.num_vertices, &h.num_faces}) {
+    std::uint64_t v = 0;
+    if (!r.varint(v)) {
+      if (r.remaining() >= 10) return make_error(ErrorCode::kCorrupt, "header: bad vertex or face count");
+      return make_error(ErrorCode::kTruncated, "header: the vertex and face counts are cut off");
+    }
+    if (v > 0xFFFFFFFFu)
+      return make_error(ErrorCode::kCorrupt, fmt::format("header: count {} does not fit in 32 bits", v));
+    *count = static_cast<std::uint32_t>(v);
+  }
+  if (!r.u8(nsec)) return make_error(ErrorCode::kTruncated, "header: the section count is cut off");
+  if (nsec > kMaxSections) return make_error(ErrorCode::kCorrupt, fmt::format("header: {} sections", nsec));
   std::uint64_t total = 0;  // bytes of the sections before the current one
   std::vector<std::uint64_t> sizes;
   std::vector<std::uint8_t> ids;
@@ -131,7 +138,7 @@ Result<ParsedContainer> parse_container(std::span<const std::uint8_t> bytes, boo
     const std::uint32_t actual = file_crc(bytes);
     if (actual != crc)
       return make_error(ErrorCode::kCorrupt,
-                        fmt::format("header byte 36: CRC-32 mismatch (stored {:08x}, computed {:08x}): the file is corrupted or "
+                        fmt::format("header byte 6: CRC-32 mismatch (stored {:08x}, computed {:08x}): the file is corrupted or "
                                     "truncated", crc, actual));
   }
   pc.header_bytes = table_end;

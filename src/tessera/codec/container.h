@@ -1,5 +1,5 @@
-// The .tess container: a fixed 40-byte header, a section table (per section a u8 id and, but for the last, a
-// LEB128 size) and the section payloads (docs/format.md).
+// The .tess container: a 28-byte fixed header, the vertex and face counts as LEB128 varints, a section table (a
+// u8 count; per section a u8 id and, but for the last, a LEB128 size) and the section payloads (docs/format.md).
 //
 // Contract: write_container lays out the header and sections and fills in the CRC-32. parse_container checks
 // magic, version, reserved fields, the section table against the real byte count (no size is trusted), and the
@@ -19,7 +19,7 @@
 
 namespace tessera::codec {
 
-constexpr std::uint8_t kFormatVersion = 5;  // 5: angle prediction flag in the geometry header; 4: progressive header v2, codec 8; 3: compact section table; 2: trained model priors; older is rejected
+constexpr std::uint8_t kFormatVersion = 6;  // 6: compact header, no meta section; 5: angle prediction flag in the geometry header; 4: progressive header v2, codec 8; 3: compact section table; 2: trained model priors; older is rejected
 constexpr std::uint8_t kCodecEdgebreaker = 1;
 constexpr std::uint8_t kCodecStrips = 2;  // codec/direct: strip_coder connectivity
 constexpr std::uint8_t kCodecGtm = 3;     // codec/direct: Deering generalized triangle mesh
@@ -29,15 +29,16 @@ constexpr std::uint8_t kCodecGuided = 6;
 constexpr std::uint8_t kCodecProgressive = 7;
 constexpr std::uint8_t kCodecFast = 8;  // codec/fast: rANS Edgebreaker + multi-parallelogram, for decode speed
 constexpr std::uint8_t kMaxCodecId = 8;  // ids the container accepts; decode_mesh says which this build decodes
-constexpr std::size_t kFixedHeaderBytes = 40;
+constexpr std::size_t kFixedHeaderBytes = 28;  // then varint V, varint F, u8 section count, the table
 constexpr std::uint8_t kMaxSections = 16;
 
+// Id 1 was the Edgebreaker codec's empty meta section (format version 5 and before); no codec writes it now.
 enum SectionId : std::uint8_t { kSectionMeta = 1, kSectionConnectivity = 2, kSectionGeometry = 3 };
 
 struct ContainerHeader {
   std::uint8_t version = kFormatVersion;
   std::uint8_t codec = kCodecEdgebreaker;
-  std::uint16_t flags = 0;
+  std::uint8_t flags = 0;
   std::uint32_t num_vertices = 0;
   std::uint32_t num_faces = 0;
   std::uint8_t bits = 12;

@@ -59,10 +59,8 @@ struct Pool {
 
 }  // namespace
 
-Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_bytes,
-                                         std::span<const std::uint8_t> conn_bytes, const DecodeLimits& limits) {
-  // The counts at the start of the connectivity stream (format.md §5; the meta section is empty).
-  if (!meta_bytes.empty()) return corrupt("meta", "not empty");
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> conn_bytes, const DecodeLimits& limits) {
+  // The counts at the start of the connectivity stream (format.md §5).
   // The section omits the range coder's leading 0 byte and the flush's three trailing 0 bytes (format.md §6).
   std::vector<std::uint8_t> stream(conn_bytes.size() + 4, 0);
   std::copy(conn_bytes.begin(), conn_bytes.end(), stream.begin() + 1);
@@ -357,9 +355,9 @@ Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta_byte
   return out;
 }
 
-Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uint8_t> conn,
-                    std::span<const std::uint8_t> geom, const Quantizer& quant, const DecodeLimits& limits) {
-  auto c = decode_connectivity(meta, conn, limits);
+Result<Mesh> decode(std::span<const std::uint8_t> conn, std::span<const std::uint8_t> geom, const Quantizer& quant,
+                    const DecodeLimits& limits) {
+  auto c = decode_connectivity(conn, limits);
   if (!c.ok()) return c.take_error();
   const std::size_t n = static_cast<std::size_t>(c->num_vertices);
   if (n > justified(geom.size())) return corrupt("geometry", "too short for the announced vertex count");

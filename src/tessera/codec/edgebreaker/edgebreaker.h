@@ -474,7 +474,7 @@ void apply_priors(ConnModels& m, std::span<const std::int8_t> bits, std::span<co
 // --- entry points ---
 
 struct EncodedStreams {
-  std::string meta, connectivity, geometry;  // meta: empty (format.md §5)
+  std::string connectivity, geometry;  // the counts open the connectivity section (format.md §5)
   std::vector<std::uint32_t> final_to_input;  // decoded vertex id -> input vertex id
 };
 
@@ -502,10 +502,9 @@ struct Connectivity {
   std::uint64_t manifold_faces = 0;
 };
 
-Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> meta, std::span<const std::uint8_t> connectivity,
-                                         const DecodeLimits& limits);
+Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> connectivity, const DecodeLimits& limits);
 
-Result<Mesh> decode(std::span<const std::uint8_t> meta, std::span<const std::uint8_t> connectivity,
-                    std::span<const std::uint8_t> geometry, const Quantizer& quant, const DecodeLimits& limits);
+Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                    const Quantizer& quant, const DecodeLimits& limits);
 
 }  // namespace tessera::codec::eb

@@ -11,7 +11,7 @@
 // loop nodes that can be a split's third vertex (three or more triangles left, from the valences), coded below
 // the candidate count of the loop half they walk when both sides can count it (edgebreaker.h, OffsetCoder), and hole
 // (dummy) vertices are flagged in the connectivity stream at their C, glued copies of non-manifold vertices at
-// their creation (the counts open the stream; the meta section is empty). That keeps the decoder a single forward
+// their creation (the counts open the stream; there is no meta section). That keeps the decoder a single forward
 // pass with O(1) work per C/L/R/E symbol. The symbols are coded
 // valence-aware, after Touma & Gotsman's valence coder (1998) and Alliez & Desbrun's "Valence-driven
 // connectivity encoding for 3D meshes" (2001): each vertex's valence in its closed piece is coded when the vertex
@@ -325,7 +325,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
     final_of_original[orig] = nfinal++;
     out.final_to_input.push_back(orig);
   }
-  // Trailer: the degenerate faces (final ids). The meta section stays empty (format.md §5).
+  // Trailer: the degenerate faces (final ids). (format.md §5).
   {
     entropy::UIntModel<32, 2> m_id;
     for (const auto& d : cm.degenerate)

@@ -116,7 +116,7 @@ struct ProgressiveHeader {
 
 struct ProgressiveStats {
   std::uint64_t base_bytes = 0;         // LOD 0 payload
-  std::uint64_t connectivity_bits = 0;  // over the whole stream (base meta + connectivity + split records)
+  std::uint64_t connectivity_bits = 0;  // over the whole stream (base connectivity + split records)
   std::uint64_t geometry_bits = 0;
   std::uint64_t base_vertices = 0, base_faces = 0;
   std::uint32_t batches = 0;

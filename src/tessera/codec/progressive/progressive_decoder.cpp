@@ -262,17 +262,15 @@ Status decode_base(std::span<const std::uint8_t> payload, const Quantizer& quant
   const int shift = quant.bits - bits;
   const Quantizer cq = coarse_quantizer(quant, bits);
   std::size_t pos = 0;
-  std::uint64_t meta_len = 0, conn_len = 0;
-  if (!read_varint(payload, pos, meta_len) || !read_varint(payload, pos, conn_len) ||
-      meta_len > payload.size() - pos || conn_len > payload.size() - pos - meta_len)
-    return make_error(ErrorCode::kCorrupt, "base mesh: section lengths exceed the LOD");
-  const auto meta = payload.subspan(pos, meta_len);
-  const auto conn = payload.subspan(pos + meta_len, conn_len);
-  const auto geom = payload.subspan(pos + meta_len + conn_len);
+  std::uint64_t conn_len = 0;
+  if (!read_varint(payload, pos, conn_len) || conn_len > payload.size() - pos)
+    return make_error(ErrorCode::kCorrupt, "base mesh: connectivity length exceeds the LOD");
+  const auto conn = payload.subspan(pos, conn_len);
+  const auto geom = payload.subspan(pos + conn_len);
   eb::DecodeLimits limits;
   limits.num_vertices = nv;
   limits.num_faces = nf;
-  auto m = eb::decode(meta, conn, geom, cq, limits);
+  auto m = eb::decode(conn, geom, cq, limits);
   if (!m.ok()) {
     Error e = m.take_error();
     if (e.code == ErrorCode::kTruncated) e.code = ErrorCode::kCorrupt;  // the LOD's bytes are all there

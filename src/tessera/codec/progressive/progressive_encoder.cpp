@@ -412,9 +412,8 @@ Result<EncodedBase> encode_base(const Topo& work, std::span<const IVec3> q_in, s
   auto eb_streams = eb::encode(base, cq);
   if (!eb_streams.ok()) return eb_streams.take_error();
   EncodedBase out;
-  out.payload = varint(eb_streams->meta.size()) + varint(eb_streams->connectivity.size()) + eb_streams->meta +
-                eb_streams->connectivity + eb_streams->geometry;
-  out.conn_bytes = eb_streams->meta.size() + eb_streams->connectivity.size();
+  out.payload = varint(eb_streams->connectivity.size()) + eb_streams->connectivity + eb_streams->geometry;
+  out.conn_bytes = eb_streams->connectivity.size();
   out.geom_bytes = eb_streams->geometry.size();
   TESSERA_TRY(decode_base({reinterpret_cast<const std::uint8_t*>(out.payload.data()), out.payload.size()}, quant,
                           static_cast<std::uint32_t>(base.num_vertices()), static_cast<std::uint32_t>(base.num_faces()),
