@@ -70,7 +70,7 @@ bool load(const std::string& path, Problem& pr) {
   if (!c.ok()) return std::fprintf(stderr, "%s: %s\n", path.c_str(), c.error().message.c_str()), false;
   pr.max_code = static_cast<std::int32_t>((1u << pc->header.bits) - 1u);
   std::vector<Vec3f> codes(c->num_vertices);
-  entropy::RangeDecoder dec(geom->bytes.data(), geom->bytes.size());
+  entropy::RangeDecoder dec(geom->bytes.data(), geom->bytes.size(), entropy::RangeDecoder::kTrimmed);
   if (!codec::decode_position_codes(c->corners, c->manifold_faces, c->opposite, pr.max_code, dec, codes).ok())
     return false;
   pr.q.resize(codes.size());

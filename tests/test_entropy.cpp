@@ -186,6 +186,45 @@ TEST(RangeCoder, MinimalFlushDecodesTheSameDecisionsAtEveryLength) {
   EXPECT_GE(static_cast<double>(saved) / static_cast<double>(streams), 3.0);
 }
 
+// trim_finished: exactly 4 bytes shorter than finish()'s stream, the same decisions back through kTrimmed and no
+// overrun, whether or not the flush needed rounding up; a stream cut by one more byte overruns once all of it is
+// needed (the decoder still needs the last real byte).
+TEST(RangeCoder, TrimmedStreamDecodesTheSameWithoutOverrun) {
+  std::mt19937 rng(11);
+  int rounded = 0;
+  for (const double p1 : {0.5, 0.01, 0.999, 0.3}) {
+    for (int len : {0, 1, 7, 100, 2000}) {
+      for (int rep = 0; rep < 20; ++rep) {
+        std::vector<int> bits(static_cast<std::size_t>(len));
+        for (auto& b : bits) b = std::uniform_real_distribution<double>(0, 1)(rng) < p1;
+        std::string s;
+        RangeEncoder enc(s);
+        BitModel m;
+        for (int b : bits) enc.encode(m, b);
+        enc.encode_direct(rng() & 0xFFFFu, 16);  // a tail the decoder must read in full
+        enc.finish();
+        const std::string full = s;
+        trim_finished(s);
+        ASSERT_EQ(s.size() + 4, full.size());
+        rounded += s != full.substr(1, s.size());
+        RangeDecoder dec(u8(s), s.size(), RangeDecoder::kTrimmed);
+        BitModel d;
+        for (std::size_t i = 0; i < bits.size(); ++i) ASSERT_EQ(dec.decode(d), bits[i]) << p1 << " " << len << " " << i;
+        dec.decode_direct(16);
+        EXPECT_FALSE(dec.overrun()) << p1 << " " << len;
+        if (!s.empty()) {
+          RangeDecoder cut(u8(s), s.size() - 1, RangeDecoder::kTrimmed);
+          BitModel c;
+          for (std::size_t i = 0; i < bits.size(); ++i) cut.decode(c);
+          cut.decode_direct(16);
+          EXPECT_TRUE(cut.overrun()) << p1 << " " << len;
+        }
+      }
+    }
+  }
+  EXPECT_GT(rounded, 0);  // the rounding path ran
+}
+
 // Reference: the straightforward coder the optimised one replaced (bit-by-bit, branchy models with a clz-derived
 // warm-up rate). The optimised RangeEncoder/RangeDecoder and models must give exactly its bytes and decisions.
 namespace ref {

@@ -66,7 +66,7 @@ Problem problem_of(const Mesh& in) {
   EXPECT_TRUE(c.ok());
   pr.max_code = static_cast<std::int32_t>((1u << pc->header.bits) - 1u);
   std::vector<Vec3f> codes(c->num_vertices);
-  entropy::RangeDecoder dec(geom->bytes.data(), geom->bytes.size());
+  entropy::RangeDecoder dec(geom->bytes.data(), geom->bytes.size(), entropy::RangeDecoder::kTrimmed);
   EXPECT_TRUE(codec::decode_position_codes(c->corners, c->manifold_faces, c->opposite, pr.max_code, dec, codes).ok());
   for (const Vec3f& x : codes) {
     pr.q.push_back({});
@@ -89,7 +89,7 @@ TEST(GeometryPriors, EncoderUsesTheDefaultPriorsAndTheyPay) {
     ASSERT_TRUE(m.ok());
     const Problem pr = problem_of(*m);
     const std::string lib = codec::encode_positions(pr.mesh, pr.manifold_faces, pr.opposite, pr.q, pr.max_code);
-    EXPECT_EQ(lib.size(), pr.geometry_bytes);
+    EXPECT_EQ(lib.size(), pr.geometry_bytes + 4);  // the section is the stream trimmed (format.md §7)
     EXPECT_EQ(codec::encode_positions_with(pr.mesh, pr.manifold_faces, pr.opposite, pr.q, pr.max_code,
                                            &codec::default_geometry_priors(), nullptr),
               lib);

@@ -17,6 +17,8 @@
 //   finish_minimal() instead writes only the bytes a decoder that reads zeros past the end needs (0..5), for
 //   streams whose length is known from elsewhere (the progressive codec's LODs). The first byte a RangeEncoder
 //   writes is always 0; a writer may leave it out and read with RangeDecoder(data, size, kNoLeadByte).
+//   trim_finished() shortens a stream that finish() ended by 4 bytes (the lead byte and three flush bytes that
+//   can be made 0); RangeDecoder(data, size, kTrimmed) reads it, with the same overrun() guarantee.
 // - RangeDecoder never reads outside [data, data+size): past the end it feeds zero bytes and sets overrun(),
 //   which callers turn into ErrorCode::kTruncated. A stream written by RangeEncoder is consumed exactly
 //   (no overrun) by a decoder that decodes the same decisions.
@@ -198,6 +200,15 @@ class RangeDecoder {
   RangeDecoder(const std::uint8_t* data, std::size_t size, NoLeadByte) : p_(data), end_(data + size), begin_(data) {
     for (int i = 0; i < 4; ++i) code_ = (code_ << 8) | next_byte();
   }
+  // A stream shortened by trim_finished(): no lead byte, and three zero bytes past the end that are part of the
+  // stream (overrun() only past those).
+  struct Trimmed {};
+  static constexpr Trimmed kTrimmed{};
+  RangeDecoder(const std::uint8_t* data, std::size_t size, Trimmed)
+      : p_(data), end_(data + size), begin_(data), tail_(kTrimmedTail) {
+    for (int i = 0; i < 4; ++i) code_ = (code_ << 8) | next_byte();
+  }
+  static constexpr int kTrimmedTail = 3;
   // One binary decision. (A mask-select form without the branch measured ~10 % slower per integer than this:
   // the branch is the caller's loop exit anyway, and a predicted branch keeps the compare off the range chain.)
   template <class Model>
@@ -242,6 +253,7 @@ class RangeDecoder {
     code_ = d.code_;
     range_ = d.range_;
     overrun_ = d.overrun_;
+    tail_ = d.tail_;
   }
   // True once the decoder needed bytes beyond the end of its input.
   bool overrun() const { return overrun_; }
@@ -256,7 +268,10 @@ class RangeDecoder {
   }
   std::uint8_t next_byte() {
     if (p_ < end_) return *p_++;
-    overrun_ = true;
+    if (tail_ > 0)
+      --tail_;
+    else
+      overrun_ = true;
     return 0;
   }
   const std::uint8_t* p_ = nullptr;
@@ -264,8 +279,27 @@ class RangeDecoder {
   const std::uint8_t* begin_ = nullptr;
   std::uint32_t code_ = 0;
   std::uint32_t range_ = 0xFFFFFFFFu;
+  int tail_ = 0;  // zero bytes past the end that belong to the stream (kTrimmed)
   bool overrun_ = false;
 };
+
+// Shortens `s`, one whole stream that RangeEncoder::finish() ended (>= 5 bytes), by four bytes: finish() wrote
+// the final low L in the last four bytes and the final range is at least 2^24, so L rounded up to a multiple of
+// 2^24 still lies in the final interval and decodes the same. The rounding carries into the bytes before; the
+// three zero bytes it leaves are dropped, and so is the first byte (always 0, see RangeEncoder). Read the result
+// with RangeDecoder(data, size, RangeDecoder::kTrimmed). O(1) but for a carry through a run of 0xFF bytes.
+inline void trim_finished(std::string& s) {
+  const std::size_t nb = s.size();
+  if (s[nb - 1] != 0 || s[nb - 2] != 0 || s[nb - 3] != 0) {
+    for (std::size_t i = nb - 4;; --i) {  // the carry stops before byte 0 (the value stays below 1)
+      const auto x = static_cast<std::uint8_t>(s[i]);
+      s[i] = static_cast<char>(static_cast<std::uint8_t>(x + 1));
+      if (x != 0xFF || i == 1) break;
+    }
+  }
+  s.resize(nb - 3);
+  s.erase(0, 1);
+}
 
 // Bit length of v: 0 for 0, else floor(log2 v) + 1.
 inline int bit_length(std::uint32_t v) { return v == 0 ? 0 : 32 - __builtin_clz(v); }

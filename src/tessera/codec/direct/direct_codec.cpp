@@ -85,21 +85,12 @@ Result<Topology> topology(const std::vector<Tri>& tris, std::uint64_t nv) {
   return t;
 }
 
-// codec::encode_positions either returns the finished stream or (older signature) writes to a RangeEncoder;
-// accept both so this file builds while prediction.h evolves.
-template <class M, class O, class Q>
-std::string encode_geometry(const M& mesh, std::uint64_t faces, O opp, Q q, std::int32_t max_code) {
-  if constexpr (requires {
-                  { encode_positions(mesh, faces, opp, q, max_code) } -> std::same_as<std::string>;
-                }) {
-    return encode_positions(mesh, faces, opp, q, max_code);
-  } else {
-    std::string out;
-    entropy::RangeEncoder enc(out);
-    encode_positions(mesh, faces, opp, q, max_code, enc);
-    enc.finish();
-    return out;
-  }
+// The geometry section: codec::encode_positions' stream, trimmed by 4 bytes (format.md §7).
+std::string encode_geometry(const Mesh& mesh, std::uint64_t faces, std::span<const std::uint32_t> opp,
+                            std::span<const IVec3> q, std::int32_t max_code) {
+  std::string out = encode_positions(mesh, faces, opp, q, max_code);
+  entropy::trim_finished(out);
+  return out;
 }
 
 }  // namespace
@@ -158,7 +149,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
   if (!dec.ok()) return dec.take_error();
   auto topo = topology(dec->triangles, num_vertices);
   if (!topo.ok()) return topo.take_error();
-  entropy::RangeDecoder rd(geometry.data(), geometry.size());
+  entropy::RangeDecoder rd(geometry.data(), geometry.size(), entropy::RangeDecoder::kTrimmed);
   std::vector<IVec3> q;
   TESSERA_TRY(decode_positions(topo->mesh, topo->manifold_faces, topo->opposite, num_vertices,
                                static_cast<std::int32_t>(quant.max_code()), rd, q));

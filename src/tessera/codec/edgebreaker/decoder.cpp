@@ -62,9 +62,7 @@ struct Pool {
 Result<Connectivity> decode_connectivity(std::span<const std::uint8_t> conn_bytes, const DecodeLimits& limits) {
   // The counts at the start of the connectivity stream (format.md §5).
   // The section omits the range coder's leading 0 byte and the flush's three trailing 0 bytes (format.md §6).
-  std::vector<std::uint8_t> stream(conn_bytes.size() + 4, 0);
-  std::copy(conn_bytes.begin(), conn_bytes.end(), stream.begin() + 1);
-  entropy::RangeDecoder conn(stream.data(), stream.size());
+  entropy::RangeDecoder conn(conn_bytes.data(), conn_bytes.size(), entropy::RangeDecoder::kTrimmed);
   entropy::UIntModel<32, 2> m_count, m_id;
   const std::uint64_t conn_budget = justified(conn_bytes.size());
   const std::uint64_t n_isolated = m_count.decode(conn);
@@ -361,7 +359,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> conn, std::span<const std::uin
   if (!c.ok()) return c.take_error();
   const std::size_t n = static_cast<std::size_t>(c->num_vertices);
   if (n > justified(geom.size())) return corrupt("geometry", "too short for the announced vertex count");
-  entropy::RangeDecoder dec(geom.data(), geom.size());
+  entropy::RangeDecoder dec(geom.data(), geom.size(), entropy::RangeDecoder::kTrimmed);  // format.md §7
   // The geometry decoder works inside the output positions (codes in the low 24 bits of each coordinate's bit
   // pattern) and they are dequantized in place: no second position array at the decoder's peak. The output's
   // face offsets (4 B/face) are built only after the opposite table (12 B/face) is freed: the peak is the corner

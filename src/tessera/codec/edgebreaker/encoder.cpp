@@ -332,23 +332,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
       for (int k = 0; k < 3; ++k) m_id.encode(conn, final_of_original[d[k]]);
   }
   conn.finish();
-  // Shorter flush (format.md §6): the flush wrote the final low L in the last 4 bytes and the final range is at
-  // least 2^24, so L rounded up to a multiple of 2^24 still lies in the final interval and decodes the same:
-  // round up (carrying into the bytes before) and drop the three zero bytes, which the decoder puts back.
-  // The range coder's first byte is always 0 (format.md §4): not stored either.
-  {
-    std::string& c = out.connectivity;
-    const std::size_t nb = c.size();  // >= 5 after finish()
-    if (c[nb - 1] != 0 || c[nb - 2] != 0 || c[nb - 3] != 0) {
-      for (std::size_t i = nb - 4;; --i) {  // the carry stops before byte 0 (the value stays below 1)
-        const auto x = static_cast<std::uint8_t>(c[i]);
-        c[i] = static_cast<char>(static_cast<std::uint8_t>(x + 1));
-        if (x != 0xFF || i == 1) break;
-      }
-    }
-    c.resize(nb - 3);
-    c.erase(0, 1);
-  }
+  entropy::trim_finished(out.connectivity);  // without the lead byte and three flush bytes (format.md §6)
 
   // Geometry: over the corner table the decoder will rebuild (faces in emission order, final vertex ids).
   const std::uint32_t nd = static_cast<std::uint32_t>(face_k0.size());
@@ -369,6 +353,7 @@ Result<EncodedStreams> encode(const Mesh& mesh, const Quantizer& quant, unsigned
     for (int k = 0; k < 3; ++k) qf[i][k] = static_cast<std::int32_t>(quant.quantize(p[k], k));
   }
   out.geometry = encode_positions(dmesh, nd, opposite, qf, max_code, threads);
+  entropy::trim_finished(out.geometry);  // format.md §7
   return out;
 }
 
