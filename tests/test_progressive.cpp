@@ -358,25 +358,97 @@ TEST(Progressive, ActuallyProgressive) {
   EXPECT_EQ(h->num_vertices, m.num_vertices());
 }
 
-// The LOD table entry: payload bytes, added vertices (faces implied), the Hausdorff code as a zigzag fall from the
-// previous LOD's; the checksums are in the payloads. The Hausdorff code never stores less than the measured value
-// and at most 2.2 % more.
+// The LOD table: LOD 0's precision and Hausdorff code, then per LOD between first and last the Exp-Golomb codes of
+// the code's zigzag fall and of the precision rise, bit-packed (the last LOD implied: code 0, the stream's
+// precision); sizes, counts and checksums open the LOD records. The Hausdorff code never stores less than the
+// measured value and at most 2.2 % more.
 TEST(Progressive, CompactLodTableAndHausdorffCode) {
   const Mesh m = gen::icosphere(4);
-  Encoded e = encode(m, 12, 0);
+  Encoded e = encode(m, 12, 500);
   auto h = progressive_lods(as_bytes(e.bytes));
   ASSERT_TRUE(h.ok()) << h.error().message;
-  // The 31 fixed bytes, the counts (2562 vertices, 5120 faces: 2 + 2 bytes, < 128 LODs: 1), the stream length
-  // (< 2 MiB: 3 bytes), LOD 0's precision and Hausdorff code (1 + 2), then per LOD the Hausdorff fall with the
-  // rise flag in one byte (two at the last LOD: its code 0), a rise byte where the precision rises. Sizes and
-  // counts open each LOD's record, not the header.
-  ASSERT_LT(h->lods.size(), 128u);
-  std::size_t bound = 31 + 5 + 3 + 3;
-  for (std::size_t k = 1; k < h->lods.size(); ++k)
-    bound += 1 + (h->lods[k].bits != h->lods[k - 1].bits) + (k + 1 == h->lods.size());
-  EXPECT_EQ(h->known_lods, h->lods.size());
+  // The 31 fixed bytes, the varint counts (vertices, faces, LODs) and stream length, LOD 0's precision (1 byte) and
+  // Hausdorff code (varint), then exactly the bits of the Exp-Golomb codes (order g chosen by the encoder, the
+  // smallest of 0..3) after the 2-bit order, rounded up to a byte.
+  auto varint_bytes = [](std::uint64_t v) {
+    std::size_t n = 1;
+    while (v >= 128) v >>= 7, ++n;
+    return n;
+  };
+  const std::size_t L = h->lods.size();
+  ASSERT_LT(L, 128u);
+  ASSERT_GE(L, 3u);
+  std::vector<std::uint64_t> falls;
+  auto code = [&](std::size_t k) { return codec::prog::hausdorff_code(h->lods[k].hausdorff, static_cast<float>(h->diagonal)); };
+  for (std::size_t k = 1; k + 1 < L; ++k) falls.push_back(codec::prog::zigzag_fall(code(k - 1), code(k)));
+  std::size_t best = SIZE_MAX;
+  for (int g = 0; g <= 3; ++g) {
+    std::size_t n = 0;
+    for (const std::uint64_t f : falls) n += codec::prog::exp_golomb_bits(f, g);
+    best = std::min(best, n);
+  }
+  std::size_t table_bits = 2 + best;
+  for (std::size_t k = 1; k + 1 < L; ++k)
+    table_bits += codec::prog::exp_golomb_bits(static_cast<std::uint64_t>(h->lods[k].bits - h->lods[k - 1].bits), 0);
+  EXPECT_EQ(code(L - 1), 0);
+  EXPECT_EQ(h->lods[L - 1].bits, 12);
+  EXPECT_EQ(h->known_lods, L);
   EXPECT_EQ(h->stream_bytes, e.bytes.size());
-  EXPECT_LE(h->header_bytes, bound);
+  EXPECT_GT(code(0), 0);
+  EXPECT_EQ(h->header_bytes, 31 + varint_bytes(m.num_vertices()) + varint_bytes(m.num_faces()) + varint_bytes(L) +
+                                 varint_bytes(e.bytes.size()) + 1 + varint_bytes(code(0)) + (table_bits + 7) / 8);
+  // Every cut inside the header is kTruncated, never kCorrupt or a header.
+  for (std::size_t n = 31; n < h->header_bytes; ++n) {
+    auto t = progressive_lods(as_bytes(e.bytes).subspan(0, n));
+    ASSERT_FALSE(t.ok()) << n;
+    EXPECT_EQ(t.error().code, ErrorCode::kTruncated) << n;
+  }
+  // The table bits through the encoder's writer and the decoder give back every code and precision, for tables
+  // of 1..40 LODs with random falls, rises and plateaus (codes 0..kHausdorffMaxCode).
+  std::mt19937_64 trng(11);
+  for (int trial = 0; trial < 200; ++trial) {
+    const std::size_t n = 1 + trng() % 40;
+    std::vector<std::uint16_t> codes(n);
+    std::vector<int> precisions(n);
+    int c = static_cast<int>(trng() % codec::prog::kHausdorffMaxCode) + 1, p = 1 + static_cast<int>(trng() % 12);
+    for (std::size_t k = 0; k < n; ++k) {
+      const int step = trng() % 3 == 0 ? 0 : static_cast<int>(trng() % (trial % 2 ? 400 : 40)) - 5;
+      c = std::clamp(c - step, 0, static_cast<int>(codec::prog::kHausdorffMaxCode));
+      p = std::min(12, p + (trng() % 4 == 0 ? 1 + static_cast<int>(trng() % 3) : 0));
+      codes[k] = static_cast<std::uint16_t>(c);
+      precisions[k] = p;
+    }
+    codes.back() = 0;
+    precisions.back() = 12;
+    std::string table(1, static_cast<char>(precisions[0]));
+    {
+      entropy::ByteWriter w(table);
+      w.varint(codes[0]);
+    }
+    codec::prog::append_lod_table_bits(table, codes, precisions);
+    // A stream header around it (the decoder parses header + table; no LOD records: none known).
+    std::string hdr = e.bytes.substr(0, 31);
+    {
+      entropy::ByteWriter w(hdr);
+      w.varint(100);
+      w.varint(196);
+      w.varint(n);
+      w.varint(100000);
+    }
+    hdr += table;
+    const std::uint16_t crc = codec::prog::header_crc(as_bytes(hdr), hdr.size());
+    hdr[29] = static_cast<char>(crc & 0xFF);
+    hdr[30] = static_cast<char>(crc >> 8);
+    auto back = progressive_lods(as_bytes(hdr));
+    ASSERT_TRUE(back.ok()) << trial << ": " << back.error().message;
+    ASSERT_EQ(back->header_bytes, hdr.size()) << trial;
+    ASSERT_EQ(back->lods.size(), n);
+    for (std::size_t k = 0; k < n; ++k) {
+      EXPECT_EQ(back->lods[k].bits, precisions[k]) << trial << " " << k;
+      EXPECT_EQ(codec::prog::hausdorff_code(back->lods[k].hausdorff, static_cast<float>(back->diagonal)), codes[k])
+          << trial << " " << k;
+    }
+  }
   EXPECT_EQ(h->lods[0].begin_offset, h->header_bytes);
   std::mt19937_64 rng(5);
   for (const float diag : {1.0f, 0.01f, 345.6f}) {

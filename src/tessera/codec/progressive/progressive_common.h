@@ -75,6 +75,56 @@ inline std::uint64_t zigzag_fall(int prev_code, int code) {
   return d >= 0 ? 2 * static_cast<std::uint64_t>(d) : 2 * static_cast<std::uint64_t>(-static_cast<std::int64_t>(d)) - 1;
 }
 
+// The LOD table after LOD 0's entry (u8 precision, varint code; docs/progressive.md "Stream format"), for streams
+// of L >= 3 LODs: bit-packed, most significant bit first, zero-padded to a byte. 2 bits: the Exp-Golomb order g
+// (0..3) of the code falls; then per LOD 0 < k < L-1: ExpGolomb_g(zigzag_fall(c_{k-1}, c_k)) and
+// ExpGolomb_0(p_k - p_{k-1}). The last LOD is implied: code 0, precision = the stream's bits. (L <= 2: nothing.)
+// Exp-Golomb of order g: x = v + 2^g written as (bit width of x - 1 - g) zeros, then x in its bit width.
+constexpr int kLodTableMaxOrder = 3;
+constexpr int kLodTableMaxZeros = 24;  // longest Exp-Golomb prefix a valid table can hold (v < 2^24)
+inline std::size_t exp_golomb_bits(std::uint64_t v, int g) {
+  const std::uint64_t x = v + (std::uint64_t{1} << g);
+  std::size_t w = 0;
+  while ((x >> w) > 1) ++w;
+  return 2 * w + 1 - static_cast<std::size_t>(g);
+}
+// codes[k], precisions[k] per LOD; codes.back() must be 0 and precisions.back() the stream's bits (the caller's
+// check). Appends the bit-packed part to `out`.
+inline void append_lod_table_bits(std::string& out, std::span<const std::uint16_t> codes, std::span<const int> precisions) {
+  const std::size_t L = codes.size();
+  if (L < 3) return;
+  std::vector<std::uint64_t> falls;
+  for (std::size_t k = 1; k + 1 < L; ++k) falls.push_back(zigzag_fall(codes[k - 1], codes[k]));
+  int best_g = 0;
+  std::size_t best = SIZE_MAX;
+  for (int g = 0; g <= kLodTableMaxOrder; ++g) {
+    std::size_t n = 0;
+    for (const std::uint64_t f : falls) n += exp_golomb_bits(f, g);
+    if (n < best) best = n, best_g = g;
+  }
+  std::uint32_t acc = 0;
+  int used = 0;
+  auto put = [&](std::uint64_t value, int nbits) {
+    for (int i = nbits - 1; i >= 0; --i) {
+      acc = (acc << 1) | static_cast<std::uint32_t>((value >> i) & 1u);
+      if (++used == 8) out.push_back(static_cast<char>(acc)), acc = 0, used = 0;
+    }
+  };
+  auto put_eg = [&](std::uint64_t v, int g) {
+    const std::uint64_t x = v + (std::uint64_t{1} << g);
+    int w = 0;
+    while ((x >> w) > 1) ++w;
+    put(0, w - g);
+    put(x, w + 1);
+  };
+  put(static_cast<std::uint64_t>(best_g), 2);
+  for (std::size_t k = 1; k + 1 < L; ++k) {
+    put_eg(falls[k - 1], best_g);
+    put_eg(static_cast<std::uint64_t>(precisions[k] - precisions[k - 1]), 0);
+  }
+  if (used > 0) out.push_back(static_cast<char>(acc << (8 - used)));
+}
+
 // Faces never die in the decoder; the encoder's simplifier removes faces by taking them out of `vf`.
 struct Topo {
   std::vector<std::array<std::uint32_t, 3>> tri;

@@ -118,50 +118,94 @@ Result<ProgressiveHeader> parse_header(std::span<const std::uint8_t> bytes, bool
   h.num_faces = static_cast<std::uint32_t>(nf);
   h.stream_bytes = total;
   h.lods.resize(nlods);
-  std::int64_t prev_code = 0;
-  for (std::size_t i = 0; i < nlods; ++i) {
-    // LOD 0: u8 precision, varint Hausdorff code; LOD k > 0: varint 2 x (zigzag fall of the code) + r, then if r
-    // a u8 rise of the precision.
-    int lod_bits = 0;
-    if (i == 0) {
-      if (pos >= bytes.size()) return truncated("LOD 0's entry");
-      lod_bits = bytes[pos++];
-      if (lod_bits < 1 || lod_bits > bits)
-        return make_error(ErrorCode::kCorrupt,
-                          fmt::format("LOD table byte {}: LOD 0 precision {} not in 1..{}", pos - 1, lod_bits, bits));
-    }
+  // LOD 0: u8 precision, varint Hausdorff code; for L >= 3 the bit-packed rest (append_lod_table_bits): the
+  // Exp-Golomb order, per LOD 0 < k < L-1 the zigzag fall of the code and the precision rise; the last LOD: code 0,
+  // precision = bits.
+  if (pos >= bytes.size()) return truncated("LOD 0's entry");
+  {
+    const int lod_bits = bytes[pos++];
+    if (lod_bits < 1 || lod_bits > bits)
+      return make_error(ErrorCode::kCorrupt,
+                        fmt::format("LOD table byte {}: LOD 0 precision {} not in 1..{}", pos - 1, lod_bits, bits));
     const std::size_t code_at = pos;
-    std::uint64_t field = 0;
-    if (!read_varint(bytes, pos, field)) {
-      if (pos >= bytes.size() && bytes.size() - code_at < 10) return truncated("an entry");
+    std::uint64_t code = 0;
+    if (!read_varint(bytes, pos, code)) {
+      if (pos >= bytes.size() && bytes.size() - code_at < 10) return truncated("LOD 0's entry");
       return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: bad varint", code_at));
     }
-    std::int64_t code = static_cast<std::int64_t>(field);
-    if (i > 0) {
-      const bool rise = (field & 1u) != 0;
-      field >>= 1;
-      if (field > 2 * static_cast<std::uint64_t>(kHausdorffMaxCode))
-        return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff step {} too large", code_at, field));
-      const auto fall = static_cast<std::int64_t>(field / 2);
-      code = prev_code - ((field & 1u) ? -(fall + 1) : fall);
-      lod_bits = h.lods[i - 1].bits;
-      if (rise) {
-        if (pos >= bytes.size()) return truncated("an entry");
-        const int p = bytes[pos++];
-        if (p < 1 || lod_bits + p > bits)
-          return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} precision {} + {} not in 1..{}",
-                                                             pos - 1, i, lod_bits, p, bits));
-        lod_bits += p;
+    if (code > kHausdorffMaxCode)
+      return make_error(ErrorCode::kCorrupt,
+                        fmt::format("LOD table byte {}: Hausdorff code {} not in 0..{}", code_at, code, kHausdorffMaxCode));
+    h.lods[0].bits = lod_bits;
+    h.lods[0].hausdorff = hausdorff_from_code(static_cast<std::uint16_t>(code), diag);
+    if (nlods == 1 && (code != 0 || lod_bits != bits))
+      return make_error(ErrorCode::kCorrupt, "LOD table: a single LOD must have code 0 and the stream's precision");
+    std::int64_t prev_code = static_cast<std::int64_t>(code);
+    // Bit reader over the bytes after LOD 0's entry; kTruncated when they end inside the table.
+    const std::size_t bits_at = pos;
+    std::size_t bit = 0;  // bits consumed from bits_at
+    bool out_of_bytes = false;
+    auto get = [&](int n) -> std::uint64_t {
+      std::uint64_t v = 0;
+      for (int i = 0; i < n; ++i) {
+        const std::size_t at = bits_at + bit / 8;
+        if (at >= bytes.size()) {
+          out_of_bytes = true;
+          return 0;
+        }
+        v = (v << 1) | ((bytes[at] >> (7 - bit % 8)) & 1u);
+        ++bit;
       }
+      return v;
+    };
+    // Exp-Golomb of order g; false when the prefix is longer than any valid table's.
+    auto get_eg = [&](int g, std::uint64_t& v) {
+      int zeros = 0;
+      while (get(1) == 0) {
+        if (out_of_bytes) return true;
+        if (++zeros > kLodTableMaxZeros) return false;
+      }
+      if (out_of_bytes) return true;
+      const std::uint64_t x = (std::uint64_t{1} << (zeros + g)) | get(zeros + g);
+      v = x - (std::uint64_t{1} << g);
+      return true;
+    };
+    if (nlods >= 3) {
+      const int g = static_cast<int>(get(2));
+      for (std::size_t i = 1; i + 1 < nlods; ++i) {
+        std::uint64_t fall = 0, rise = 0;
+        const std::size_t entry_at = bits_at + bit / 8;
+        if (!get_eg(g, fall) || !get_eg(0, rise))
+          return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: bad Exp-Golomb code", entry_at));
+        if (out_of_bytes) return truncated("an entry");
+        if (fall > 2 * static_cast<std::uint64_t>(kHausdorffMaxCode))
+          return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff step {} too large", entry_at, fall));
+        const auto f = static_cast<std::int64_t>(fall / 2);
+        const std::int64_t c = prev_code - ((fall & 1u) ? -(f + 1) : f);
+        if (c < 0 || c > kHausdorffMaxCode)
+          return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff code {} not in 0..{}", entry_at,
+                                                             c, kHausdorffMaxCode));
+        const int lod_bits_k = h.lods[i - 1].bits + static_cast<int>(std::min<std::uint64_t>(rise, 64));
+        if (lod_bits_k > bits)
+          return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: LOD {} precision {} + {} above {}",
+                                                             entry_at, i, h.lods[i - 1].bits, rise, bits));
+        h.lods[i].bits = lod_bits_k;
+        h.lods[i].hausdorff = hausdorff_from_code(static_cast<std::uint16_t>(c), diag);
+        if (!std::isfinite(h.lods[i].hausdorff))
+          return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff code {} overflows", entry_at, c));
+        prev_code = c;
+      }
+      // Zero padding to the byte.
+      while (bit % 8 != 0) {
+        if (get(1) != 0) return make_error(ErrorCode::kCorrupt, "LOD table: padding bits not zero");
+        if (out_of_bytes) return truncated("the table's padding");
+      }
+      pos = bits_at + bit / 8;
     }
-    h.lods[i].bits = lod_bits;
-    if (code < 0 || code > kHausdorffMaxCode)
-      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff code {} not in 0..{}", code_at,
-                                                         code, kHausdorffMaxCode));
-    prev_code = code;
-    h.lods[i].hausdorff = hausdorff_from_code(static_cast<std::uint16_t>(code), diag);
-    if (!std::isfinite(h.lods[i].hausdorff))
-      return make_error(ErrorCode::kCorrupt, fmt::format("LOD table byte {}: Hausdorff code {} overflows", code_at, code));
+    if (nlods >= 2) {
+      h.lods[nlods - 1].bits = bits;  // the last LOD: code 0 (distance 0), the stream's precision
+      h.lods[nlods - 1].hausdorff = 0;
+    }
   }
   const std::size_t header_end = pos;
   if (verify_checksum && header_crc(bytes, header_end) != crc)

@@ -441,25 +441,22 @@ Result<std::string> assemble_stream(std::uint32_t nv, std::uint32_t nf, const Qu
     if (lods[i].bits < 1 || lods[i].bits > bits || (i > 0 && lods[i].bits < lods[i - 1].bits) ||
         (i + 1 == lods.size() && lods[i].bits != bits))
       return make_error(ErrorCode::kInternal, "progressive: LOD precisions not rising to the stream's bits");
-  // The table: per LOD its precision and Hausdorff code (LOD 0: u8 precision, varint code; LOD k > 0: varint
-  // 2 x zigzag fall + r, r = 1: a u8 rise of the precision follows).
+  // The table: LOD 0's precision (u8) and Hausdorff code (varint), then the bit-packed falls and rises of the
+  // LODs between (append_lod_table_bits); the last LOD's code is 0 and its precision the stream's, both implied.
   std::string table;
   {
-    entropy::ByteWriter tw(table);
-    int prev_code = 0;
+    std::vector<std::uint16_t> codes(lods.size());
+    std::vector<int> precisions(lods.size());
     for (std::size_t i = 0; i < lods.size(); ++i) {
-      const std::uint16_t code = hausdorff_code(lods[i].hausdorff, diagonal);
-      if (i == 0) {
-        tw.u8(static_cast<std::uint8_t>(lods[i].bits));
-        tw.varint(code);
-      } else {
-        const int rise = lods[i].bits - lods[i - 1].bits;
-        tw.varint(2 * codec::prog::zigzag_fall(prev_code, code) + (rise > 0));
-        if (rise > 0) tw.u8(static_cast<std::uint8_t>(rise));
-      }
-      prev_code = code;
-      lods[i].hausdorff = hausdorff_from_code(code, diagonal);
+      codes[i] = hausdorff_code(lods[i].hausdorff, diagonal);
+      precisions[i] = lods[i].bits;
+      lods[i].hausdorff = hausdorff_from_code(codes[i], diagonal);
     }
+    if (codes.back() != 0) return make_error(ErrorCode::kInternal, "progressive: the last LOD's distance is not 0");
+    entropy::ByteWriter tw(table);
+    tw.u8(static_cast<std::uint8_t>(precisions[0]));
+    tw.varint(codes[0]);
+    append_lod_table_bits(table, codes, precisions);
   }
   // The LOD records: varint S (bytes after it), the checksum of the rest, the counts (LOD 0: vertices, faces;
   // LOD k > 0: added vertices, faces implied: two per vertex), the payload.
@@ -730,6 +727,15 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
       auto s1 = codec::prog::assemble_stream(nv, nf, quant, diagonal, ProgressiveMethod::kCollapse, snap, l1, payloads, h1);
       if (!s1.ok()) return s1.take_error();
       const auto t1_bytes = static_cast<double>(s1->size());
+      // Bytes of the LOD table of `ls` (stored distances) at the precisions `pl`.
+      auto table_bytes = [&](const std::vector<LodInfo>& ls, const std::vector<int>& pl) {
+        std::vector<std::uint16_t> codes(ls.size());
+        for (std::size_t i = 0; i < ls.size(); ++i)
+          codes[i] = i + 1 == ls.size() ? 0 : codec::prog::hausdorff_code(ls[i].hausdorff, diagonal);
+        std::string t = "p" + varint(codes[0]);
+        codec::prog::append_lod_table_bits(t, codes, pl);
+        return t.size();
+      };
       // The finest LOD k >= 1 that fits at precision fixed_p (0: the rule's p_k), with its coded base (best_k = 0
       // when none fits).
       // Whether a base of `payload` bytes (v vertices, f faces) in place of LODs 0..k at precision p fits; `rest`:
@@ -742,9 +748,8 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
         const std::vector<LodInfo> tail(lods.begin() + static_cast<std::ptrdiff_t>(k), lods.end());
         const std::vector<int> pl = codec::prog::precision_plan(quant, tail, frac, options.coarse_small_fraction,
                                                                 options.small_lod_share, p);
-        std::size_t rises = 0;
-        for (std::size_t i = 1; i < pl.size(); ++i) rises += pl[i] > pl[i - 1] ? 1 : 0;
-        const double header = static_cast<double>(h1 - k + rises);
+        const double header = static_cast<double>(h1 - table_bytes(l1, std::vector<int>(l1.size(), quant.bits)) +
+                                                  table_bytes(tail, pl));
         return header + record <= simp_options.base_share * kBaseShareMargin * (header + record + rest);
       };
       auto encode_snapshot = [&](std::size_t k, int p) {
