@@ -13,9 +13,10 @@
 //
 // Writes DIR/rd_<mesh>.csv (both curves), DIR/rd.md (the table) and, when gnuplot is on PATH, DIR/rd_<mesh>.png.
 // Usage: bench_rd [DATA_DIR] [--meshes bunny00,fandisk] [--bits Q] [--coarse F] [--coarse-small F] [--small-share S]
-//                 [--quantile F] [--batches N] [--base-share S] [--peer-cache DIR] [--out DIR]
+//                 [--quantile F] [--bound-quantile F] [--batches N] [--base-share S] [--peer-cache DIR] [--out DIR]
 // (--coarse: ProgressiveOptions::coarse_step_fraction, 0 = every LOD at full precision; --coarse-small /
-// --small-share: coarse_small_fraction / small_lod_share; --quantile: cost_quantile; --batches: max_batches;
+// --small-share: coarse_small_fraction / small_lod_share; --quantile: cost_quantile; --bound-quantile:
+// bound_quantile (the distance veto; 0 = off); --batches: max_batches;
 // --base-share: base_share, 0 = the base is what the simplification leaves;
 // --peer-cache: read the Draco points from DIR/peers_<mesh>.csv when it exists, else compute and write them there,
 // so that runs comparing tessera settings measure the peers once)
@@ -261,6 +262,8 @@ int main(int argc, char** argv) {
       opt.coarse_small_fraction = std::atof(next().c_str());
     } else if (a == "--small-share") {
       opt.small_lod_share = std::atof(next().c_str());
+    } else if (a == "--bound-quantile") {
+      opt.bound_quantile = std::atof(next().c_str());
     } else if (a == "--base-share") {
       opt.base_share = std::atof(next().c_str());
     } else if (a == "--base-drops") {
@@ -275,7 +278,7 @@ int main(int argc, char** argv) {
       out_dir = next();
     } else if (a == "-h" || a == "--help") {
       std::puts("usage: bench_rd [DATA_DIR] [--meshes a,b] [--bits Q] [--coarse F] [--coarse-small F] [--small-share S] "
-                "[--quantile F] [--batches N] [--base-share S] "
+                "[--quantile F] [--bound-quantile F] [--batches N] [--base-share S] "
                 "[--peer-cache DIR] [--out DIR]");
       return 0;
     } else {

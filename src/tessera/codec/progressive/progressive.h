@@ -96,7 +96,7 @@ struct LodInfo {
   // this LOD adds are coded on that grid, and those decoded before are refined to it.
   int bits = 0;
   // Symmetric sampled Hausdorff distance to the full mesh, model units, as stored: rounded up to the table's
-  // 16-bit log code (steps of 0.07 % relative to the diagonal), never below the measured value.
+  // log code (steps of 2^(1/32), at most 2.2 % above), never below the measured value.
   float hausdorff = 0;
 };
 

@@ -50,8 +50,8 @@ inline std::uint32_t lod_checksum(const std::uint8_t* p, std::size_t n, std::siz
 // diagonal * 2^((c - 1) / kHausdorffSteps - kHausdorffLog2Min), steps of 2^(1/32) (2.2 %) from 2^-48 to 2^16
 // times the diagonal (c <= kHausdorffMaxCode). The encoder stores the smallest code whose value is >= the measured
 // distance, so the stored value never understates it (decode --max-error stays conservative). The table stores
-// LOD 0's code as a varint and every later one as a zigzag fall from the previous LOD's code (with the precision
-// rise flag: one byte while the distance falls by less than an octave per LOD).
+// LOD 0's code as a varint and every later one as a zigzag fall from the previous LOD's code, Exp-Golomb coded
+// (append_lod_table_bits).
 constexpr double kHausdorffSteps = 32.0;
 constexpr double kHausdorffLog2Min = 48.0;
 constexpr std::uint16_t kHausdorffMaxCode = 64 * 32 + 1;

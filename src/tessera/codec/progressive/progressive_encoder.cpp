@@ -32,7 +32,11 @@
 // instead of per-sample distances, used to defer collapses, never to stop. Measured and rejected (bench_rd cells
 // won of 12, corpus bytes; docs/progressive.md "Distance veto"): quantile 0.5: 4, 238808 B; 0.9: 4; passes ordered
 // by the bound instead of the quadric: 2 cells, bunny +4.0 %; the budget cut's first part by the bound instead of
-// Collapse::err: the same 12 distances.
+// Collapse::err: the same 12 distances. The LOD table is bit-packed (append_lod_table_bits; knot1 header 85 -> 69
+// B); measured and rejected in session 10 (docs/progressive.md "round 4"): bound_quantile 0.65 / 0.85 and 0.65 in
+// the passes above 3 / 5 / 10 / 20 % of the vertices: 5-6 cells, each winning bunny 5 % or not and losing another;
+// cost quantile 1 in passes below 60-200 vertices (knot1 bases of 15-19 vertices, LOD 0 still ends at >= 111 B of
+// a 98 B budget); the base at 1-3 bits when no LOD fits (knot1: 101 B at 1 bit against 95 B).
 #include <algorithm>
 #include <memory>
 #include <chrono>
