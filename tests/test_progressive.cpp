@@ -467,6 +467,79 @@ TEST(Progressive, CompactLodTableAndHausdorffCode) {
   }
 }
 
+// Without the header CRC, every single-bit flip inside the bit-packed LOD table reaches the table parser: it gives
+// kCorrupt or kTruncated, or a table that is still well formed (precisions rising within 1..bits to bits at the last
+// LOD, the last distance 0); a nonzero padding bit is kCorrupt.
+TEST(Progressive, LodTableBitFlipsAreRejectedOrWellFormed) {
+  const Mesh m = gen::torus(30, 12);
+  Encoded e = encode(m, 12, 500);
+  auto h = progressive_lods(as_bytes(e.bytes));
+  ASSERT_TRUE(h.ok()) << h.error().message;
+  ASSERT_GE(h->lods.size(), 3u);
+  std::size_t table_at = 31;
+  {
+    std::size_t pos = 31;
+    for (int field = 0; field < 4; ++field)
+      while (static_cast<std::uint8_t>(e.bytes[pos++]) & 0x80) {
+      }
+    table_at = pos + 1;  // LOD 0's precision byte, then its varint code
+    while (static_cast<std::uint8_t>(e.bytes[table_at++]) & 0x80) {
+    }
+  }
+  ASSERT_LT(table_at, h->header_bytes);
+  int rejected = 0, accepted = 0;
+  for (std::size_t byte = table_at; byte < h->header_bytes; ++byte)
+    for (int b = 0; b < 8; ++b) {
+      std::string c = e.bytes;
+      c[byte] = static_cast<char>(static_cast<std::uint8_t>(c[byte]) ^ (1u << b));
+      auto t = progressive_lods(as_bytes(c), /*verify_checksum=*/false);
+      if (!t.ok()) {
+        EXPECT_TRUE(t.error().code == ErrorCode::kCorrupt || t.error().code == ErrorCode::kTruncated)
+            << byte << " " << b << ": " << t.error().message;
+        ++rejected;
+        continue;
+      }
+      ++accepted;
+      const auto& l = t->lods;
+      ASSERT_EQ(l.size(), h->lods.size());
+      EXPECT_EQ(l.back().bits, 12);
+      EXPECT_EQ(l.back().hausdorff, 0.0f);
+      for (std::size_t k = 0; k < l.size(); ++k) {
+        EXPECT_GE(l[k].bits, 1);
+        EXPECT_LE(l[k].bits, 12);
+        if (k > 0) {
+          EXPECT_GE(l[k].bits, l[k - 1].bits);
+        }
+        EXPECT_TRUE(std::isfinite(l[k].hausdorff));
+      }
+      // With the checksum the same flip is always caught.
+      EXPECT_FALSE(progressive_lods(as_bytes(c)).ok()) << byte << " " << b;
+    }
+  EXPECT_GT(rejected, 0);
+  EXPECT_GT(rejected + accepted, 0);
+  // The padding: the table's bits (2-bit order, then per inner LOD the falls at the best order and the rises at
+  // order 0), the rest of the last header byte must be zero.
+  const std::size_t L = h->lods.size();
+  auto code = [&](std::size_t k) { return codec::prog::hausdorff_code(h->lods[k].hausdorff, static_cast<float>(h->diagonal)); };
+  std::size_t best = SIZE_MAX;
+  for (int g = 0; g <= 3; ++g) {
+    std::size_t n = 0;
+    for (std::size_t k = 1; k + 1 < L; ++k) n += codec::prog::exp_golomb_bits(codec::prog::zigzag_fall(code(k - 1), code(k)), g);
+    best = std::min(best, n);
+  }
+  std::size_t bits = 2 + best;
+  for (std::size_t k = 1; k + 1 < L; ++k)
+    bits += codec::prog::exp_golomb_bits(static_cast<std::uint64_t>(h->lods[k].bits - h->lods[k - 1].bits), 0);
+  ASSERT_EQ(table_at + (bits + 7) / 8, h->header_bytes);
+  for (std::size_t b = bits % 8 == 0 ? 8 : bits % 8; b < 8; ++b) {
+    std::string c = e.bytes;
+    c[h->header_bytes - 1] = static_cast<char>(static_cast<std::uint8_t>(c[h->header_bytes - 1]) ^ (0x80u >> b));
+    auto t = progressive_lods(as_bytes(c), false);
+    ASSERT_FALSE(t.ok()) << b;
+    EXPECT_EQ(t.error().code, ErrorCode::kCorrupt) << b;
+  }
+}
+
 TEST(Progressive, EveryLodIsValidWithTableCountsAndTopology) {
   for (const Mesh& m : {gen::icosphere(3), gen::torus(30, 12), gen::genus_surface(2, 3), awkward()}) {
     Encoded e = encode(m);
