@@ -116,6 +116,7 @@
 
 #include "tessera/codec/geometry_priors.h"
 #include "tessera/codec/lifting.h"
+#include "tessera/entropy/logistic.h"
 
 #include <algorithm>
 #include <cmath>
@@ -208,6 +209,21 @@ struct PartnerModel {
   PBit prefix[kMixLen];
   PBit mantissa[kMixLen][2];
 };
+// The logistic mixer's weights (Mix) of one slot kind: per mixed decision, the model's and the partner's
+// (16 fractional bits).
+constexpr std::uint32_t kMixW0 = 1 << 15, kMixW1 = 1 << 15;  // initially 1/2 each
+struct MixWeights {
+  std::uint32_t prefix[kMixLen][2];
+  std::uint32_t mantissa[kMixLen][2][2];
+  std::uint32_t zero[4][2], hit[4][2];  // snap's decisions, per [P on a candidate, 2+ candidates]
+  MixWeights() {
+    for (auto& w : prefix) w[0] = kMixW0, w[1] = kMixW1;
+    for (auto& a : mantissa)
+      for (auto& w : a) w[0] = kMixW0, w[1] = kMixW1;
+    for (auto& w : zero) w[0] = kMixW0, w[1] = kMixW1;
+    for (auto& w : hit) w[0] = kMixW0, w[1] = kMixW1;
+  }
+};
 
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
@@ -221,6 +237,9 @@ struct Models {
   PBit zero_p[2][4][kSpreadNone + 1];  // their mixing partners: [slot kind][the same][spread class]
   PBit hit_p[2][4][kSpreadNone + 1];
   Bit idx[2][3][4];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
+  MixWeights mw[2];  // [slot kind]
+  // SSE of the mixed length decisions: [slot kind][min(fan size, 7)][the neighbours' activity][position]
+  entropy::ApmTable apm[2][8][kActivity][kMixLen];
 };
 
 // Priors (docs/format.md §7): every model starts from a trained probability and update count instead of
@@ -487,28 +506,78 @@ struct Snap {
 };
 
 using SModel = entropy::SIntModel<25, 2, Bit>;
-// Two models coding one binary decision together: the mean of their probabilities (linear mixing with fixed
-// equal weights; the partner's p in [31, 65505], the mean in [87, 65449]), both updated with the bit.
+constexpr int kMixRate = 12;  // weight step: (stretch * error) >> kMixRate
+// Two models coding one binary decision together, mixed in the logistic domain (Mahoney's lpaq mixer, integer
+// form of entropy/logistic.h): p = squash(w0 st(p_a) + w1 st(p_b)), the weights trained online by the coding
+// error; both models updated with the bit.
+// The mixer's output in the stretch domain, clamped to +-2047 (xa, xb: its inputs). The weights wrap (unsigned
+// adds): no overflow whatever the stream, the same on both sides.
+inline std::int32_t mix_dot(const Bit& a, const PBit& b, const std::uint32_t* w, std::int32_t& xa, std::int32_t& xb) {
+  xa = entropy::kStretch[a.p0() >> 4];
+  xb = entropy::kStretch[b.p >> 4];
+  const std::int64_t d = (static_cast<std::int64_t>(static_cast<std::int32_t>(w[0])) * xa +
+                          static_cast<std::int64_t>(static_cast<std::int32_t>(w[1])) * xb) >> 16;
+  return static_cast<std::int32_t>(std::clamp<std::int64_t>(d, -2047, 2047));
+}
+inline std::int32_t sq12(std::int32_t d) { return entropy::kSquash[static_cast<std::size_t>(d + 2047)]; }
+inline std::uint32_t p16(std::int32_t p12) { return static_cast<std::uint32_t>(std::clamp(p12 * 16 + 8, 64, 65472)); }
+constexpr int kApmRate = 7;  // the map's update: 1/2^kApmRate of the error, at the nearer knot
+constexpr int kApmMix = 3;   // the coded p: (4 - kApmMix) / 4 of the mixer's + kApmMix / 4 of the map's
+// The map's estimate for the mixer's output d (stretch domain) and p12 = squash(d) (the lpaq form: interpolated
+// between the two knots around d) and the knot nearer to d (the one updated).
+inline std::uint32_t apm_p(const entropy::ApmTable& t, std::int32_t d, std::int32_t p12, std::int32_t& knot) {
+  const std::int32_t q = d + 2048;  // 1..4095
+  const std::int32_t lo = q >> 7, w = q & 127;
+  knot = w < 64 ? lo : lo + 1;
+  const std::int32_t pa = (t.t[lo] * (128 - w) + t.t[lo + 1] * w) >> 7;
+  return static_cast<std::uint32_t>(std::clamp<std::int32_t>(((p12 * 16 + 8) * (4 - kApmMix) + pa * kApmMix) / 4, 64, 65472));
+}
 struct Mix {
   Bit* a;
   PBit* b;
-  std::uint32_t p0() const { return (static_cast<std::uint32_t>(a->fast) + a->slow + 2u * b->p) >> 2; }
+  std::uint32_t* w;
+  std::int32_t xa = 0, xb = 0, d = 0, p12 = 2048;
+  std::uint32_t p0() {
+    d = mix_dot(*a, *b, w, xa, xb);
+    p12 = sq12(d);
+    return p16(p12);
+  }
   void update(int bit) {
+    const std::int32_t err = ((bit ? 0 : 1) << 12) - p12;
+    w[0] += static_cast<std::uint32_t>((xa * err) >> kMixRate);
+    w[1] += static_cast<std::uint32_t>((xb * err) >> kMixRate);
     a->update(bit);
     b->update(bit);
   }
 };
+// Mix refined by an adaptive probability map (SSE, Mahoney's lpaq1): the coded p is the mean of the mixer's and
+// the map's.
+struct MixSse {
+  Mix mix;
+  entropy::ApmTable* apm;
+  std::int32_t knot = 0;
+  std::uint32_t p0() {
+    mix.p0();
+    return apm_p(*apm, mix.d, mix.p12, knot);
+  }
+  void update(int bit) {
+    const std::int32_t target = bit ? 0 : 65535, cur = apm->t[knot];
+    apm->t[knot] = static_cast<std::uint16_t>(cur + ((target - cur) >> kApmRate));
+    mix.update(bit);
+  }
+};
 // A residual x: its magnitude with m, the length decisions and the two adaptive mantissa bits of lengths below
 // kMixLen mixed with those of m2, the sign with sg. With `nz` (x != 0 known) the first length bit is not coded.
-[[gnu::flatten]] inline void encode_res(SModel& m, PartnerModel& m2, Bit& sg, std::int32_t x, bool nz,
+[[gnu::flatten]] inline void encode_res(SModel& m, PartnerModel& m2, MixWeights& mw, entropy::ApmTable* apm, Bit& sg, std::int32_t x, bool nz,
                                               entropy::RangeEncoder& enc_ref) {
   entropy::RangeEncoder enc = enc_ref;
   const std::uint32_t u = mag(x);
   const int k = entropy::bit_length(u);
   for (int i = nz ? 1 : 0; i <= k && i < 25; ++i) {
     if (i < kMixLen) {
-      Mix mx{&m.mag.prefix[i], &m2.prefix[i]};
-      enc.encode(mx, i < k);
+      Mix mx{&m.mag.prefix[i], &m2.prefix[i], mw.prefix[i]};
+      MixSse ms{mx, &apm[i]};
+      enc.encode(ms, i < k);
     } else {
       enc.encode(m.mag.prefix[i], i < k);
     }
@@ -517,7 +586,7 @@ struct Mix {
     int pos = k - 2;
     for (int j = 0; j < 2 && pos >= 0; ++j, --pos) {
       if (k < kMixLen) {
-        Mix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j]};
+        Mix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j], mw.mantissa[k][j]};
         enc.encode(mx, (u >> pos) & 1u);
       } else {
         enc.encode(m.mag.mantissa[k][j], (u >> pos) & 1u);
@@ -528,14 +597,15 @@ struct Mix {
   if (u) enc.encode(sg, x < 0);
   enc_ref.take_state(enc);
 }
-[[gnu::flatten]] inline std::int32_t decode_res(SModel& m, PartnerModel& m2, Bit& sg, bool nz,
+[[gnu::flatten]] inline std::int32_t decode_res(SModel& m, PartnerModel& m2, MixWeights& mw, entropy::ApmTable* apm, Bit& sg, bool nz,
                                                       entropy::RangeDecoder& dec) {
   entropy::RangeDecoder d = dec;  // register copy (see UIntModel::decode_local)
   int k = nz ? 1 : 0;
   bool more = true;
   for (; k < kMixLen; ++k) {
-    Mix mx{&m.mag.prefix[k], &m2.prefix[k]};
-    if (!d.decode(mx)) {
+    Mix mx{&m.mag.prefix[k], &m2.prefix[k], mw.prefix[k]};
+    MixSse ms{mx, &apm[k]};
+    if (!d.decode(ms)) {
       more = false;
       break;
     }
@@ -548,7 +618,7 @@ struct Mix {
     int pos = k - 2;
     if (k < kMixLen) {
       for (int j = 0; j < 2 && pos >= 0; ++j, --pos) {
-        Mix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j]};
+        Mix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j], mw.mantissa[k][j]};
         u = (u << 1) | static_cast<std::uint32_t>(d.decode(mx));
       }
     } else {
@@ -565,6 +635,13 @@ struct Mix {
   return v;
 }
 
+// The mixer's weights and the map row of slot j's residual.
+inline MixWeights& mixw(Models& m, int j) { return m.mw[j ? 1 : 0]; }
+inline const MixWeights& mixw(const Models& m, int j) { return m.mw[j ? 1 : 0]; }
+inline entropy::ApmTable* apm_row(Models& m, const Prediction& p, int j) { return m.apm[j ? 1 : 0][std::min(p.deg, 7)][p.ctx[j]]; }
+inline const entropy::ApmTable* apm_row(const Models& m, const Prediction& p, int j) {
+  return m.apm[j ? 1 : 0][std::min(p.deg, 7)][p.ctx[j]];
+}
 // The mixing partner of models.r[kind][ctx] for slot j.
 inline PartnerModel& partner(Models& m, const Prediction& p, int j) { return m.rs[j ? 1 : 0][std::min(p.deg, 7)][p.spread[j]]; }
 inline const PartnerModel& partner(const Models& m, const Prediction& p, int j) {
@@ -1076,18 +1153,27 @@ inline double p_cost(std::uint32_t p0, int b) {
 inline double bit_cost(const Bit& m, int b) {
   return p_cost(m.p0(), b);
 }
-inline double bit_cost(const Bit& a, const PBit& m2, int b) { return p_cost((static_cast<std::uint32_t>(a.fast) + a.slow + 2u * m2.p) >> 2, b); }
+inline double bit_cost(const Bit& a, const PBit& m2, const std::uint32_t* w, int b) {
+  std::int32_t xa, xb;
+  return p_cost(p16(sq12(mix_dot(a, m2, w, xa, xb))), b);
+}
 // The cost of encode_res(m, m2, sg, x, nz) with the current model states.
-inline double res_cost(const SModel& m, const PartnerModel& m2, const Bit& sg, std::int32_t x, bool nz) {
+inline double res_cost(const SModel& m, const PartnerModel& m2, const MixWeights& mw, const entropy::ApmTable* apm, const Bit& sg, std::int32_t x, bool nz) {
   double bits = 0;
   const std::uint32_t u = mag(x);
   const int k = entropy::bit_length(u);
   for (int i = nz ? 1 : 0; i <= k && i < 25; ++i)
-    bits += i < kMixLen ? bit_cost(m.mag.prefix[i], m2.prefix[i], i < k) : bit_cost(m.mag.prefix[i], i < k);
+    if (i < kMixLen) {
+      std::int32_t xa, xb, knot;
+      const std::int32_t d = mix_dot(m.mag.prefix[i], m2.prefix[i], mw.prefix[i], xa, xb);
+      bits += p_cost(apm_p(apm[i], d, sq12(d), knot), i < k);
+    } else {
+      bits += i < kMixLen ? bit_cost(m.mag.prefix[i], m2.prefix[i], mw.prefix[i], i < k) : bit_cost(m.mag.prefix[i], i < k);
+    }
   if (k >= 2) {
     int pos = k - 2;
     for (int i = 0; i < 2 && pos >= 0; ++i, --pos)
-      bits += k < kMixLen ? bit_cost(m.mag.mantissa[k][i], m2.mantissa[k][i], (u >> pos) & 1u)
+      bits += k < kMixLen ? bit_cost(m.mag.mantissa[k][i], m2.mantissa[k][i], mw.mantissa[k][i], (u >> pos) & 1u)
                           : bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
     bits += pos + 1;
   }
@@ -1111,12 +1197,12 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
         const Snap sn(p, a);
         const bool on = sn.has(pred[a]);
         const int d2 = sn.distinct - on;
-        bits += bit_cost(models.zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], models.zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]], r[j] != 0);
+        bits += bit_cost(models.zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], models.zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]], models.mw[j ? 1 : 0].zero[2 * on + (sn.distinct >= 2)], r[j] != 0);
         if (r[j] == 0) continue;
         const std::int32_t xa = pred[a] + r[j];
         if (d2 > 0) {
           const bool hit = sn.has(xa);
-          bits += bit_cost(models.hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], models.hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]], hit);
+          bits += bit_cost(models.hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], models.hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]], models.mw[j ? 1 : 0].hit[2 * on + (d2 >= 2)], hit);
           if (hit) {
             const int rk = sn.rank(pred[a], xa) - on;
             const Bit* sm = models.idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
@@ -1128,11 +1214,11 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
             continue;
           }
         }
-        bits += res_cost(models.r[j ? 1 : 0][ctx], partner(models, p, j), models.sgn[j ? 1 : 0][p.sctx[j]], r[j], true);
+        bits += res_cost(models.r[j ? 1 : 0][ctx], partner(models, p, j), mixw(models, j), apm_row(models, p, j), models.sgn[j ? 1 : 0][p.sctx[j]], r[j], true);
         continue;
       }
     }
-    bits += res_cost(models.r[j ? 1 : 0][ctx], partner(models, p, j), models.sgn[j ? 1 : 0][p.sctx[j]], r[j], false);
+    bits += res_cost(models.r[j ? 1 : 0][ctx], partner(models, p, j), mixw(models, j), apm_row(models, p, j), models.sgn[j ? 1 : 0][p.sctx[j]], r[j], false);
   }
   return bits;
 }
@@ -1230,12 +1316,12 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
               const Snap sn(p, a);
               const bool on = sn.has(pred[a]);
               const int d2 = sn.distinct - on;
-              Mix mz{&models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], &models->zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]]};
+              Mix mz{&models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], &models->zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]], models->mw[j ? 1 : 0].zero[2 * on + (sn.distinct >= 2)]};
               enc.encode(mz, r[j] != 0);
               if (r[j] == 0) continue;
               if (d2 > 0) {
                 const bool hit = sn.has(q[v][a]);
-                Mix mh{&models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], &models->hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]]};
+                Mix mh{&models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], &models->hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]], models->mw[j ? 1 : 0].hit[2 * on + (d2 >= 2)]};
                 enc.encode(mh, hit);
                 if (hit) {
                   const int rk = sn.rank(pred[a], q[v][a]) - on;
@@ -1248,11 +1334,11 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
                   continue;
                 }
               }
-              encode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], r[j], true, enc);
+              encode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), mixw(*models, j), apm_row(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], r[j], true, enc);
               continue;
             }
           }
-          encode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], r[j], false, enc);
+          encode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), mixw(*models, j), apm_row(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], r[j], false, enc);
         }
         st.set_act(v, p.stored_act(rc));
         return true;
@@ -1504,9 +1590,9 @@ Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_fac
                               const bool on = sn.has(pred[a]);
                               const int d2 = sn.distinct - on;
                               const int zc = 2 * on + (sn.distinct >= 2), hc = 2 * on + (d2 >= 2);
-                              Mix mz{&models->zero[j ? 1 : 0][zc][ctx], &models->zero_p[j ? 1 : 0][zc][p.spread[j]]};
+                              Mix mz{&models->zero[j ? 1 : 0][zc][ctx], &models->zero_p[j ? 1 : 0][zc][p.spread[j]], models->mw[j ? 1 : 0].zero[zc]};
                               if (!dec.decode(mz)) continue;
-                              Mix mh{&models->hit[j ? 1 : 0][hc][ctx], &models->hit_p[j ? 1 : 0][hc][p.spread[j]]};
+                              Mix mh{&models->hit[j ? 1 : 0][hc][ctx], &models->hit_p[j ? 1 : 0][hc][p.spread[j]], models->mw[j ? 1 : 0].hit[hc]};
                               if (d2 > 0 && dec.decode(mh)) {
                                 int rk = 0;  // truncated unary: always < d2
                                 Bit* sm = models->idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
@@ -1514,11 +1600,11 @@ Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_fac
                                 r[j] = sn.value(pred[a], rk + on) - pred[a];
                                 continue;
                               }
-                              r[j] = rc[j] = decode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], true, dec);
+                              r[j] = rc[j] = decode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), mixw(*models, j), apm_row(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], true, dec);
                               continue;
                             }
                           }
-                          r[j] = decode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], false, dec);
+                          r[j] = decode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), mixw(*models, j), apm_row(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], false, dec);
                           rc[j] = r[j];
                         }
                         const IVec3 off = blend_offset(p, w, pred);

@@ -17,6 +17,7 @@
 #include "tessera/codec/quantization.h"
 #include "tessera/core/mesh.h"
 #include "tessera/core/result.h"
+#include "tessera/entropy/logistic.h"
 #include "tessera/entropy/range_coder.h"
 
 namespace tessera::codec::eb {
@@ -37,30 +38,11 @@ struct VertexState {
 };
 
 // Logistic mixing (after Mahoney's PAQ/lpaq mixers): the probabilities of several models of one binary decision
-// are combined in the stretch domain, st(p) = ln(p / (1 - p)), with weights trained online by the coding error.
-// Integer only, so that encoder and decoder agree on every platform: squash() interpolates a 33-entry table
-// (12-bit probabilities, inputs in 1/256 units clamped to +-2047), stretch() is its inverse by table.
-inline constexpr std::int32_t kSquashKnots[33] = {1,    2,    3,    6,    10,   16,   27,   45,   73,   120,  194,
-                                                  310,  488,  747,  1101, 1546, 2047, 2549, 2994, 3348, 3607, 3785,
-                                                  3901, 3975, 4022, 4050, 4068, 4079, 4085, 4089, 4092, 4093, 4094};
-constexpr std::int32_t squash(std::int32_t d) {
-  if (d > 2047) return 4095;
-  if (d < -2047) return 0;
-  const std::int32_t w = d & 127, i = (d >> 7) + 16;
-  return (kSquashKnots[i] * (128 - w) + kSquashKnots[i + 1] * w + 64) >> 7;
-}
-constexpr std::array<std::int16_t, 4096> make_stretch() {
-  std::array<std::int16_t, 4096> t{};
-  std::int32_t pi = 0;
-  for (std::int32_t x = -2047; x <= 2047; ++x) {
-    const std::int32_t v = squash(x);
-    for (std::int32_t i = pi; i <= v; ++i) t[static_cast<std::size_t>(i)] = static_cast<std::int16_t>(x);
-    pi = v + 1;
-  }
-  for (std::int32_t i = pi; i < 4096; ++i) t[static_cast<std::size_t>(i)] = 2047;
-  return t;
-}
-inline constexpr std::array<std::int16_t, 4096> kStretch = make_stretch();
+// are combined in the stretch domain with weights trained online by the coding error; squash() / kStretch
+// (12-bit probabilities, integer only) are entropy/logistic.h's, shared with the geometry coder.
+using entropy::kSquashKnots;
+using entropy::kStretch;
+using entropy::squash;
 
 // One binary decision predicted by N warm models mixed with one weight set; used through the range coder's
 // Model interface (p0() once, then update(bit)).
@@ -210,14 +192,9 @@ struct ValenceContext {
   std::uint32_t apm = 3;  // secondary estimation context: the deviation sum clamped to -3..3, plus 3
 };
 
-// Secondary estimation (an adaptive probability map, as in Mahoney's lpaq): the mixed probability refined by a
-// 33-knot piecewise-linear map over its stretch, per context; the coded probability averages the two.
-struct ApmTable {
-  std::uint16_t t[33];
-  ApmTable() {
-    for (int i = 0; i < 33; ++i) t[i] = static_cast<std::uint16_t>(squash((i - 16) * 128) * 16);
-  }
-};
+// Secondary estimation (an adaptive probability map, as in Mahoney's lpaq): entropy::ApmTable refines the mixed
+// probability per context; the coded probability averages the two.
+using entropy::ApmTable;
 template <int N>
 struct RefinedBit {
   MixedBit<N> mix;
