@@ -209,19 +209,14 @@ struct PartnerModel {
   PBit prefix[kMixLen];
   PBit mantissa[kMixLen][2];
 };
-// The logistic mixer's weights (Mix) of one slot kind: per mixed decision, the model's and the partner's
-// (16 fractional bits).
-constexpr std::uint32_t kMixW0 = 1 << 15, kMixW1 = 1 << 15;  // initially 1/2 each
+// The learned weights of one slot kind's length decisions kLearnFrom..kMixLen-1 (LMix): per position, the
+// model's and the partner's (16 fractional bits, both starting at 1/2). Positions below kLearnFrom, the mantissa
+// bits and snap's decisions mix with fixed weights (FMix).
+constexpr int kLearnFrom = 2;
 struct MixWeights {
   std::uint32_t prefix[kMixLen][2];
-  std::uint32_t mantissa[kMixLen][2][2];
-  std::uint32_t zero[4][2], hit[4][2];  // snap's decisions, per [P on a candidate, 2+ candidates]
   MixWeights() {
-    for (auto& w : prefix) w[0] = kMixW0, w[1] = kMixW1;
-    for (auto& a : mantissa)
-      for (auto& w : a) w[0] = kMixW0, w[1] = kMixW1;
-    for (auto& w : zero) w[0] = kMixW0, w[1] = kMixW1;
-    for (auto& w : hit) w[0] = kMixW0, w[1] = kMixW1;
+    for (auto& w : prefix) w[0] = w[1] = 1u << 15;
   }
 };
 
@@ -506,39 +501,48 @@ struct Snap {
 };
 
 using SModel = entropy::SIntModel<25, 2, Bit>;
-constexpr int kMixRate = 12;  // weight step: (stretch * error) >> kMixRate
-// Two models coding one binary decision together, mixed in the logistic domain (Mahoney's lpaq mixer, integer
-// form of entropy/logistic.h): p = squash(w0 st(p_a) + w1 st(p_b)), the weights trained online by the coding
-// error; both models updated with the bit.
-// The mixer's output in the stretch domain, clamped to +-2047 (xa, xb: its inputs). The weights wrap (unsigned
-// adds): no overflow whatever the stream, the same on both sides.
-inline std::int32_t mix_dot(const Bit& a, const PBit& b, const std::uint32_t* w, std::int32_t& xa, std::int32_t& xb) {
-  xa = entropy::kStretch[a.p0() >> 4];
-  xb = entropy::kStretch[b.p >> 4];
+// Mixed decisions: a warm model and its partner (PBit) code one binary decision together in the logistic domain
+// (entropy/logistic.h's stretch / squash, integer only, as the connectivity's mixers; Mahoney's lpaq1 2007):
+// d = w0 st(p_a) + w1 st(p_b) in 1/256 units clamped to +-2047, p = squash(d) (12 bits); both models are updated
+// with the bit. FMix has fixed weights 1/2, 1/2; LMix learns its weights online, w_i += st_i * error >> kMixRate
+// (the weights wrap as unsigned adds: no overflow whatever the stream, the same on both sides).
+constexpr int kMixRate = 12;
+inline std::int32_t sq12(std::int32_t d) { return entropy::kSquash[static_cast<std::size_t>(d + 2047)]; }
+// The 16-bit probability of a 12-bit one, in [64, 65472] (at least 1.4e-3 bit per decision, docs/format.md §4).
+inline std::uint32_t p16(std::int32_t p12) { return static_cast<std::uint32_t>(std::clamp(p12 * 16 + 8, 64, 65472)); }
+inline std::int32_t st_a(const Bit& a) { return entropy::kStretch[a.p0() >> 4]; }
+inline std::int32_t st_b(const PBit& b) { return entropy::kStretch[b.p >> 4]; }
+// Fixed weights: d = (st_a + st_b) / 2, always within +-2047.
+inline std::int32_t fmix_d(const Bit& a, const PBit& b) { return (st_a(a) + st_b(b)) >> 1; }
+// Learned weights (xa, xb: the inputs, kept for the update).
+inline std::int32_t lmix_d(const Bit& a, const PBit& b, const std::uint32_t* w, std::int32_t& xa, std::int32_t& xb) {
+  xa = st_a(a);
+  xb = st_b(b);
   const std::int64_t d = (static_cast<std::int64_t>(static_cast<std::int32_t>(w[0])) * xa +
                           static_cast<std::int64_t>(static_cast<std::int32_t>(w[1])) * xb) >> 16;
   return static_cast<std::int32_t>(std::clamp<std::int64_t>(d, -2047, 2047));
 }
-inline std::int32_t sq12(std::int32_t d) { return entropy::kSquash[static_cast<std::size_t>(d + 2047)]; }
-inline std::uint32_t p16(std::int32_t p12) { return static_cast<std::uint32_t>(std::clamp(p12 * 16 + 8, 64, 65472)); }
-constexpr int kApmRate = 7;  // the map's update: 1/2^kApmRate of the error, at the nearer knot
-constexpr int kApmMix = 3;   // the coded p: (4 - kApmMix) / 4 of the mixer's + kApmMix / 4 of the map's
-// The map's estimate for the mixer's output d (stretch domain) and p12 = squash(d) (the lpaq form: interpolated
-// between the two knots around d) and the knot nearer to d (the one updated).
-inline std::uint32_t apm_p(const entropy::ApmTable& t, std::int32_t d, std::int32_t p12, std::int32_t& knot) {
-  const std::int32_t q = d + 2048;  // 1..4095
-  const std::int32_t lo = q >> 7, w = q & 127;
-  knot = w < 64 ? lo : lo + 1;
-  const std::int32_t pa = (t.t[lo] * (128 - w) + t.t[lo + 1] * w) >> 7;
-  return static_cast<std::uint32_t>(std::clamp<std::int32_t>(((p12 * 16 + 8) * (4 - kApmMix) + pa * kApmMix) / 4, 64, 65472));
-}
-struct Mix {
+struct FMix {
+  Bit* a;
+  PBit* b;
+  std::int32_t d = 0, p12 = 2048;
+  std::uint32_t p0() {
+    d = fmix_d(*a, *b);
+    p12 = sq12(d);
+    return p16(p12);
+  }
+  void update(int bit) {
+    a->update(bit);
+    b->update(bit);
+  }
+};
+struct LMix {
   Bit* a;
   PBit* b;
   std::uint32_t* w;
   std::int32_t xa = 0, xb = 0, d = 0, p12 = 2048;
   std::uint32_t p0() {
-    d = mix_dot(*a, *b, w, xa, xb);
+    d = lmix_d(*a, *b, w, xa, xb);
     p12 = sq12(d);
     return p16(p12);
   }
@@ -550,10 +554,21 @@ struct Mix {
     b->update(bit);
   }
 };
-// Mix refined by an adaptive probability map (SSE, Mahoney's lpaq1): the coded p is the mean of the mixer's and
-// the map's.
-struct MixSse {
-  Mix mix;
+// SSE: a mixed decision refined by an adaptive probability map (lpaq1's APM, entropy::ApmTable): the map's
+// estimate a is interpolated between the two knots around the mixer's d, the coded p is
+// ((4 - kApmMix) p_mix + kApmMix a) / 4, and the knot nearer to d moves 1/2^kApmRate of the way to the bit.
+constexpr int kApmRate = 7;
+constexpr int kApmMix = 3;
+inline std::uint32_t apm_p(const entropy::ApmTable& t, std::int32_t d, std::int32_t p12, std::int32_t& knot) {
+  const std::int32_t q = d + 2048;  // 1..4095
+  const std::int32_t lo = q >> 7, w = q & 127;
+  knot = w < 64 ? lo : lo + 1;
+  const std::int32_t pa = (t.t[lo] * (128 - w) + t.t[lo + 1] * w) >> 7;
+  return static_cast<std::uint32_t>(std::clamp<std::int32_t>(((p12 * 16 + 8) * (4 - kApmMix) + pa * kApmMix) / 4, 64, 65472));
+}
+template <class M>
+struct Sse {
+  M mix;
   entropy::ApmTable* apm;
   std::int32_t knot = 0;
   std::uint32_t p0() {
@@ -568,15 +583,17 @@ struct MixSse {
 };
 // A residual x: its magnitude with m, the length decisions and the two adaptive mantissa bits of lengths below
 // kMixLen mixed with those of m2, the sign with sg. With `nz` (x != 0 known) the first length bit is not coded.
-[[gnu::flatten]] inline void encode_res(SModel& m, PartnerModel& m2, MixWeights& mw, entropy::ApmTable* apm, Bit& sg, std::int32_t x, bool nz,
-                                              entropy::RangeEncoder& enc_ref) {
+[[gnu::flatten]] inline void encode_res(SModel& m, PartnerModel& m2, MixWeights& mw, entropy::ApmTable* apm, Bit& sg,
+                                        std::int32_t x, bool nz, entropy::RangeEncoder& enc_ref) {
   entropy::RangeEncoder enc = enc_ref;
   const std::uint32_t u = mag(x);
   const int k = entropy::bit_length(u);
   for (int i = nz ? 1 : 0; i <= k && i < 25; ++i) {
-    if (i < kMixLen) {
-      Mix mx{&m.mag.prefix[i], &m2.prefix[i], mw.prefix[i]};
-      MixSse ms{mx, &apm[i]};
+    if (i < kLearnFrom) {
+      Sse<FMix> ms{{&m.mag.prefix[i], &m2.prefix[i]}, &apm[i]};
+      enc.encode(ms, i < k);
+    } else if (i < kMixLen) {
+      Sse<LMix> ms{{&m.mag.prefix[i], &m2.prefix[i], mw.prefix[i]}, &apm[i]};
       enc.encode(ms, i < k);
     } else {
       enc.encode(m.mag.prefix[i], i < k);
@@ -586,7 +603,7 @@ struct MixSse {
     int pos = k - 2;
     for (int j = 0; j < 2 && pos >= 0; ++j, --pos) {
       if (k < kMixLen) {
-        Mix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j], mw.mantissa[k][j]};
+        FMix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j]};
         enc.encode(mx, (u >> pos) & 1u);
       } else {
         enc.encode(m.mag.mantissa[k][j], (u >> pos) & 1u);
@@ -597,19 +614,26 @@ struct MixSse {
   if (u) enc.encode(sg, x < 0);
   enc_ref.take_state(enc);
 }
-[[gnu::flatten]] inline std::int32_t decode_res(SModel& m, PartnerModel& m2, MixWeights& mw, entropy::ApmTable* apm, Bit& sg, bool nz,
-                                                      entropy::RangeDecoder& dec) {
+[[gnu::flatten]] inline std::int32_t decode_res(SModel& m, PartnerModel& m2, MixWeights& mw, entropy::ApmTable* apm,
+                                                Bit& sg, bool nz, entropy::RangeDecoder& dec) {
   entropy::RangeDecoder d = dec;  // register copy (see UIntModel::decode_local)
   int k = nz ? 1 : 0;
   bool more = true;
-  for (; k < kMixLen; ++k) {
-    Mix mx{&m.mag.prefix[k], &m2.prefix[k], mw.prefix[k]};
-    MixSse ms{mx, &apm[k]};
+  for (; k < kLearnFrom; ++k) {
+    Sse<FMix> ms{{&m.mag.prefix[k], &m2.prefix[k]}, &apm[k]};
     if (!d.decode(ms)) {
       more = false;
       break;
     }
   }
+  if (more)
+    for (; k < kMixLen; ++k) {
+      Sse<LMix> ms{{&m.mag.prefix[k], &m2.prefix[k], mw.prefix[k]}, &apm[k]};
+      if (!d.decode(ms)) {
+        more = false;
+        break;
+      }
+    }
   if (more)
     while (k < 25 && d.decode(m.mag.prefix[k])) ++k;
   std::uint32_t u = 0;
@@ -618,7 +642,7 @@ struct MixSse {
     int pos = k - 2;
     if (k < kMixLen) {
       for (int j = 0; j < 2 && pos >= 0; ++j, --pos) {
-        Mix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j], mw.mantissa[k][j]};
+        FMix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j]};
         u = (u << 1) | static_cast<std::uint32_t>(d.decode(mx));
       }
     } else {
@@ -1153,28 +1177,34 @@ inline double p_cost(std::uint32_t p0, int b) {
 inline double bit_cost(const Bit& m, int b) {
   return p_cost(m.p0(), b);
 }
-inline double bit_cost(const Bit& a, const PBit& m2, const std::uint32_t* w, int b) {
-  std::int32_t xa, xb;
-  return p_cost(p16(sq12(mix_dot(a, m2, w, xa, xb))), b);
+// The costs of the mixed decisions (FMix; Sse of FMix or LMix given the mixer's d) in the current states.
+inline double fmix_cost(const Bit& a, const PBit& m2, int b) { return p_cost(p16(sq12(fmix_d(a, m2))), b); }
+inline double sse_cost(const entropy::ApmTable& t, std::int32_t d, int b) {
+  std::int32_t knot;
+  return p_cost(apm_p(t, d, sq12(d), knot), b);
 }
-// The cost of encode_res(m, m2, sg, x, nz) with the current model states.
-inline double res_cost(const SModel& m, const PartnerModel& m2, const MixWeights& mw, const entropy::ApmTable* apm, const Bit& sg, std::int32_t x, bool nz) {
+// The cost of encode_res(m, m2, mw, apm, sg, x, nz) with the current model states.
+inline double res_cost(const SModel& m, const PartnerModel& m2, const MixWeights& mw, const entropy::ApmTable* apm,
+                       const Bit& sg, std::int32_t x, bool nz) {
   double bits = 0;
   const std::uint32_t u = mag(x);
   const int k = entropy::bit_length(u);
-  for (int i = nz ? 1 : 0; i <= k && i < 25; ++i)
-    if (i < kMixLen) {
-      std::int32_t xa, xb, knot;
-      const std::int32_t d = mix_dot(m.mag.prefix[i], m2.prefix[i], mw.prefix[i], xa, xb);
-      bits += p_cost(apm_p(apm[i], d, sq12(d), knot), i < k);
+  for (int i = nz ? 1 : 0; i <= k && i < 25; ++i) {
+    if (i < kLearnFrom) {
+      bits += sse_cost(apm[i], fmix_d(m.mag.prefix[i], m2.prefix[i]), i < k);
+    } else if (i < kMixLen) {
+      std::int32_t xa, xb;
+      bits += sse_cost(apm[i], lmix_d(m.mag.prefix[i], m2.prefix[i], mw.prefix[i], xa, xb), i < k);
     } else {
-      bits += i < kMixLen ? bit_cost(m.mag.prefix[i], m2.prefix[i], mw.prefix[i], i < k) : bit_cost(m.mag.prefix[i], i < k);
+      bits += bit_cost(m.mag.prefix[i], i < k);
     }
+  }
   if (k >= 2) {
     int pos = k - 2;
-    for (int i = 0; i < 2 && pos >= 0; ++i, --pos)
-      bits += k < kMixLen ? bit_cost(m.mag.mantissa[k][i], m2.mantissa[k][i], mw.mantissa[k][i], (u >> pos) & 1u)
-                          : bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
+    for (int i = 0; i < 2 && pos >= 0; ++i, --pos) {
+      const int b = (u >> pos) & 1u;
+      bits += k < kMixLen ? fmix_cost(m.mag.mantissa[k][i], m2.mantissa[k][i], b) : bit_cost(m.mag.mantissa[k][i], b);
+    }
     bits += pos + 1;
   }
   if (u) bits += bit_cost(sg, x < 0);
@@ -1197,12 +1227,12 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
         const Snap sn(p, a);
         const bool on = sn.has(pred[a]);
         const int d2 = sn.distinct - on;
-        bits += bit_cost(models.zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], models.zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]], models.mw[j ? 1 : 0].zero[2 * on + (sn.distinct >= 2)], r[j] != 0);
+        bits += fmix_cost(models.zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], models.zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]], r[j] != 0);
         if (r[j] == 0) continue;
         const std::int32_t xa = pred[a] + r[j];
         if (d2 > 0) {
           const bool hit = sn.has(xa);
-          bits += bit_cost(models.hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], models.hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]], models.mw[j ? 1 : 0].hit[2 * on + (d2 >= 2)], hit);
+          bits += fmix_cost(models.hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], models.hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]], hit);
           if (hit) {
             const int rk = sn.rank(pred[a], xa) - on;
             const Bit* sm = models.idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
@@ -1316,12 +1346,12 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
               const Snap sn(p, a);
               const bool on = sn.has(pred[a]);
               const int d2 = sn.distinct - on;
-              Mix mz{&models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], &models->zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]], models->mw[j ? 1 : 0].zero[2 * on + (sn.distinct >= 2)]};
+              FMix mz{&models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], &models->zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]]};
               enc.encode(mz, r[j] != 0);
               if (r[j] == 0) continue;
               if (d2 > 0) {
                 const bool hit = sn.has(q[v][a]);
-                Mix mh{&models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], &models->hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]], models->mw[j ? 1 : 0].hit[2 * on + (d2 >= 2)]};
+                FMix mh{&models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], &models->hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]]};
                 enc.encode(mh, hit);
                 if (hit) {
                   const int rk = sn.rank(pred[a], q[v][a]) - on;
@@ -1590,9 +1620,9 @@ Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_fac
                               const bool on = sn.has(pred[a]);
                               const int d2 = sn.distinct - on;
                               const int zc = 2 * on + (sn.distinct >= 2), hc = 2 * on + (d2 >= 2);
-                              Mix mz{&models->zero[j ? 1 : 0][zc][ctx], &models->zero_p[j ? 1 : 0][zc][p.spread[j]], models->mw[j ? 1 : 0].zero[zc]};
+                              FMix mz{&models->zero[j ? 1 : 0][zc][ctx], &models->zero_p[j ? 1 : 0][zc][p.spread[j]]};
                               if (!dec.decode(mz)) continue;
-                              Mix mh{&models->hit[j ? 1 : 0][hc][ctx], &models->hit_p[j ? 1 : 0][hc][p.spread[j]], models->mw[j ? 1 : 0].hit[hc]};
+                              FMix mh{&models->hit[j ? 1 : 0][hc][ctx], &models->hit_p[j ? 1 : 0][hc][p.spread[j]]};
                               if (d2 > 0 && dec.decode(mh)) {
                                 int rk = 0;  // truncated unary: always < d2
                                 Bit* sm = models->idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
