@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "tessera/entropy/bytes.h"
+#include "tessera/entropy/logistic.h"
 #include "tessera/entropy/range_coder.h"
 
 using namespace tessera::entropy;
@@ -495,6 +496,24 @@ TEST(RangeCoder, OptimisedDecoderEqualsReferenceDecoderOnAnyInput) {
     if (trial % 2 == 0) {
       EXPECT_FALSE(dec.overrun()) << trial;
     }
+  }
+}
+
+// entropy/logistic.h: the tabulated squash (the geometry mixer's) equals squash() at every input, the map's
+// identity start is squash of its knots, and stretch inverts squash from below.
+TEST(Logistic, SquashTableEqualsSquashAndStretchInvertsIt) {
+  for (std::int32_t d = -2047; d <= 2047; ++d)
+    ASSERT_EQ(kSquash[static_cast<std::size_t>(d + 2047)], squash(d)) << d;
+  for (std::size_t i = 1; i < kSquash.size(); ++i) ASSERT_LE(kSquash[i - 1], kSquash[i]) << i;
+  EXPECT_EQ(kSquash[2047], 2047);
+  for (int i = 0; i < 33; ++i) {
+    const ApmTable t;
+    ASSERT_EQ(t.t[i], squash((i - 16) * 128) * 16) << i;
+  }
+  for (std::int32_t q = 1; q < 4094; ++q) {
+    const std::int32_t x = kStretch[static_cast<std::size_t>(q)];
+    ASSERT_GE(squash(x), q) << q;
+    ASSERT_TRUE(x == -2047 || squash(x - 1) < q) << q;  // the smallest such x
   }
 }
 

@@ -70,6 +70,32 @@
 //   CALIC 1997, the LOCO-I bias correction) of the normal slot, a running mean per blend class x sign class
 //   subtracted from the prediction: 164380..165681 (lost: the per-class blend already removes the mean
 //   overshoot and the sign context the local skew); a LOCO-I-like median tracker 163071..163957.
+// - Logistic mixing and SSE (session 10; the linear mean above was the format until then): the mixed decisions
+//   are combined in the logistic domain (entropy/logistic.h's integer stretch / squash, shared with the
+//   connectivity's valence mixer; Mahoney's lpaq1 2007), d = w_a st(p_a) + w_b st(p_b): weights fixed at 1/2, 1/2
+//   for length positions 0-1, the mantissa bits and snap's bits (FMix), learned online (rate 2^-12 of stretch x
+//   error, one pair per slot kind and position, starting at 1/2, 1/2) for length positions 2..11 (LMix); every
+//   length decision 0..11 is then refined by an adaptive probability map (lpaq's 33-knot interpolated APM,
+//   indexed by d) per slot kind x min(fan size, 7) x the neighbours' activity ctx_j x position, coded
+//   p = 1/4 mixer + 3/4 map, the nearer knot moving 2^-7 of the error. Corpus 156972 -> 156206 B (-0.49 %;
+//   knot1 -1.7 %, cheese -1.6 %, mushroom -1.1 %, mannequin-devil -0.8 %, bunny00 -0.19 %, bones -0.06 %, cow
+//   +0.01 %, elephant-with-holes +0.03 %), the 14 held-out CGAL meshes of the priors (docs/format.md §7)
+//   76549 -> 76292 B (-0.34 %). The priors are unchanged (a model's own state does not depend on the mixer). Decode instructions (callgrind, tessera
+//   decode): bunny00 237.0M -> 265.1M (+11.9 %), cow 19.77M -> 23.85M (+20.6 %). Measured (corpus bytes):
+//   everything learned (also positions 0-1, mantissas, snap) 156165 at +17.5 % / +27.9 %; all fixed 156307 at
+//   +10.0 % / +16.2 % (the learned weights stay within ~10 % of 1/2: most of the gain is the logistic average
+//   itself); learning positions 0..11 156217, 4..11 156242, 0..3 156285 (mantissas and snap fixed); the map on
+//   the linear mean instead of the logistic mix 156493. Logistic mixing alone (all learned, no map): 156486;
+//   its rates 2^-10 / -11 / -13 / -14: 156657 / 156562 / 156509 / 156567; initial weights (in 1/65536)
+//   40000+40000 / 36000+36000 / 28000+28000 / 45000+25000 / 25000+45000: 156526 / 156494 / 156556 / 156583 /
+//   156614. The map (all learned, rows by slot kind x fan size, rate 2^-6, mean of mixer and map): 156449, from
+//   position 2 only 156480; rates 2^-4 / -5 / -7 / -8 / -9: 156640 / 156517 / 156389 / 156384 / 156393; rows
+//   (rate 2^-8): kind only 156445, x spread class 156372, x activity 156329, x fan size x activity 156272, x fan
+//   size x the slot's blended context 156311, weights also split by n >= 2 156264; then rate 2^-7 156228; the
+//   map's share 1/4 / 3/4 / 1: 156325 / 156164 / 156183 (3/4 at rate 2^-6 156181); without interpolation
+//   (nearest knot) 156290; the map indexed by stretch(squash(d)) instead of d +1; a warm-up of the map's rate
+//   (2^-(s0 + bit length of its update count), capped at 2^-7; s0 = 1, 2, 3) +51 / +14 / +16; mantissas on the
+//   linear mean +80.
 // - Angle prediction (rotated frame, one flag per mesh, session 9): each parallelogram is replaced by a mix of it
 //   and the apex of the triangle on the gate x-y whose angles at x and y are the angles still missing there
 //   (2 pi minus the coded faces' angles, split evenly over the faces not yet coded), scaled together with v's
