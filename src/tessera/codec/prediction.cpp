@@ -590,7 +590,9 @@ inline std::uint32_t apm_p(const entropy::ApmTable& t, std::int32_t d, std::int3
   const std::int32_t lo = q >> 7, w = q & 127;
   knot = w < 64 ? lo : lo + 1;
   const std::int32_t pa = (t.t[lo] * (128 - w) + t.t[lo + 1] * w) >> 7;
-  return static_cast<std::uint32_t>(std::clamp<std::int32_t>(((p12 * 16 + 8) * (4 - kApmMix) + pa * kApmMix) / 4, 64, 65472));
+  // Unsigned: both terms are >= 0 (p12 <= 4095, knots <= 65535), so the quotient by 4 is a shift.
+  const std::uint32_t p = (static_cast<std::uint32_t>(p12 * 16 + 8) * (4 - kApmMix) + static_cast<std::uint32_t>(pa) * kApmMix) >> 2;
+  return std::clamp<std::uint32_t>(p, 64, 65472);
 }
 template <class M>
 struct Sse {
