@@ -77,15 +77,18 @@
 //   error, one pair per slot kind and position, starting at 1/2, 1/2) for length positions 2..11 (LMix); every
 //   length decision 0..11 is then refined by an adaptive probability map (lpaq's 33-knot interpolated APM,
 //   indexed by d) per slot kind x min(fan size, 7) x the neighbours' activity ctx_j x position, coded
-//   p = 1/4 mixer + 3/4 map, the nearer knot moving 2^-7 of the error. Corpus 156972 -> 156206 B (-0.49 %;
-//   knot1 -1.7 %, cheese -1.6 %, mushroom -1.1 %, mannequin-devil -0.8 %, bunny00 -0.19 %, bones -0.06 %, cow
-//   +0.01 %, elephant-with-holes +0.03 %), the 14 held-out CGAL meshes of the priors (docs/format.md §7)
-//   76549 -> 76292 B (-0.34 %). The priors are unchanged (a model's own state does not depend on the mixer). Decode instructions (callgrind, tessera
-//   decode): bunny00 237.0M -> 265.1M (+11.9 %), cow 19.77M -> 23.85M (+20.6 %). Measured (corpus bytes):
-//   everything learned (also positions 0-1, mantissas, snap) 156165 at +17.5 % / +27.9 %; all fixed 156307 at
-//   +10.0 % / +16.2 % (the learned weights stay within ~10 % of 1/2: most of the gain is the logistic average
-//   itself); learning positions 0..11 156217, 4..11 156242, 0..3 156285 (mantissas and snap fixed); the map on
-//   the linear mean instead of the logistic mix 156493. Logistic mixing alone (all learned, no map): 156486;
+//   p = 1/4 mixer + 3/4 map, the nearer knot moving 2^-6 of the error. Corpus 156972 -> 156181 B (-0.50 %;
+//   knot1 -1.9 %, cheese -1.7 %, mushroom -1.4 %, mannequin-devil -0.8 %, bunny00 -0.14 %, bones -0.03 %, cow
+//   +0.03 %, elephant-with-holes +0.04 %), the 14 held-out CGAL meshes of the priors (docs/format.md §7)
+//   76549 -> 76276 B (-0.36 %). The priors are unchanged (a model's own state does not depend on the mixer;
+//   bench/train_priors rerun with this mixer, map rate 2^-7: dev geometry +4 B against the committed table).
+//   Decode instructions (callgrind, tessera decode): bunny00 237.0M -> 264.3M (+11.5 %), cow 19.77M -> 23.75M
+//   (+20.1 %). Measured (corpus bytes, map rate 2^-7 unless said): the landed mixers with map rate 2^-7 156206
+//   (held-out 76292), 2^-5 156291, 2^-8 156264, share 1/2 156271, share 1 at 2^-6 156236; everything learned (also positions 0-1, mantissas, snap) 156165 at +17.5 % / +27.9 %
+//   decode instructions; learned mantissas too 156165 at +13.9 % / +23.8 %; all fixed 156307 at +10.0 % /
+//   +16.2 % (the learned weights stay within ~10 % of 1/2: most of the gain is the logistic average itself);
+//   learning positions 0..11 156217, 4..11 156242, 0..3 156285 (mantissas and snap fixed); the map on the
+//   linear mean instead of the logistic mix 156493. Logistic mixing alone (all learned, no map): 156486;
 //   its rates 2^-10 / -11 / -13 / -14: 156657 / 156562 / 156509 / 156567; initial weights (in 1/65536)
 //   40000+40000 / 36000+36000 / 28000+28000 / 45000+25000 / 25000+45000: 156526 / 156494 / 156556 / 156583 /
 //   156614. The map (all learned, rows by slot kind x fan size, rate 2^-6, mean of mixer and map): 156449, from
@@ -583,7 +586,7 @@ struct LMix {
 // SSE: a mixed decision refined by an adaptive probability map (lpaq1's APM, entropy::ApmTable): the map's
 // estimate a is interpolated between the two knots around the mixer's d, the coded p is
 // ((4 - kApmMix) p_mix + kApmMix a) / 4, and the knot nearer to d moves 1/2^kApmRate of the way to the bit.
-constexpr int kApmRate = 7;
+constexpr int kApmRate = 6;
 constexpr int kApmMix = 3;
 inline std::uint32_t apm_p(const entropy::ApmTable& t, std::int32_t d, std::int32_t p12, std::int32_t& knot) {
   const std::int32_t q = d + 2048;  // 1..4095
