@@ -322,8 +322,8 @@ void apply_priors(Models& m, const std::uint16_t* p, const std::uint8_t* n) {
   });
 }
 // Models of one pass in the given frame, from `priors` (nullptr: all at p = 1/2, n = 0). The default priors'
-// initial model set of a frame is built once, on first use, and copied (30 KB) by every later pass (setting the
-// ~7500 models costs ~60k instructions, 0.4 % of a bones decode). (A compile-time image, a constexpr Models
+// initial model set of a frame is built once, on first use, and copied (131 KB, 101 KB of it the SSE maps) by
+// every later pass (setting the ~7500 models costs ~60k instructions, 0.4 % of a bones decode). (A compile-time image, a constexpr Models
 // built by the same code, came out different from the run-time one with GCC 12 and broke the stream; not
 // investigated further.)
 std::unique_ptr<Models> make_models(const GeometryPriors* priors, bool rotate) {
