@@ -70,6 +70,35 @@
 //   CALIC 1997, the LOCO-I bias correction) of the normal slot, a running mean per blend class x sign class
 //   subtracted from the prediction: 164380..165681 (lost: the per-class blend already removes the mean
 //   overshoot and the sign context the local skew); a LOCO-I-like median tracker 163071..163957.
+// - Logistic mixing and SSE (session 10; the linear mean above was the format until then): the mixed decisions
+//   are combined in the logistic domain (entropy/logistic.h's integer stretch / squash, shared with the
+//   connectivity's valence mixer; Mahoney's lpaq1 2007), d = w_a st(p_a) + w_b st(p_b): weights fixed at 1/2, 1/2
+//   for length positions 0-1, the mantissa bits and snap's bits (FMix), learned online (rate 2^-12 of stretch x
+//   error, one pair per slot kind and position, starting at 1/2, 1/2) for length positions 2..11 (LMix); every
+//   length decision 0..11 is then refined by an adaptive probability map (lpaq's 33-knot interpolated APM,
+//   indexed by d) per slot kind x min(fan size, 7) x the neighbours' activity ctx_j x position, coded
+//   p = 1/4 mixer + 3/4 map, the nearer knot moving 2^-6 of the error. Corpus 156972 -> 156181 B (-0.50 %;
+//   knot1 -1.9 %, cheese -1.7 %, mushroom -1.4 %, mannequin-devil -0.8 %, bunny00 -0.14 %, bones -0.03 %, cow
+//   +0.03 %, elephant-with-holes +0.04 %), the 14 held-out CGAL meshes of the priors (docs/format.md §7)
+//   76549 -> 76276 B (-0.36 %). The priors are unchanged (a model's own state does not depend on the mixer;
+//   bench/train_priors rerun with this mixer, map rate 2^-7: dev geometry +4 B against the committed table).
+//   Decode instructions (callgrind, tessera decode): bunny00 237.0M -> 264.3M (+11.5 %), cow 19.77M -> 23.75M
+//   (+20.1 %). Measured (corpus bytes, map rate 2^-7 unless said): the landed mixers with map rate 2^-7 156206
+//   (held-out 76292), 2^-5 156291, 2^-8 156264, share 1/2 156271, share 1 at 2^-6 156236; everything learned (also positions 0-1, mantissas, snap) 156165 at +17.5 % / +27.9 %
+//   decode instructions; learned mantissas too 156165 at +13.9 % / +23.8 %; all fixed 156307 at +10.0 % /
+//   +16.2 % (the learned weights stay within ~10 % of 1/2: most of the gain is the logistic average itself);
+//   learning positions 0..11 156217, 4..11 156242, 0..3 156285 (mantissas and snap fixed); the map on the
+//   linear mean instead of the logistic mix 156493. Logistic mixing alone (all learned, no map): 156486;
+//   its rates 2^-10 / -11 / -13 / -14: 156657 / 156562 / 156509 / 156567; initial weights (in 1/65536)
+//   40000+40000 / 36000+36000 / 28000+28000 / 45000+25000 / 25000+45000: 156526 / 156494 / 156556 / 156583 /
+//   156614. The map (all learned, rows by slot kind x fan size, rate 2^-6, mean of mixer and map): 156449, from
+//   position 2 only 156480; rates 2^-4 / -5 / -7 / -8 / -9: 156640 / 156517 / 156389 / 156384 / 156393; rows
+//   (rate 2^-8): kind only 156445, x spread class 156372, x activity 156329, x fan size x activity 156272, x fan
+//   size x the slot's blended context 156311, weights also split by n >= 2 156264; then rate 2^-7 156228; the
+//   map's share 1/4 / 3/4 / 1: 156325 / 156164 / 156183 (3/4 at rate 2^-6 156181); without interpolation
+//   (nearest knot) 156290; the map indexed by stretch(squash(d)) instead of d +1; a warm-up of the map's rate
+//   (2^-(s0 + bit length of its update count), capped at 2^-7; s0 = 1, 2, 3) +51 / +14 / +16; mantissas on the
+//   linear mean +80.
 // - Angle prediction (rotated frame, one flag per mesh, session 9): each parallelogram is replaced by a mix of it
 //   and the apex of the triangle on the gate x-y whose angles at x and y are the angles still missing there
 //   (2 pi minus the coded faces' angles, split evenly over the faces not yet coded), scaled together with v's
@@ -116,6 +145,7 @@
 
 #include "tessera/codec/geometry_priors.h"
 #include "tessera/codec/lifting.h"
+#include "tessera/entropy/logistic.h"
 
 #include <algorithm>
 #include <cmath>
@@ -208,6 +238,16 @@ struct PartnerModel {
   PBit prefix[kMixLen];
   PBit mantissa[kMixLen][2];
 };
+// The learned weights of one slot kind's length decisions kLearnFrom..kMixLen-1 (LMix): per position, the
+// model's and the partner's (16 fractional bits, both starting at 1/2). Positions below kLearnFrom, the mantissa
+// bits and snap's decisions mix with fixed weights (FMix).
+constexpr int kLearnFrom = 2;
+struct MixWeights {
+  std::uint32_t prefix[kMixLen][2];
+  MixWeights() {
+    for (auto& w : prefix) w[0] = w[1] = 1u << 15;
+  }
+};
 
 struct Models {
   entropy::SIntModel<25, 2, Bit> r[2][kActivity];  //[0: normal axis, 1: tangential axes][context]
@@ -221,6 +261,9 @@ struct Models {
   PBit zero_p[2][4][kSpreadNone + 1];  // their mixing partners: [slot kind][the same][spread class]
   PBit hit_p[2][4][kSpreadNone + 1];
   Bit idx[2][3][4];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
+  MixWeights mw[2];  // [slot kind]
+  // SSE of the mixed length decisions: [slot kind][min(fan size, 7)][the neighbours' activity][position]
+  entropy::ApmTable apm[2][8][kActivity][kMixLen];
 };
 
 // Priors (docs/format.md §7): every model starts from a trained probability and update count instead of
@@ -279,8 +322,8 @@ void apply_priors(Models& m, const std::uint16_t* p, const std::uint8_t* n) {
   });
 }
 // Models of one pass in the given frame, from `priors` (nullptr: all at p = 1/2, n = 0). The default priors'
-// initial model set of a frame is built once, on first use, and copied (30 KB) by every later pass (setting the
-// ~7500 models costs ~60k instructions, 0.4 % of a bones decode). (A compile-time image, a constexpr Models
+// initial model set of a frame is built once, on first use, and copied (131 KB, 101 KB of it the SSE maps) by
+// every later pass (setting the ~7500 models costs ~60k instructions, 0.4 % of a bones decode). (A compile-time image, a constexpr Models
 // built by the same code, came out different from the run-time one with GCC 12 and broke the stream; not
 // investigated further.)
 std::unique_ptr<Models> make_models(const GeometryPriors* priors, bool rotate) {
@@ -487,28 +530,102 @@ struct Snap {
 };
 
 using SModel = entropy::SIntModel<25, 2, Bit>;
-// Two models coding one binary decision together: the mean of their probabilities (linear mixing with fixed
-// equal weights; the partner's p in [31, 65505], the mean in [87, 65449]), both updated with the bit.
-struct Mix {
+// Mixed decisions: a warm model and its partner (PBit) code one binary decision together in the logistic domain
+// (entropy/logistic.h's stretch / squash, integer only, as the connectivity's mixers; Mahoney's lpaq1 2007):
+// d = w0 st(p_a) + w1 st(p_b) in 1/256 units clamped to +-2047, p = squash(d) (12 bits); both models are updated
+// with the bit. FMix has fixed weights 1/2, 1/2; LMix learns its weights online, w_i += st_i * error >> kMixRate
+// (the weights wrap as unsigned adds: no overflow whatever the stream, the same on both sides).
+constexpr int kMixRate = 12;
+inline std::int32_t sq12(std::int32_t d) { return entropy::kSquash[static_cast<std::size_t>(d + 2047)]; }
+// The 16-bit probability of a 12-bit one, in [64, 65472] (at least 1.4e-3 bit per decision, docs/format.md §4).
+inline std::uint32_t p16(std::int32_t p12) { return static_cast<std::uint32_t>(std::clamp(p12 * 16 + 8, 64, 65472)); }
+inline std::int32_t st_a(const Bit& a) { return entropy::kStretch[a.p0() >> 4]; }
+inline std::int32_t st_b(const PBit& b) { return entropy::kStretch[b.p >> 4]; }
+// Fixed weights: d = (st_a + st_b) / 2, always within +-2047.
+inline std::int32_t fmix_d(const Bit& a, const PBit& b) { return (st_a(a) + st_b(b)) >> 1; }
+// Learned weights (xa, xb: the inputs, kept for the update).
+inline std::int32_t lmix_d(const Bit& a, const PBit& b, const std::uint32_t* w, std::int32_t& xa, std::int32_t& xb) {
+  xa = st_a(a);
+  xb = st_b(b);
+  const std::int64_t d = (static_cast<std::int64_t>(static_cast<std::int32_t>(w[0])) * xa +
+                          static_cast<std::int64_t>(static_cast<std::int32_t>(w[1])) * xb) >> 16;
+  return static_cast<std::int32_t>(std::clamp<std::int64_t>(d, -2047, 2047));
+}
+struct FMix {
   Bit* a;
   PBit* b;
-  std::uint32_t p0() const { return (static_cast<std::uint32_t>(a->fast) + a->slow + 2u * b->p) >> 2; }
+  std::int32_t d = 0, p12 = 2048;
+  std::uint32_t p0() {
+    d = fmix_d(*a, *b);
+    p12 = sq12(d);
+    return p16(p12);
+  }
   void update(int bit) {
     a->update(bit);
     b->update(bit);
   }
 };
+struct LMix {
+  Bit* a;
+  PBit* b;
+  std::uint32_t* w;
+  std::int32_t xa = 0, xb = 0, d = 0, p12 = 2048;
+  std::uint32_t p0() {
+    d = lmix_d(*a, *b, w, xa, xb);
+    p12 = sq12(d);
+    return p16(p12);
+  }
+  void update(int bit) {
+    const std::int32_t err = ((bit ? 0 : 1) << 12) - p12;
+    w[0] += static_cast<std::uint32_t>((xa * err) >> kMixRate);
+    w[1] += static_cast<std::uint32_t>((xb * err) >> kMixRate);
+    a->update(bit);
+    b->update(bit);
+  }
+};
+// SSE: a mixed decision refined by an adaptive probability map (lpaq1's APM, entropy::ApmTable): the map's
+// estimate a is interpolated between the two knots around the mixer's d, the coded p is
+// ((4 - kApmMix) p_mix + kApmMix a) / 4, and the knot nearer to d moves 1/2^kApmRate of the way to the bit.
+constexpr int kApmRate = 6;
+constexpr int kApmMix = 3;
+inline std::uint32_t apm_p(const entropy::ApmTable& t, std::int32_t d, std::int32_t p12, std::int32_t& knot) {
+  const std::int32_t q = d + 2048;  // 1..4095
+  const std::int32_t lo = q >> 7, w = q & 127;
+  knot = w < 64 ? lo : lo + 1;
+  const std::int32_t pa = (t.t[lo] * (128 - w) + t.t[lo + 1] * w) >> 7;
+  // Unsigned: both terms are >= 0 (p12 <= 4095, knots <= 65535), so the quotient by 4 is a shift.
+  const std::uint32_t p = (static_cast<std::uint32_t>(p12 * 16 + 8) * (4 - kApmMix) + static_cast<std::uint32_t>(pa) * kApmMix) >> 2;
+  return std::clamp<std::uint32_t>(p, 64, 65472);
+}
+template <class M>
+struct Sse {
+  M mix;
+  entropy::ApmTable* apm;
+  std::int32_t knot = 0;
+  std::uint32_t p0() {
+    mix.p0();
+    return apm_p(*apm, mix.d, mix.p12, knot);
+  }
+  void update(int bit) {
+    const std::int32_t target = bit ? 0 : 65535, cur = apm->t[knot];
+    apm->t[knot] = static_cast<std::uint16_t>(cur + ((target - cur) >> kApmRate));
+    mix.update(bit);
+  }
+};
 // A residual x: its magnitude with m, the length decisions and the two adaptive mantissa bits of lengths below
 // kMixLen mixed with those of m2, the sign with sg. With `nz` (x != 0 known) the first length bit is not coded.
-[[gnu::flatten]] inline void encode_res(SModel& m, PartnerModel& m2, Bit& sg, std::int32_t x, bool nz,
-                                              entropy::RangeEncoder& enc_ref) {
+[[gnu::flatten]] inline void encode_res(SModel& m, PartnerModel& m2, MixWeights& mw, entropy::ApmTable* apm, Bit& sg,
+                                        std::int32_t x, bool nz, entropy::RangeEncoder& enc_ref) {
   entropy::RangeEncoder enc = enc_ref;
   const std::uint32_t u = mag(x);
   const int k = entropy::bit_length(u);
   for (int i = nz ? 1 : 0; i <= k && i < 25; ++i) {
-    if (i < kMixLen) {
-      Mix mx{&m.mag.prefix[i], &m2.prefix[i]};
-      enc.encode(mx, i < k);
+    if (i < kLearnFrom) {
+      Sse<FMix> ms{{&m.mag.prefix[i], &m2.prefix[i]}, &apm[i]};
+      enc.encode(ms, i < k);
+    } else if (i < kMixLen) {
+      Sse<LMix> ms{{&m.mag.prefix[i], &m2.prefix[i], mw.prefix[i]}, &apm[i]};
+      enc.encode(ms, i < k);
     } else {
       enc.encode(m.mag.prefix[i], i < k);
     }
@@ -517,7 +634,7 @@ struct Mix {
     int pos = k - 2;
     for (int j = 0; j < 2 && pos >= 0; ++j, --pos) {
       if (k < kMixLen) {
-        Mix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j]};
+        FMix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j]};
         enc.encode(mx, (u >> pos) & 1u);
       } else {
         enc.encode(m.mag.mantissa[k][j], (u >> pos) & 1u);
@@ -528,18 +645,26 @@ struct Mix {
   if (u) enc.encode(sg, x < 0);
   enc_ref.take_state(enc);
 }
-[[gnu::flatten]] inline std::int32_t decode_res(SModel& m, PartnerModel& m2, Bit& sg, bool nz,
-                                                      entropy::RangeDecoder& dec) {
+[[gnu::flatten]] inline std::int32_t decode_res(SModel& m, PartnerModel& m2, MixWeights& mw, entropy::ApmTable* apm,
+                                                Bit& sg, bool nz, entropy::RangeDecoder& dec) {
   entropy::RangeDecoder d = dec;  // register copy (see UIntModel::decode_local)
   int k = nz ? 1 : 0;
   bool more = true;
-  for (; k < kMixLen; ++k) {
-    Mix mx{&m.mag.prefix[k], &m2.prefix[k]};
-    if (!d.decode(mx)) {
+  for (; k < kLearnFrom; ++k) {
+    Sse<FMix> ms{{&m.mag.prefix[k], &m2.prefix[k]}, &apm[k]};
+    if (!d.decode(ms)) {
       more = false;
       break;
     }
   }
+  if (more)
+    for (; k < kMixLen; ++k) {
+      Sse<LMix> ms{{&m.mag.prefix[k], &m2.prefix[k], mw.prefix[k]}, &apm[k]};
+      if (!d.decode(ms)) {
+        more = false;
+        break;
+      }
+    }
   if (more)
     while (k < 25 && d.decode(m.mag.prefix[k])) ++k;
   std::uint32_t u = 0;
@@ -548,7 +673,7 @@ struct Mix {
     int pos = k - 2;
     if (k < kMixLen) {
       for (int j = 0; j < 2 && pos >= 0; ++j, --pos) {
-        Mix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j]};
+        FMix mx{&m.mag.mantissa[k][j], &m2.mantissa[k][j]};
         u = (u << 1) | static_cast<std::uint32_t>(d.decode(mx));
       }
     } else {
@@ -565,6 +690,13 @@ struct Mix {
   return v;
 }
 
+// The mixer's weights and the map row of slot j's residual.
+inline MixWeights& mixw(Models& m, int j) { return m.mw[j ? 1 : 0]; }
+inline const MixWeights& mixw(const Models& m, int j) { return m.mw[j ? 1 : 0]; }
+inline entropy::ApmTable* apm_row(Models& m, const Prediction& p, int j) { return m.apm[j ? 1 : 0][std::min(p.deg, 7)][p.ctx[j]]; }
+inline const entropy::ApmTable* apm_row(const Models& m, const Prediction& p, int j) {
+  return m.apm[j ? 1 : 0][std::min(p.deg, 7)][p.ctx[j]];
+}
 // The mixing partner of models.r[kind][ctx] for slot j.
 inline PartnerModel& partner(Models& m, const Prediction& p, int j) { return m.rs[j ? 1 : 0][std::min(p.deg, 7)][p.spread[j]]; }
 inline const PartnerModel& partner(const Models& m, const Prediction& p, int j) {
@@ -1076,19 +1208,34 @@ inline double p_cost(std::uint32_t p0, int b) {
 inline double bit_cost(const Bit& m, int b) {
   return p_cost(m.p0(), b);
 }
-inline double bit_cost(const Bit& a, const PBit& m2, int b) { return p_cost((static_cast<std::uint32_t>(a.fast) + a.slow + 2u * m2.p) >> 2, b); }
-// The cost of encode_res(m, m2, sg, x, nz) with the current model states.
-inline double res_cost(const SModel& m, const PartnerModel& m2, const Bit& sg, std::int32_t x, bool nz) {
+// The costs of the mixed decisions (FMix; Sse of FMix or LMix given the mixer's d) in the current states.
+inline double fmix_cost(const Bit& a, const PBit& m2, int b) { return p_cost(p16(sq12(fmix_d(a, m2))), b); }
+inline double sse_cost(const entropy::ApmTable& t, std::int32_t d, int b) {
+  std::int32_t knot;
+  return p_cost(apm_p(t, d, sq12(d), knot), b);
+}
+// The cost of encode_res(m, m2, mw, apm, sg, x, nz) with the current model states.
+inline double res_cost(const SModel& m, const PartnerModel& m2, const MixWeights& mw, const entropy::ApmTable* apm,
+                       const Bit& sg, std::int32_t x, bool nz) {
   double bits = 0;
   const std::uint32_t u = mag(x);
   const int k = entropy::bit_length(u);
-  for (int i = nz ? 1 : 0; i <= k && i < 25; ++i)
-    bits += i < kMixLen ? bit_cost(m.mag.prefix[i], m2.prefix[i], i < k) : bit_cost(m.mag.prefix[i], i < k);
+  for (int i = nz ? 1 : 0; i <= k && i < 25; ++i) {
+    if (i < kLearnFrom) {
+      bits += sse_cost(apm[i], fmix_d(m.mag.prefix[i], m2.prefix[i]), i < k);
+    } else if (i < kMixLen) {
+      std::int32_t xa, xb;
+      bits += sse_cost(apm[i], lmix_d(m.mag.prefix[i], m2.prefix[i], mw.prefix[i], xa, xb), i < k);
+    } else {
+      bits += bit_cost(m.mag.prefix[i], i < k);
+    }
+  }
   if (k >= 2) {
     int pos = k - 2;
-    for (int i = 0; i < 2 && pos >= 0; ++i, --pos)
-      bits += k < kMixLen ? bit_cost(m.mag.mantissa[k][i], m2.mantissa[k][i], (u >> pos) & 1u)
-                          : bit_cost(m.mag.mantissa[k][i], (u >> pos) & 1u);
+    for (int i = 0; i < 2 && pos >= 0; ++i, --pos) {
+      const int b = (u >> pos) & 1u;
+      bits += k < kMixLen ? fmix_cost(m.mag.mantissa[k][i], m2.mantissa[k][i], b) : bit_cost(m.mag.mantissa[k][i], b);
+    }
     bits += pos + 1;
   }
   if (u) bits += bit_cost(sg, x < 0);
@@ -1111,12 +1258,12 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
         const Snap sn(p, a);
         const bool on = sn.has(pred[a]);
         const int d2 = sn.distinct - on;
-        bits += bit_cost(models.zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], models.zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]], r[j] != 0);
+        bits += fmix_cost(models.zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], models.zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]], r[j] != 0);
         if (r[j] == 0) continue;
         const std::int32_t xa = pred[a] + r[j];
         if (d2 > 0) {
           const bool hit = sn.has(xa);
-          bits += bit_cost(models.hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], models.hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]], hit);
+          bits += fmix_cost(models.hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], models.hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]], hit);
           if (hit) {
             const int rk = sn.rank(pred[a], xa) - on;
             const Bit* sm = models.idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
@@ -1128,11 +1275,11 @@ inline double model_cost(const Models& models, const Prediction& p, const IVec3&
             continue;
           }
         }
-        bits += res_cost(models.r[j ? 1 : 0][ctx], partner(models, p, j), models.sgn[j ? 1 : 0][p.sctx[j]], r[j], true);
+        bits += res_cost(models.r[j ? 1 : 0][ctx], partner(models, p, j), mixw(models, j), apm_row(models, p, j), models.sgn[j ? 1 : 0][p.sctx[j]], r[j], true);
         continue;
       }
     }
-    bits += res_cost(models.r[j ? 1 : 0][ctx], partner(models, p, j), models.sgn[j ? 1 : 0][p.sctx[j]], r[j], false);
+    bits += res_cost(models.r[j ? 1 : 0][ctx], partner(models, p, j), mixw(models, j), apm_row(models, p, j), models.sgn[j ? 1 : 0][p.sctx[j]], r[j], false);
   }
   return bits;
 }
@@ -1230,12 +1377,12 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
               const Snap sn(p, a);
               const bool on = sn.has(pred[a]);
               const int d2 = sn.distinct - on;
-              Mix mz{&models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], &models->zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]]};
+              FMix mz{&models->zero[j ? 1 : 0][2 * on + (sn.distinct >= 2)][ctx], &models->zero_p[j ? 1 : 0][2 * on + (sn.distinct >= 2)][p.spread[j]]};
               enc.encode(mz, r[j] != 0);
               if (r[j] == 0) continue;
               if (d2 > 0) {
                 const bool hit = sn.has(q[v][a]);
-                Mix mh{&models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], &models->hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]]};
+                FMix mh{&models->hit[j ? 1 : 0][2 * on + (d2 >= 2)][ctx], &models->hit_p[j ? 1 : 0][2 * on + (d2 >= 2)][p.spread[j]]};
                 enc.encode(mh, hit);
                 if (hit) {
                   const int rk = sn.rank(pred[a], q[v][a]) - on;
@@ -1248,11 +1395,11 @@ void encode_mode(const Mesh& mesh, std::uint64_t manifold_faces, std::span<const
                   continue;
                 }
               }
-              encode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], r[j], true, enc);
+              encode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), mixw(*models, j), apm_row(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], r[j], true, enc);
               continue;
             }
           }
-          encode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], r[j], false, enc);
+          encode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), mixw(*models, j), apm_row(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], r[j], false, enc);
         }
         st.set_act(v, p.stored_act(rc));
         return true;
@@ -1504,9 +1651,9 @@ Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_fac
                               const bool on = sn.has(pred[a]);
                               const int d2 = sn.distinct - on;
                               const int zc = 2 * on + (sn.distinct >= 2), hc = 2 * on + (d2 >= 2);
-                              Mix mz{&models->zero[j ? 1 : 0][zc][ctx], &models->zero_p[j ? 1 : 0][zc][p.spread[j]]};
+                              FMix mz{&models->zero[j ? 1 : 0][zc][ctx], &models->zero_p[j ? 1 : 0][zc][p.spread[j]]};
                               if (!dec.decode(mz)) continue;
-                              Mix mh{&models->hit[j ? 1 : 0][hc][ctx], &models->hit_p[j ? 1 : 0][hc][p.spread[j]]};
+                              FMix mh{&models->hit[j ? 1 : 0][hc][ctx], &models->hit_p[j ? 1 : 0][hc][p.spread[j]]};
                               if (d2 > 0 && dec.decode(mh)) {
                                 int rk = 0;  // truncated unary: always < d2
                                 Bit* sm = models->idx[j ? 1 : 0][std::max(0, std::min(d2, 4) - 2)];
@@ -1514,11 +1661,11 @@ Status decode_into(std::span<const VertexId> corners, std::uint64_t manifold_fac
                                 r[j] = sn.value(pred[a], rk + on) - pred[a];
                                 continue;
                               }
-                              r[j] = rc[j] = decode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], true, dec);
+                              r[j] = rc[j] = decode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), mixw(*models, j), apm_row(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], true, dec);
                               continue;
                             }
                           }
-                          r[j] = decode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], false, dec);
+                          r[j] = decode_res(models->r[j ? 1 : 0][ctx], partner(*models, p, j), mixw(*models, j), apm_row(*models, p, j), models->sgn[j ? 1 : 0][p.sctx[j]], false, dec);
                           rc[j] = r[j];
                         }
                         const IVec3 off = blend_offset(p, w, pred);
