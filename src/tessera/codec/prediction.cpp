@@ -75,13 +75,16 @@
 //   connectivity's valence mixer; Mahoney's lpaq1 2007), d = w_a st(p_a) + w_b st(p_b): weights fixed at 1/2, 1/2
 //   for length positions 0-1, the mantissa bits and snap's bits (FMix), learned online (rate 2^-12 of stretch x
 //   error, one pair per slot kind and position, starting at 1/2, 1/2) for length positions 2..11 (LMix); every
-//   length decision 0..11 is then refined by an adaptive probability map (lpaq's 33-knot interpolated APM,
-//   indexed by d) per slot kind x min(fan size, 7) x the neighbours' activity ctx_j x position, coded
+//   length decision 0..7 is then refined by an adaptive probability map (lpaq's 33-knot interpolated APM,
+//   indexed by d) per slot kind x clamp(fan size, 3, 7) x the neighbours' activity ctx_j x position, coded
 //   p = 1/4 mixer + 3/4 map, the nearer knot moving 2^-6 of the error. Corpus 156972 -> 156181 B (-0.50 %;
 //   knot1 -1.9 %, cheese -1.7 %, mushroom -1.4 %, mannequin-devil -0.8 %, bunny00 -0.14 %, bones -0.03 %, cow
 //   +0.03 %, elephant-with-holes +0.04 %), the 14 held-out CGAL meshes of the priors (docs/format.md §7)
 //   76549 -> 76276 B (-0.36 %). The priors are unchanged (a model's own state does not depend on the mixer;
 //   bench/train_priors rerun with this mixer, map rate 2^-7: dev geometry +4 B against the committed table).
+//   The lead then cut the maps from 101 KB to 42 KB (fan sizes below 3 sharing the row of 3, positions 8..11
+//   unrefined; same bytes on every corpus mesh), which brought bunny00's decode peak from 2.010x back to 1.971x
+//   the mesh (bench_codecs; 1.94x before the maps).
 //   Decode instructions (callgrind, tessera decode): bunny00 237.0M -> 264.3M (+11.5 %), cow 19.77M -> 23.75M
 //   (+20.1 %). Measured (corpus bytes, map rate 2^-7 unless said): the landed mixers with map rate 2^-7 156206
 //   (held-out 76292), 2^-5 156291, 2^-8 156264, share 1/2 156271, share 1 at 2^-6 156236; everything learned (also positions 0-1, mantissas, snap) 156165 at +17.5 % / +27.9 %
@@ -242,6 +245,7 @@ struct PartnerModel {
 // model's and the partner's (16 fractional bits, both starting at 1/2). Positions below kLearnFrom, the mantissa
 // bits and snap's decisions mix with fixed weights (FMix).
 constexpr int kLearnFrom = 2;
+constexpr int kApmLen = 8;  // the length decisions below this are refined by a map (Sse)
 struct MixWeights {
   std::uint32_t prefix[kMixLen][2];
   MixWeights() {
@@ -263,7 +267,7 @@ struct Models {
   Bit idx[2][3][4];        // [slot kind][candidates 2, 3, 4+]: its rank by distance to P
   MixWeights mw[2];  // [slot kind]
   // SSE of the mixed length decisions: [slot kind][min(fan size, 7)][the neighbours' activity][position]
-  entropy::ApmTable apm[2][8][kActivity][kMixLen];
+  entropy::ApmTable apm[2][5][kActivity][kApmLen];
 };
 
 // Priors (docs/format.md §7): every model starts from a trained probability and update count instead of
@@ -322,7 +326,7 @@ void apply_priors(Models& m, const std::uint16_t* p, const std::uint8_t* n) {
   });
 }
 // Models of one pass in the given frame, from `priors` (nullptr: all at p = 1/2, n = 0). The default priors'
-// initial model set of a frame is built once, on first use, and copied (131 KB, 101 KB of it the SSE maps) by
+// initial model set of a frame is built once, on first use, and copied (72 KB, 42 KB of it the SSE maps) by
 // every later pass (setting the ~7500 models costs ~60k instructions, 0.4 % of a bones decode). (A compile-time image, a constexpr Models
 // built by the same code, came out different from the run-time one with GCC 12 and broke the stream; not
 // investigated further.)
@@ -623,9 +627,12 @@ struct Sse {
     if (i < kLearnFrom) {
       Sse<FMix> ms{{&m.mag.prefix[i], &m2.prefix[i]}, &apm[i]};
       enc.encode(ms, i < k);
-    } else if (i < kMixLen) {
+    } else if (i < kApmLen) {
       Sse<LMix> ms{{&m.mag.prefix[i], &m2.prefix[i], mw.prefix[i]}, &apm[i]};
       enc.encode(ms, i < k);
+    } else if (i < kMixLen) {
+      LMix mx{&m.mag.prefix[i], &m2.prefix[i], mw.prefix[i]};
+      enc.encode(mx, i < k);
     } else {
       enc.encode(m.mag.prefix[i], i < k);
     }
@@ -658,9 +665,17 @@ struct Sse {
     }
   }
   if (more)
-    for (; k < kMixLen; ++k) {
+    for (; k < kApmLen; ++k) {
       Sse<LMix> ms{{&m.mag.prefix[k], &m2.prefix[k], mw.prefix[k]}, &apm[k]};
       if (!d.decode(ms)) {
+        more = false;
+        break;
+      }
+    }
+  if (more)
+    for (; k < kMixLen; ++k) {
+      LMix mx{&m.mag.prefix[k], &m2.prefix[k], mw.prefix[k]};
+      if (!d.decode(mx)) {
         more = false;
         break;
       }
@@ -693,9 +708,9 @@ struct Sse {
 // The mixer's weights and the map row of slot j's residual.
 inline MixWeights& mixw(Models& m, int j) { return m.mw[j ? 1 : 0]; }
 inline const MixWeights& mixw(const Models& m, int j) { return m.mw[j ? 1 : 0]; }
-inline entropy::ApmTable* apm_row(Models& m, const Prediction& p, int j) { return m.apm[j ? 1 : 0][std::min(p.deg, 7)][p.ctx[j]]; }
+inline entropy::ApmTable* apm_row(Models& m, const Prediction& p, int j) { return m.apm[j ? 1 : 0][std::clamp(p.deg, 3, 7) - 3][p.ctx[j]]; }
 inline const entropy::ApmTable* apm_row(const Models& m, const Prediction& p, int j) {
-  return m.apm[j ? 1 : 0][std::min(p.deg, 7)][p.ctx[j]];
+  return m.apm[j ? 1 : 0][std::clamp(p.deg, 3, 7) - 3][p.ctx[j]];
 }
 // The mixing partner of models.r[kind][ctx] for slot j.
 inline PartnerModel& partner(Models& m, const Prediction& p, int j) { return m.rs[j ? 1 : 0][std::min(p.deg, 7)][p.spread[j]]; }
@@ -1225,7 +1240,8 @@ inline double res_cost(const SModel& m, const PartnerModel& m2, const MixWeights
       bits += sse_cost(apm[i], fmix_d(m.mag.prefix[i], m2.prefix[i]), i < k);
     } else if (i < kMixLen) {
       std::int32_t xa, xb;
-      bits += sse_cost(apm[i], lmix_d(m.mag.prefix[i], m2.prefix[i], mw.prefix[i], xa, xb), i < k);
+      const std::int32_t d = lmix_d(m.mag.prefix[i], m2.prefix[i], mw.prefix[i], xa, xb);
+      bits += i < kApmLen ? sse_cost(apm[i], d, i < k) : p_cost(p16(sq12(d)), i < k);
     } else {
       bits += bit_cost(m.mag.prefix[i], i < k);
     }
