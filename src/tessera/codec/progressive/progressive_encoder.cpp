@@ -888,8 +888,10 @@ Result<std::string> progressive_encode(const Mesh& mesh, const ProgressiveOption
         const double record = std::max(1.0, static_cast<double>(l2[k].end_offset - l2[k].begin_offset) - refine);
         const double room = budget - static_cast<double>(l2[k - 1].end_offset) - kBudgetSlackBytes;
         const std::size_t whole = batches[nb - k].size();
-        const auto m = static_cast<std::size_t>(kBudgetFill * static_cast<double>(whole) * room / record);
-        if (room >= kBudgetMinRoom * record && m >= 1 && m < whole && first_part[k] == 0) first_part[k] = m;
+        // When the whole record but its refinement fits, all splits but one go first (a LOD needs a split).
+        const auto m = std::min(static_cast<std::size_t>(kBudgetFill * static_cast<double>(whole) * room / record),
+                                whole - 1);
+        if (room >= kBudgetMinRoom * record && m >= 1 && first_part[k] == 0) first_part[k] = m;
       }
     }
     std::vector<std::vector<Collapse>> coarse_first;  // batches in decoding order
