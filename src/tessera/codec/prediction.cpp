@@ -83,8 +83,8 @@
 //   76549 -> 76276 B (-0.36 %). The priors are unchanged (a model's own state does not depend on the mixer;
 //   bench/train_priors rerun with this mixer, map rate 2^-7: dev geometry +4 B against the committed table).
 //   The lead then cut the maps from 101 KB to 42 KB (fan sizes below 3 sharing the row of 3, positions 8..11
-//   unrefined; corpus total unchanged at 156043 B: bones -1 B, cheese +1 B), which brought bunny00's decode peak from 2.010x back to 1.971x
-//   the mesh (bench_codecs; 1.94x before the maps).
+//   unrefined; corpus total unchanged at 156043 B: bones -1 B, cheese +1 B), which brought bunny00's decode
+//   peak from 2.010x back to 1.971x the mesh (bench_codecs; 1.94x before the maps).
 //   Decode instructions (callgrind, tessera decode): bunny00 237.0M -> 264.3M (+11.5 %), cow 19.77M -> 23.75M
 //   (+20.1 %). Measured (corpus bytes, map rate 2^-7 unless said): the landed mixers with map rate 2^-7 156206
 //   (held-out 76292), 2^-5 156291, 2^-8 156264, share 1/2 156271, share 1 at 2^-6 156236; everything learned (also positions 0-1, mantissas, snap) 156165 at +17.5 % / +27.9 %
