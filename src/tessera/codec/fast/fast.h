@@ -15,7 +15,7 @@
 //   S/M offset walks (each at most the loop's length; linear in practice).
 // - decode: never trusts a count, size or offset from the stream (each is checked against what the section sizes
 //   can justify and against the loops it walks); errors are kCorrupt / kTruncated naming the section. Memory:
-//   the output mesh plus 44 B per vertex (parallelogram slots, counters, loop nodes).
+//   the output mesh plus 28 B per vertex (parallelogram slots, counters, loop nodes).
 #pragma once
 
 #include <cstdint>

@@ -98,26 +98,30 @@ struct ConnModels {
 // the geometry pass every vertex's parallelograms: each edge shared by two decoded faces (x, y, t) and (y, x, o)
 // gives a parallelogram x + y - o for the later vertex t = max(t, o) when x, y, o < t, recorded when the second
 // face is linked; a vertex keeps its first kMaxPg (76 % of the bunny's vertices have at most 2; keeping 3 saved
-// 0.84 % of the corpus bytes but raised the decode peak from 1.90x to 2.23x the mesh on the bunny). `anchor` is an
-// older neighbour for vertices without any. The per-vertex arrays are filled as vertices are created
-// (uninitialised storage: no clearing pass over them).
+// 0.84 % of the corpus bytes but raised the decode peak from 1.90x to 2.23x the mesh on the bunny). A record is
+// the corner of o in the face (x, y, o) (its other two corners are x and y, in either order: x + y - o is
+// symmetric), so 4 bytes instead of the three ids' 12 (decode peak of the bunny 1.93x -> 1.49x the mesh on one
+// thread). `anchor` is an older neighbour for vertices without any. The per-vertex arrays are filled as vertices
+// are created (uninitialised storage: no clearing pass over them).
 constexpr int kMaxPg = 2;
 struct Connectivity {
   std::vector<VertexId> corners;
-  std::unique_ptr<std::uint32_t[]> pg;        // per final vertex: kMaxPg x (x, y, o)
+  std::unique_ptr<std::uint32_t[]> pg;        // per final vertex: kMaxPg corners (of o, see above)
   std::unique_ptr<std::uint8_t[]> pg_count;   // per final vertex
   std::unique_ptr<std::uint32_t[]> anchor;    // per final vertex: an older neighbour or kNone
   std::uint64_t num_vertices = 0;             // including isolated vertices (they come last)
   std::uint64_t isolated = 0;
   std::uint64_t manifold_faces = 0;
 };
-// The per-vertex arrays a geometry pass reads (stable while the connectivity pass runs).
+// The arrays a geometry pass reads (stable while the connectivity pass runs; a record's face is written before
+// the record).
 struct PgView {
   const std::uint32_t* pg = nullptr;
   const std::uint8_t* count = nullptr;
   const std::uint32_t* anchor = nullptr;
+  const VertexId* corners = nullptr;
 };
-inline PgView view(const Connectivity& c) { return {c.pg.get(), c.pg_count.get(), c.anchor.get()}; }
+inline PgView view(const Connectivity& c) { return {c.pg.get(), c.pg_count.get(), c.anchor.get(), c.corners.data()}; }
 // Pipelining (decode with two threads): the connectivity pass publishes its frontier (the vertices below it have
 // their slots closed: finished, or 2048 vertices older than the newest; a parallelogram for a vertex below the
 // frontier is not recorded, on both sides) in `frontier`, the vertex count at its successful end, kAborted on

@@ -108,7 +108,7 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
   auto& corners = out.corners;
   corners.resize(static_cast<std::size_t>(3 * limits.num_faces));
   const std::size_t nv = static_cast<std::size_t>(limits.num_vertices);
-  out.pg.reset(new std::uint32_t[3 * kMaxPg * nv]);
+  out.pg.reset(new std::uint32_t[kMaxPg * nv]);
   out.pg_count.reset(new std::uint8_t[nv]);
   out.anchor.reset(new std::uint32_t[nv]);
   std::uint32_t* const pw = out.pg.get();
@@ -176,12 +176,12 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
     const std::uint32_t vt[3] = {v0, v1, v2};
     const std::uint32_t vo = cw[old].value, vn = vt[k];
     const std::uint32_t x = vt[k == 2 ? 0 : k + 1], y = vt[k == 0 ? 2 : k - 1];
-    const std::uint32_t tip = std::max(vo, vn), o = std::min(vo, vn);
-    // One branch for the five tests (tip is a real vertex, so pc[tip] is readable).
-    if ((x < tip) & (y < tip) & (o < tip) & (pc[tip] < kMaxPg) & (tip >= frontier)) {
-      std::uint32_t* r = pw + 3 * (kMaxPg * static_cast<std::size_t>(tip) + pc[tip]++);
-      r[0] = x, r[1] = y, r[2] = o;
-    }
+    const bool old_tip = vo > vn;
+    const std::uint32_t tip = old_tip ? vo : vn, o = old_tip ? vn : vo;
+    // One branch for the five tests (tip is a real vertex, so pc[tip] is readable). The record is o's corner:
+    // in the new face if the old face's tip is the later one, else the old face's.
+    if ((x < tip) & (y < tip) & (o < tip) & (pc[tip] < kMaxPg) & (tip >= frontier))
+      pw[kMaxPg * static_cast<std::size_t>(tip) + pc[tip]++] = old_tip ? t + static_cast<std::uint32_t>(k) : old;
   };
   auto corner = [](std::uint32_t c0, std::uint32_t k) { return c0 == kNone ? kNone : c0 + k; };
   auto bad_vertex = [] { return corrupt("connectivity", "vertex stream disagrees with its counts"); };
@@ -228,8 +228,7 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
             aw[v] = a != kDummy ? a : b != kDummy ? b : kNone;
             const std::uint32_t old = pool.nodes[n].oc;
             if (t != kNone && old != kNone) {
-              std::uint32_t* r = pw + 3 * kMaxPg * static_cast<std::size_t>(v);
-              r[0] = b, r[1] = a, r[2] = cw[old].value;
+              pw[kMaxPg * static_cast<std::size_t>(v)] = old;
               pc[v] = 1;
             }
           } else {

@@ -142,17 +142,26 @@ struct Prediction {
 // with act 203,924, sp x (act >= 4) 200,972 (kept; act >= 3 or 5: 201,056, 201,144). Then one parallelogram by
 // the triangle's extent e x (act >= 4) 199,212 (kept; (act + e) / 2 199,824, only e = 0 apart 200,696, act x
 // (e / 4) 200,506, the extent of x, y only 200,236).
+// A parallelogram record (fast_common.h): the corner of o; x and y are the other two corners of its face.
+struct Pg {
+  std::uint32_t x, y, o;
+};
+inline Pg pg_of(const VertexId* corners, std::uint32_t c) {
+  const std::uint32_t f3 = c / 3 * 3, k = c - f3;  // a multiply and a shift, no division
+  return {corners[f3 + (k == 2 ? 0 : k + 1)].value, corners[f3 + (k == 0 ? 2 : k - 1)].value, corners[c].value};
+}
 static_assert(kMaxPg == 2, "predict() is written for at most two parallelograms per vertex");
 template <class Get>
 Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Get P, std::int32_t max_code) {
-  const std::uint32_t* g = c.pg + 3 * kMaxPg * static_cast<std::size_t>(v);
+  const std::uint32_t* rec = c.pg + kMaxPg * static_cast<std::size_t>(v);
   const int cnt = c.count[v];
   Prediction r;
   if (cnt == 2) {
     // The mean of the two parallelograms; each axis's model by their spread there.
-    const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]), a1 = P(g[3]), b1 = P(g[4]), o1 = P(g[5]);
+    const Pg q0 = pg_of(c.corners, rec[0]), q1 = pg_of(c.corners, rec[1]);
+    const IVec3 a0 = P(q0.x), b0 = P(q0.y), o0 = P(q0.o), a1 = P(q1.x), b1 = P(q1.y), o1 = P(q1.o);
     // round(sum / 4) >= 4 (halves away from zero), i.e. sum >= 14.
-    const int base = kTwo + (act[g[0]] + act[g[1]] + act[g[3]] + act[g[4]] >= 4 * kSpreadAct - 2 ? kSpread : 0);
+    const int base = kTwo + (act[q0.x] + act[q0.y] + act[q1.x] + act[q1.y] >= 4 * kSpreadAct - 2 ? kSpread : 0);
     for (int k = 0; k < 3; ++k) {
       const std::int64_t p0 = static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k];
       const std::int64_t p1 = static_cast<std::int64_t>(a1[k]) + b1[k] - o1[k];
@@ -163,11 +172,12 @@ Prediction predict(const PgView& c, std::uint32_t v, const std::uint8_t* act, Ge
       r.ctx[k] = base + std::min(bit_width_nb(d), kSpread - 1);
     }
   } else if (cnt == 1) {
-    const IVec3 a0 = P(g[0]), b0 = P(g[1]), o0 = P(g[2]);
+    const Pg q0 = pg_of(c.corners, rec[0]);
+    const IVec3 a0 = P(q0.x), b0 = P(q0.y), o0 = P(q0.o);
     for (int k = 0; k < 3; ++k) r.pred[k] = static_cast<std::int32_t>(static_cast<std::int64_t>(a0[k]) + b0[k] - o0[k]);
     // Each axis's model by the extent of the neighbour triangle (x, y, o) there: 0 on a face normal to the axis.
     // round(sum / 2) >= 4, i.e. sum >= 7.
-    const int base = kOne + (act[g[0]] + act[g[1]] >= 2 * kSpreadAct - 1 ? kSpread : 0);
+    const int base = kOne + (act[q0.x] + act[q0.y] >= 2 * kSpreadAct - 1 ? kSpread : 0);
     for (int k = 0; k < 3; ++k) {
       // max - min of three codes in [0, 2^bits): branch-free (the comparisons are data-dependent coin flips).
       const std::int32_t x = a0[k], y = b0[k], o = o0[k];
