@@ -115,11 +115,18 @@ struct FlatDecoded : Decoded {
 // ------------------------------------------------------------------------------------------------------------
 // tessera
 #ifndef BENCH_NO_TESSERA
-// "tessera" is the default codec (Edgebreaker + the size-first geometry), "tessera-fast" `--codec fast`.
+// "tessera" is the default codec (Edgebreaker + the size-first geometry), "tessera-fast" `--codec fast`, each
+// decode a fresh decode_mesh call; "tessera-fast-ctx" the same streams decoded through one tessera::MeshDecoder
+// kept for all of this codec's decodes (codec.h: the geometry thread is created once and parked between decodes,
+// so the best-of-N runs do not pay its creation, and meshes from 2,048 vertices on pipeline). Its memory column
+// is the call's peak: the parked thread's stack (the geometry models, ~130 KB) is resident before the call.
 class TesseraCodec : public Codec {
  public:
-  explicit TesseraCodec(tessera::CodecId id = tessera::CodecId::kEdgebreaker) : id_(id) {}
-  std::string name() const override { return id_ == tessera::CodecId::kFast ? "tessera-fast" : "tessera"; }
+  explicit TesseraCodec(tessera::CodecId id = tessera::CodecId::kEdgebreaker, bool reuse = false)
+      : id_(id), reuse_(reuse) {}
+  std::string name() const override {
+    return id_ != tessera::CodecId::kFast ? "tessera" : reuse_ ? "tessera-fast-ctx" : "tessera-fast";
+  }
   bool encode(const Input& in, int bits, std::string& out, std::string& err) override {
     tessera::EncodeOptions opt;
     opt.bits = bits;
@@ -147,8 +154,8 @@ class TesseraCodec : public Codec {
     }
   };
   std::unique_ptr<Decoded> decode(const std::string& bytes, std::string& err) override {
-    auto r = tessera::decode_mesh(
-        std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    const std::span<const std::uint8_t> span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    auto r = reuse_ ? decoder_.decode(span) : tessera::decode_mesh(span);
     if (!r.ok()) {
       err = r.error().message;
       return nullptr;
@@ -162,6 +169,8 @@ class TesseraCodec : public Codec {
 
  private:
   tessera::CodecId id_;
+  bool reuse_;
+  tessera::MeshDecoder decoder_;
   tessera::EncodeStats stats_;
 };
 #endif
@@ -416,6 +425,7 @@ std::vector<std::string> all_codec_names() {
 #ifndef BENCH_NO_TESSERA
   v.push_back("tessera");
   v.push_back("tessera-fast");
+  v.push_back("tessera-fast-ctx");
 #endif
 #ifdef TESSERA_BENCH_HAVE_DRACO
   v.push_back("draco-cl7");
@@ -430,6 +440,7 @@ std::unique_ptr<Codec> make_codec(const std::string& name) {
 #ifndef BENCH_NO_TESSERA
   if (name == "tessera") return std::make_unique<TesseraCodec>();
   if (name == "tessera-fast") return std::make_unique<TesseraCodec>(tessera::CodecId::kFast);
+  if (name == "tessera-fast-ctx") return std::make_unique<TesseraCodec>(tessera::CodecId::kFast, true);
 #endif
 #ifdef TESSERA_BENCH_HAVE_DRACO
   if (name == "draco-cl7") return std::make_unique<DracoCodec>(7);

@@ -11,6 +11,7 @@
 
 #include "codec_test_util.h"
 #include "tessera/codec/codec.h"
+#include "tessera/codec/container.h"
 #include "tessera/codec/fast/fast.h"
 #include "tessera/core/generators.h"
 #include "tessera/entropy/rans.h"
@@ -227,6 +228,65 @@ TEST(FastCodec, PipelinedDecodeMatchesOneThread) {
       }
     }
   }
+}
+
+// A reused decoder context gives exactly what a fresh one-thread decode gives, mesh after mesh and on damaged
+// streams (same success, same mesh, same error code): fast::Decoder with a threshold of 0, so that every decode,
+// even a failing or tiny one, goes through its parked thread, and MeshDecoder at its default threshold.
+Result<Mesh> decode_with(codec::fast::Decoder& ctx, const std::string& bytes) {
+  auto pc = codec::parse_container(as_bytes(bytes), false);
+  if (!pc.ok()) return pc.take_error();
+  const auto* c = pc->find(codec::kSectionConnectivity);
+  const auto* g = pc->find(codec::kSectionGeometry);
+  if (!c || !g || pc->sections.size() != 2 || pc->header.codec != codec::kCodecFast)
+    return make_error(ErrorCode::kCorrupt, "not a fast stream");
+  codec::Quantizer q;
+  q.origin = pc->header.origin, q.side = pc->header.side, q.bits = pc->header.bits;
+  return ctx.decode(c->bytes, g->bytes, q, {pc->header.num_vertices, pc->header.num_faces}, 2);
+}
+
+TEST(FastCodec, ReusedDecoderMatchesFreshDecode) {
+  std::vector<std::string> streams;
+  for (const Mesh& m : {gen::icosphere(6), gen::torus(9, 7), gen::genus_surface(2, 2), gen::fin(), gen::torus(60, 50),
+                        gen::icosphere(4)}) {
+    EncodeOptions opt;
+    opt.codec = CodecId::kFast;
+    auto enc = encode_mesh(m, opt);
+    ASSERT_TRUE(enc.ok());
+    streams.push_back(*enc);
+  }
+  ASSERT_GE(gen::torus(60, 50).num_vertices(), codec::fast::kDecoderPipelineMinVertices);
+  DecodeOptions one, two;
+  one.threads = 1, two.threads = 2;
+  one.verify_checksum = two.verify_checksum = false;
+  codec::fast::Decoder every(0);
+  MeshDecoder reused;
+  std::mt19937 rng(29);
+  int failures = 0;
+  for (int i = 0; i < 6 * 60; ++i) {
+    std::string d = streams[static_cast<std::size_t>(i) % streams.size()];
+    if (i >= 2 * static_cast<int>(streams.size())) {  // two clean rounds first, then damaged streams
+      if (i % 3 == 0) d.resize(rng() % d.size());
+      else d[rng() % d.size()] ^= static_cast<char>(1u << (rng() % 8));
+    }
+    auto x = decode_mesh(as_bytes(d), one);
+    auto y = decode_with(every, d);
+    auto z = reused.decode(as_bytes(d), two);
+    if (i < 2 * static_cast<int>(streams.size())) {
+      ASSERT_TRUE(x.ok()) << i;
+    }
+    ASSERT_EQ(x.ok(), y.ok()) << i;
+    ASSERT_EQ(x.ok(), z.ok()) << i;
+    if (x.ok()) {
+      EXPECT_TRUE(*x == *y) << i;
+      EXPECT_TRUE(*x == *z) << i;
+    } else {
+      ++failures;
+      EXPECT_EQ(x.error().code, y.error().code) << i << ": " << x.error().message << " / " << y.error().message;
+      EXPECT_EQ(x.error().code, z.error().code) << i << ": " << x.error().message << " / " << z.error().message;
+    }
+  }
+  EXPECT_GT(failures, 100);  // the damaged streams did reach the failure paths
 }
 
 }  // namespace

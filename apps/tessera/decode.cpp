@@ -2,7 +2,9 @@
 // decompress a .tess file. A progressive stream (docs/progressive.md) decodes to LOD K, to the finest LOD held by
 // its first B bytes, or to the coarsest LOD whose stored Hausdorff distance is <= E x the bounding-box diagonal;
 // a truncated progressive file decodes to its last complete LOD with a warning.
-// With --repeat N the file is decoded N times in memory and the best time is reported (no file I/O in it).
+// With --repeat N the file is decoded N times in memory and the best time is reported (no file I/O in it); the
+// decodes share one MeshDecoder (codec.h: the fast codec's geometry thread is created once and parked between
+// them) unless --fresh makes each one a fresh decode_mesh call.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -29,6 +31,7 @@ void add_decode_command(CLI::App& app, int& exit_code) {
     long long max_bytes = -1;
     double max_error = -1;
     unsigned threads = 0;
+    bool fresh = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("IN", a->in, "input .tess file")->required();
@@ -46,6 +49,9 @@ void add_decode_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--threads", a->threads,
                   "threads the decoder may use (0 = all cores, the default; 1 = one; today only --codec fast streams use a second)")
       ->check(CLI::Range(0u, 256u));
+  cmd->add_flag("--fresh", a->fresh,
+                "with --repeat: every decode a fresh call (default: one reused decoder, whose second thread is kept "
+                "between the decodes)");
   cmd->callback([a, &exit_code] {
     auto bytes = read_file(a->in);
     if (!bytes) {
@@ -92,11 +98,14 @@ void add_decode_command(CLI::App& app, int& exit_code) {
     }
     double best = 1e300;
     Result<Mesh> mesh = Mesh{};
+    MeshDecoder decoder;
     for (int i = 0; i < a->repeat; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
       DecodeOptions dopt;
       dopt.threads = a->threads;
-      mesh = progressive ? progressive_decode(span, want, &info) : decode_mesh(span, dopt);
+      mesh = progressive ? progressive_decode(span, want, &info)
+             : a->fresh  ? decode_mesh(span, dopt)
+                         : decoder.decode(span, dopt);
       best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       if (!mesh) {
         exit_code = fail(a->in, mesh.error().message);

@@ -203,14 +203,16 @@ Result<TwoSections> two_sections(const codec::ParsedContainer& pc) {
   return TwoSections{c->bytes, g->bytes};
 }
 
-Result<Mesh> decode_two_section(const codec::ParsedContainer& pc, unsigned threads) {
+Result<Mesh> decode_two_section(const codec::ParsedContainer& pc, unsigned threads, codec::fast::Decoder* fast) {
   auto s = two_sections(pc);
   if (!s.ok()) return s.take_error();
   const codec::Quantizer q = quantizer_of(pc.header);
   const auto nv = pc.header.num_vertices, nf = pc.header.num_faces;
   switch (pc.header.codec) {
     case codec::kCodecSurgery: return codec::surgery::decode(s->connectivity, s->geometry, q, nv, nf);
-    case codec::kCodecFast: return codec::fast::decode(s->connectivity, s->geometry, q, {nv, nf}, threads);
+    case codec::kCodecFast:
+      return fast ? fast->decode(s->connectivity, s->geometry, q, {nv, nf}, threads)
+                  : codec::fast::decode(s->connectivity, s->geometry, q, {nv, nf}, threads);
     case codec::kCodecGuided: return codec::guided::decode(s->connectivity, s->geometry, q, nv, nf);
     default: {
       const auto method = pc.header.codec == codec::kCodecGtm        ? codec::direct::Method::kGtm
@@ -234,9 +236,7 @@ Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
   return codec::eb::decode(meta->bytes, conn->bytes, geom->bytes, quant, limits);
 }
 
-}  // namespace
-
-Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
+Result<Mesh> decode_any(std::span<const std::uint8_t> bytes, const DecodeOptions& options, codec::fast::Decoder* fast) {
   // The progressive stream has its own layout after the common 40-byte header (per-LOD CRCs, so that a prefix
   // stays decodable); decode_mesh wants the whole mesh, so a stream cut inside a later LOD is kTruncated here
   // (progressive_decode gives the LOD).
@@ -258,11 +258,24 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
     case codec::kCodecShelling:
     case codec::kCodecSurgery:
     case codec::kCodecGuided:
-    case codec::kCodecFast: return decode_two_section(*pc, options.threads);
+    case codec::kCodecFast: return decode_two_section(*pc, options.threads, fast);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));
   }
+}
+
+}  // namespace
+
+Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
+  return decode_any(bytes, options, nullptr);
+}
+
+MeshDecoder::MeshDecoder() = default;
+MeshDecoder::~MeshDecoder() = default;
+Result<Mesh> MeshDecoder::decode(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
+  if (!fast_) fast_ = std::make_unique<codec::fast::Decoder>();
+  return decode_any(bytes, options, fast_.get());
 }
 
 }  // namespace tessera

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -79,5 +80,25 @@ struct DecodeOptions {
 
 Result<std::string> encode_mesh(const Mesh& mesh, const EncodeOptions& options = {}, EncodeStats* stats = nullptr);
 Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options = {});
+
+namespace codec::fast {
+class Decoder;
+}
+// A reusable decoder for repeated decodes (streamed assets, benchmarks): decode() gives exactly what decode_mesh
+// gives for the same bytes and options, but keeps what a fresh call would set up again; today the fast codec's
+// geometry thread (codec/fast/fast.h, fast::Decoder), created by the first fast-codec decode that pipelines and
+// parked between decodes, so that later ones pipeline from 2,048 vertices on without a thread's creation. One
+// decode at a time per object; owned by the caller.
+class MeshDecoder {
+ public:
+  MeshDecoder();
+  ~MeshDecoder();
+  MeshDecoder(const MeshDecoder&) = delete;
+  MeshDecoder& operator=(const MeshDecoder&) = delete;
+  Result<Mesh> decode(std::span<const std::uint8_t> bytes, const DecodeOptions& options = {});
+
+ private:
+  std::unique_ptr<codec::fast::Decoder> fast_;
+};
 
 }  // namespace tessera

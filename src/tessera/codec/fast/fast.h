@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -47,5 +48,27 @@ struct Limits {
 constexpr std::uint64_t kPipelineMinVertices = 16384;
 Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
                     const Quantizer& quant, const Limits& limits, unsigned threads = 0);
+
+// A reusable decoder context for repeated decodes (streamed assets, benchmarks): the same results as decode() for
+// every input and thread count, but the geometry pass's second thread is started once, by the first decode that
+// pipelines, and parked on a condition variable between decodes, so later decodes do not pay a thread's creation
+// and can pipeline from `pipeline_min_vertices` on. Owned by the caller (no global state); one decode at a time
+// per object; the destructor stops and joins the thread. While it exists the thread holds its stack (the
+// geometry models, ~130 KB, are on it during a decode).
+constexpr std::uint64_t kDecoderPipelineMinVertices = 2048;
+class Decoder {
+ public:
+  explicit Decoder(std::uint64_t pipeline_min_vertices = kDecoderPipelineMinVertices);
+  ~Decoder();
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+  Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                      const Quantizer& quant, const Limits& limits, unsigned threads = 0);
+  struct Worker;  // fast_decoder.cpp
+
+ private:
+  std::unique_ptr<Worker> worker_;
+  std::uint64_t min_vertices_;
+};
 
 }  // namespace tessera::codec::fast

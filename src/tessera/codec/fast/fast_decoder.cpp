@@ -15,7 +15,14 @@
 // decoded so far; the decoder stops at the first read past a section's end (kTruncated).
 #include <algorithm>
 #include <bit>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
+
+#if defined(__linux__)
+#include <sched.h>
+#endif
 
 #include <fmt/format.h>
 
@@ -388,8 +395,139 @@ Status decode_connectivity(std::span<const std::uint8_t> bytes, const Limits& li
   return r;
 }
 
-Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
-                    const Quantizer& quant, const Limits& limits, unsigned threads) {
+// The core this thread runs on, -1 where that is not known.
+inline int current_cpu() {
+#if defined(__linux__)
+  return sched_getcpu();
+#else
+  return -1;
+#endif
+}
+
+// Moves the calling thread off core `cpu` if its affinity allows another one, leaving its affinity as it was;
+// true if it then runs elsewhere.
+inline bool move_off(int cpu) {
+#if defined(__linux__)
+  cpu_set_t mask, other;
+  if (cpu < 0 || cpu >= CPU_SETSIZE || sched_getaffinity(0, sizeof mask, &mask) != 0) return false;
+  other = mask;
+  CPU_CLR(cpu, &other);
+  if (CPU_COUNT(&other) == 0 || sched_setaffinity(0, sizeof other, &other) != 0) return false;
+  sched_setaffinity(0, sizeof mask, &mask);
+  return current_cpu() != cpu;
+#else
+  (void)cpu;
+  return false;
+#endif
+}
+
+// Spin-then-yield wait for `ready` (the pipelined passes' short waits: a futex wake-up can take longer on a
+// loaded machine than what is waited for).
+template <class Ready>
+void spin_until(Ready ready) {
+  for (int spins = 0; !ready(); ++spins) {
+    if (spins < 64) {
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+    } else {
+      std::this_thread::yield();
+    }
+  }
+}
+
+// A Decoder's geometry thread. After each job (and when it starts) it polls for the next one for kSpinWindow, then
+// parks on `work` until a job is posted or the Decoder is destroyed. It takes the job, runs it if it claims it
+// before the decoding thread does, and reports it done. Placement, measured on the loaded 2-core VM (other jobs
+// at nice 10 on both cores; `tessera decode --repeat 40`, best): a parked thread woken by the decoding thread
+// is put by the kernel on its waker's core (the job taken within ~10 us, but on that core in 9 of 10 bunny
+// decodes: 3.0 ms, the one-thread time, where a fresh thread took 2.1 ms), and once there it stays there (woken
+// again, its previous core and its waker's are the same one). So a worker that finds itself on the decoding
+// thread's core moves off it once (an affinity mask without that core, then its own mask back, so later wake-ups
+// start from the other core); if it cannot, it leaves the job to the decoding thread. fandisk 0.40 -> 0.24 ms,
+// cheese 0.75 -> 0.51 ms against a fresh call (which does not pipeline them); leaving co-located jobs without the
+// move: 0.40 -> 0.40 / 0.75 -> 0.72 ms. Polling 500 us against parking at once: fandisk 0.24 against 0.31-0.37 ms.
+struct Decoder::Worker {
+  static constexpr auto kSpinWindow = std::chrono::microseconds(500);
+  struct Job {
+    PgView view;
+    std::span<const std::uint8_t> geometry;
+    int bits = 0;
+    std::span<Vec3f> pos;
+    std::atomic<std::uint64_t>* frontier = nullptr;
+    std::atomic<bool>* claimed = nullptr;
+    Status* status = nullptr;
+    int cpu = -1;  // the decoding thread's core when it posted the job (-1: unknown)
+    std::atomic<bool> done{false};
+  };
+  std::mutex mu;
+  std::condition_variable work;
+  Job* job = nullptr;                // posted, not yet taken (under mu)
+  bool stop = false;                 // under mu
+  std::atomic<bool> pending{false};  // job != nullptr || stop, for the polling
+  std::thread thread;
+
+  void post(Job* j) {
+    j->cpu = current_cpu();
+    {
+      std::lock_guard lk(mu);
+      job = j;
+      pending.store(true, std::memory_order_release);
+    }
+    work.notify_one();
+  }
+  // True if `j` was still waiting (it is withdrawn: the worker will not see it).
+  bool withdraw(Job* j) {
+    std::lock_guard lk(mu);
+    if (job != j) return false;
+    job = nullptr;
+    pending.store(stop, std::memory_order_relaxed);
+    return true;
+  }
+  void run() {
+    for (;;) {
+      const auto until = std::chrono::steady_clock::now() + kSpinWindow;
+      for (unsigned i = 1; !pending.load(std::memory_order_acquire); ++i) {
+#if defined(__x86_64__) || defined(__i386__)
+        __builtin_ia32_pause();
+#endif
+        if (i % 256 == 0 && std::chrono::steady_clock::now() > until) break;
+      }
+      Job* j;
+      {
+        std::unique_lock lk(mu);
+        work.wait(lk, [this] { return stop || job != nullptr; });
+        if (stop) return;
+        j = job;
+        job = nullptr;
+        pending.store(false, std::memory_order_relaxed);
+      }
+      // On the decoding thread's own core the two passes would take turns on it: move off it once (an affinity
+      // mask without that core, then the caller's mask back, so the thread stays where it lands), else leave the
+      // job to the decoding thread.
+      bool apart = j->cpu < 0 || current_cpu() != j->cpu;
+      if (!apart) apart = move_off(j->cpu);
+      if (apart && !j->claimed->exchange(true, std::memory_order_acq_rel))
+        *j->status = decode_positions(j->view, j->geometry, j->bits, j->pos, j->frontier);
+      j->done.store(true, std::memory_order_release);  // the last touch of *j
+    }
+  }
+  ~Worker() {
+    {
+      std::lock_guard lk(mu);
+      stop = true;
+      pending.store(true, std::memory_order_release);
+    }
+    work.notify_one();
+    if (thread.joinable()) thread.join();
+  }
+};
+
+namespace {
+// worker == nullptr: a thread of its own for this decode (decode()); else the Decoder's parked thread.
+Result<Mesh> decode_impl(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                         const Quantizer& quant, const Limits& limits, unsigned threads, std::uint64_t min_vertices,
+                         Decoder::Worker* worker) {
   const std::size_t n = static_cast<std::size_t>(limits.num_vertices);
   // Three symbols of a model with at least 16 active symbols per vertex.
   if (n > justified(geometry.size(), 16) / 3 + 1) return corrupt("geometry", "too short for the announced vertex count");
@@ -398,11 +536,11 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
   Mesh mesh;
   auto& pos = mesh.mutable_positions();
   // Owned here, so that the per-vertex arrays outlive a geometry thread still reading them when the connectivity
-  // pass fails (it is joined before this goes out of scope).
+  // pass fails (it is joined, or its job reported done, before this goes out of scope).
   Connectivity conn_store;
   Connectivity* const c = &conn_store;
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  if ((threads == 0 ? hw : threads) > 1 && n >= kPipelineMinVertices) {
+  if ((threads == 0 ? hw : threads) > 1 && n >= min_vertices) {
     // Pipelined: the geometry pass runs on a second thread, vertex by vertex behind the connectivity pass's
     // frontier (on the bunny it trails the newest vertex by ~2 %).
     pos.resize(n);
@@ -412,12 +550,28 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
     // scheduled than a small mesh's whole connectivity pass; the result is the same either way).
     std::atomic<bool> claimed{false};
     Status gstatus;
-    std::thread worker;
+    std::thread own;
+    Decoder::Worker::Job job;
+    bool posted = false;
     Pipeline pipe;
     pipe.frontier = &frontier;
     pipe.started = [&](const Connectivity& conn) {
+      if (worker) {
+        if (!worker->thread.joinable()) {
+          try {
+            worker->thread = std::thread([worker] { worker->run(); });
+          } catch (...) {  // no thread: decode the geometry after the connectivity below
+            return;
+          }
+        }
+        job.view = view(conn), job.geometry = geometry, job.bits = quant.bits, job.pos = pos;
+        job.frontier = &frontier, job.claimed = &claimed, job.status = &gstatus;
+        worker->post(&job);
+        posted = true;
+        return;
+      }
       try {
-        worker = std::thread([&gstatus, &frontier, &claimed, &pos, geometry, bits = quant.bits, v = view(conn)] {
+        own = std::thread([&gstatus, &frontier, &claimed, &pos, geometry, bits = quant.bits, v = view(conn)] {
           if (claimed.exchange(true, std::memory_order_acq_rel)) return;
           gstatus = decode_positions(v, geometry, bits, pos, &frontier);
         });
@@ -425,9 +579,12 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
       }
     };
     Status cs = decode_connectivity(connectivity, limits, conn_store, &pipe);
-    const bool mine = !claimed.exchange(true, std::memory_order_acq_rel);
+    // A job the parked thread has not taken yet is withdrawn (this thread runs it, no wait for a late wake-up).
+    const bool withdrawn = posted && worker->withdraw(&job);
+    const bool mine = withdrawn || !claimed.exchange(true, std::memory_order_acq_rel);
     if (cs.ok() && mine) gstatus = decode_positions(view(*c), geometry, quant.bits, pos);
-    if (worker.joinable()) worker.join();
+    if (own.joinable()) own.join();
+    if (posted && !withdrawn) spin_until([&job] { return job.done.load(std::memory_order_acquire); });
     if (!cs.ok()) return cs.take_error();
     if (!gstatus.ok()) return gstatus.take_error();
   } else {
@@ -443,6 +600,20 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
       pos[i][k] = static_cast<float>(o[k] + static_cast<double>(std::bit_cast<std::int32_t>(pos[i][k])) * step);
   mesh.assign_triangles(std::move(c->corners));
   return mesh;
+}
+}  // namespace
+
+Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                    const Quantizer& quant, const Limits& limits, unsigned threads) {
+  return decode_impl(connectivity, geometry, quant, limits, threads, kPipelineMinVertices, nullptr);
+}
+
+Decoder::Decoder(std::uint64_t pipeline_min_vertices)
+    : worker_(std::make_unique<Worker>()), min_vertices_(pipeline_min_vertices) {}
+Decoder::~Decoder() = default;
+Result<Mesh> Decoder::decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                             const Quantizer& quant, const Limits& limits, unsigned threads) {
+  return decode_impl(connectivity, geometry, quant, limits, threads, min_vertices_, worker_.get());
 }
 
 }  // namespace tessera::codec::fast
