@@ -54,7 +54,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
 // pipelines, and parked on a condition variable between decodes, so later decodes do not pay a thread's creation
 // and can pipeline from `pipeline_min_vertices` on. Owned by the caller (no global state); one decode at a time
 // per object; the destructor stops and joins the thread. While it exists the thread holds its stack (the
-// geometry models, ~130 KB, are on it during a decode).
+// geometry models, 127 KB, are on it during a decode).
 constexpr std::uint64_t kDecoderPipelineMinVertices = 2048;
 class Decoder {
  public:
