@@ -48,6 +48,11 @@ std::uint64_t justified(std::size_t bytes, int active) {
 
 // Loop nodes, one record each (the linked-list steps touch one cache line per node).
 constexpr std::uint64_t kSlotWindow = 2048;
+// The frontier is published once it has moved this far (decoder only; 512 before session 10: with the geometry
+// pass's lag 256 -> 64, `tessera decode --repeat 40` through a reused decoder, best of 3 rounds, loaded VM:
+// bones 0.125 -> 0.105 ms, fandisk 0.328 -> 0.272, mannequin-devil 0.860 -> 0.710, camel 0.596 -> 0.510, cow
+// 0.178 -> 0.169, cheese 0.686 -> 0.687; 128 / 256 in between).
+constexpr std::uint64_t kPublishStep = 128;
 
 struct Node {
   std::uint32_t vtx, next, prev, oc;
@@ -357,7 +362,7 @@ Status decode_connectivity_impl(std::span<const std::uint8_t> bytes, const Limit
         if (faces >= max_faces || too_many) return corrupt("connectivity", "more faces than the header announces");
         while (finished < nfinal && occ_store[finished] == 0) ++finished;
         frontier = std::max(finished, nfinal > kSlotWindow ? nfinal - kSlotWindow : 0);
-        if (pipe && frontier >= published + 512) {
+        if (pipe && frontier >= published + kPublishStep) {
           pipe->frontier->store(frontier, std::memory_order_release);
           published = frontier;
         }

@@ -28,7 +28,9 @@ namespace tessera::codec::fast {
 namespace {
 
 using IVec3 = std::array<std::int32_t, 3>;
-constexpr std::uint64_t kLag = 256;  // pipelined decode: vertices kept between the two threads
+// Pipelined decode: vertices kept between the two threads (64 vertices = 512 B of slots; 256 before session 10,
+// fast_decoder.cpp's kPublishStep has the figures).
+constexpr std::uint64_t kLag = 64;
 constexpr int kSpread = 12;       // spread / extent classes (a bit length, clamped to 11)
 constexpr int kSpreadAct = 4;     // the activity only splits below / from 4
 // Models: 1 without a parallelogram (its activity is fixed), 2 x kSpread with one, 2 x kSpread with two.
