@@ -118,7 +118,7 @@ struct FlatDecoded : Decoded {
 // "tessera" is the default codec (Edgebreaker + the size-first geometry), "tessera-fast" `--codec fast`, each
 // decode a fresh decode_mesh call; "tessera-fast-ctx" the same streams decoded through one tessera::MeshDecoder
 // kept for all of this codec's decodes (codec.h: the geometry thread is created once and parked between decodes,
-// so the best-of-N runs do not pay its creation, and meshes from 2,048 vertices on pipeline). Its memory column
+// so the best-of-N runs do not pay its creation, and meshes from 1,024 vertices on pipeline). Its memory column
 // is the call's peak: the parked thread's stack (the geometry models, 127 KB) is resident before the call.
 class TesseraCodec : public Codec {
  public:
@@ -809,7 +809,7 @@ double cpu_seconds() {
 
 // Best wall time and best process CPU time over the runs ({-1, -1} if a run fails). CPU time is the steadier
 // figure on a loaded machine; it sums the threads of the two that use a second one (tessera-fast on its large
-// meshes, tessera-fast-ctx from 2,048 vertices, with its thread's polling), so it compares work, wall time latency.
+// meshes, tessera-fast-ctx from 1,024 vertices, with its thread's polling), so it compares work, wall time latency.
 struct Times {
   double wall = -1, cpu = -1;
 };

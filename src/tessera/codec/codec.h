@@ -87,7 +87,7 @@ class Decoder;
 // A reusable decoder for repeated decodes (streamed assets, benchmarks): decode() gives exactly what decode_mesh
 // gives for the same bytes and options, but keeps what a fresh call would set up again; today the fast codec's
 // geometry thread (codec/fast/fast.h, fast::Decoder), created by the first fast-codec decode that pipelines and
-// parked between decodes, so that later ones pipeline from 2,048 vertices on without a thread's creation. One
+// parked between decodes, so that later ones pipeline from 1,024 vertices on without a thread's creation. One
 // decode at a time per object; owned by the caller.
 class MeshDecoder {
  public:

@@ -55,7 +55,7 @@ Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const 
 // and can pipeline from `pipeline_min_vertices` on. Owned by the caller (no global state); one decode at a time
 // per object; the destructor stops and joins the thread. While it exists the thread holds its stack (the
 // geometry models, 127 KB, are on it during a decode).
-constexpr std::uint64_t kDecoderPipelineMinVertices = 2048;
+constexpr std::uint64_t kDecoderPipelineMinVertices = 1024;
 class Decoder {
  public:
   explicit Decoder(std::uint64_t pipeline_min_vertices = kDecoderPipelineMinVertices);
