@@ -202,14 +202,16 @@ Result<TwoSections> two_sections(const codec::ParsedContainer& pc) {
   return TwoSections{c->bytes, g->bytes};
 }
 
-Result<Mesh> decode_two_section(const codec::ParsedContainer& pc, unsigned threads) {
+Result<Mesh> decode_two_section(const codec::ParsedContainer& pc, unsigned threads, codec::fast::Decoder* fast) {
   auto s = two_sections(pc);
   if (!s.ok()) return s.take_error();
   const codec::Quantizer q = quantizer_of(pc.header);
   const auto nv = pc.header.num_vertices, nf = pc.header.num_faces;
   switch (pc.header.codec) {
     case codec::kCodecSurgery: return codec::surgery::decode(s->connectivity, s->geometry, q, nv, nf);
-    case codec::kCodecFast: return codec::fast::decode(s->connectivity, s->geometry, q, {nv, nf}, threads);
+    case codec::kCodecFast:
+      return fast ? fast->decode(s->connectivity, s->geometry, q, {nv, nf}, threads)
+                  : codec::fast::decode(s->connectivity, s->geometry, q, {nv, nf}, threads);
     case codec::kCodecGuided: return codec::guided::decode(s->connectivity, s->geometry, q, nv, nf);
     default: {
       const auto method = pc.header.codec == codec::kCodecGtm        ? codec::direct::Method::kGtm
@@ -230,12 +232,10 @@ Result<Mesh> decode_edgebreaker(const codec::ParsedContainer& pc) {
   return codec::eb::decode(s->connectivity, s->geometry, quant, limits);
 }
 
-}  // namespace
-
-Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
+Result<Mesh> decode_any(std::span<const std::uint8_t> bytes, const DecodeOptions& options, codec::fast::Decoder* fast) {
   // The progressive stream has its own layout after the common magic, version and codec bytes (per-LOD CRCs,
-  // so that a prefix stays decodable); decode_mesh wants the whole mesh, so a stream cut inside a later LOD is kTruncated here
-  // (progressive_decode gives the LOD).
+  // so that a prefix stays decodable); decode_mesh wants the whole mesh, so a stream cut inside a later LOD is
+  // kTruncated here (progressive_decode gives the LOD).
   if (bytes.size() > 5 && bytes[0] == 'T' && bytes[1] == 'E' && bytes[2] == 'S' && bytes[3] == 'S' &&
       bytes[5] == codec::kCodecProgressive) {
     ProgressiveDecodeInfo info;
@@ -254,11 +254,24 @@ Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOption
     case codec::kCodecShelling:
     case codec::kCodecSurgery:
     case codec::kCodecGuided:
-    case codec::kCodecFast: return decode_two_section(*pc, options.threads);
+    case codec::kCodecFast: return decode_two_section(*pc, options.threads, fast);
     default:
       return make_error(ErrorCode::kUnsupported,
                         fmt::format("header byte 5: codec id {} is not decoded by this build", pc->header.codec));
   }
+}
+
+}  // namespace
+
+Result<Mesh> decode_mesh(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
+  return decode_any(bytes, options, nullptr);
+}
+
+MeshDecoder::MeshDecoder() = default;
+MeshDecoder::~MeshDecoder() = default;
+Result<Mesh> MeshDecoder::decode(std::span<const std::uint8_t> bytes, const DecodeOptions& options) {
+  if (!fast_) fast_ = std::make_unique<codec::fast::Decoder>();
+  return decode_any(bytes, options, fast_.get());
 }
 
 }  // namespace tessera

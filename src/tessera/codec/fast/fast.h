@@ -15,10 +15,11 @@
 //   S/M offset walks (each at most the loop's length; linear in practice).
 // - decode: never trusts a count, size or offset from the stream (each is checked against what the section sizes
 //   can justify and against the loops it walks); errors are kCorrupt / kTruncated naming the section. Memory:
-//   the output mesh plus 44 B per vertex (parallelogram slots, counters, loop nodes).
+//   the output mesh plus 28 B per vertex (parallelogram slots, counters, loop nodes).
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -47,5 +48,27 @@ struct Limits {
 constexpr std::uint64_t kPipelineMinVertices = 16384;
 Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
                     const Quantizer& quant, const Limits& limits, unsigned threads = 0);
+
+// A reusable decoder context for repeated decodes (streamed assets, benchmarks): the same results as decode() for
+// every input and thread count, but the geometry pass's second thread is started once, by the first decode that
+// pipelines, and parked on a condition variable between decodes, so later decodes do not pay a thread's creation
+// and can pipeline from `pipeline_min_vertices` on. Owned by the caller (no global state); one decode at a time
+// per object; the destructor stops and joins the thread. While it exists the thread holds its stack (the
+// geometry models, 127 KB, are on it during a decode).
+constexpr std::uint64_t kDecoderPipelineMinVertices = 1024;
+class Decoder {
+ public:
+  explicit Decoder(std::uint64_t pipeline_min_vertices = kDecoderPipelineMinVertices);
+  ~Decoder();
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+  Result<Mesh> decode(std::span<const std::uint8_t> connectivity, std::span<const std::uint8_t> geometry,
+                      const Quantizer& quant, const Limits& limits, unsigned threads = 0);
+  struct Worker;  // fast_decoder.cpp
+
+ private:
+  std::unique_ptr<Worker> worker_;
+  std::uint64_t min_vertices_;
+};
 
 }  // namespace tessera::codec::fast
