@@ -9,6 +9,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tessera/codec/fast/fast.h"
@@ -22,6 +23,17 @@ constexpr std::uint32_t kNone = 0xFFFFFFFFu;
 constexpr std::uint32_t kDummy = 0xFFFFFFFEu;  // final-id placeholder of a hole's dummy vertex
 
 inline int bit_length(std::uint32_t v) { return v == 0 ? 0 : 32 - __builtin_clz(v); }
+// One step of the pipelined passes' short waits, the `spins`-th of a wait: a pause instruction for the first 64,
+// then a yield (a futex wake-up can take longer on a loaded machine than what is waited for).
+inline void spin_wait_step(int spins) {
+  if (spins < 64) {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  } else {
+    std::this_thread::yield();
+  }
+}
 inline std::uint32_t next_c(std::uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; }
 inline std::uint32_t prev_c(std::uint32_t c) { return c % 3 == 0 ? c + 2 : c - 1; }
 

@@ -426,19 +426,10 @@ inline bool move_off(int cpu) {
 #endif
 }
 
-// Spin-then-yield wait for `ready` (the pipelined passes' short waits: a futex wake-up can take longer on a
-// loaded machine than what is waited for).
+// Spin-then-yield wait for `ready`.
 template <class Ready>
 void spin_until(Ready ready) {
-  for (int spins = 0; !ready(); ++spins) {
-    if (spins < 64) {
-#if defined(__x86_64__) || defined(__i386__)
-      __builtin_ia32_pause();
-#endif
-    } else {
-      std::this_thread::yield();
-    }
-  }
+  for (int spins = 0; !ready(); ++spins) spin_wait_step(spins);
 }
 
 // A Decoder's geometry thread. After each job (and when it starts) it polls for the next one for kSpinWindow, then

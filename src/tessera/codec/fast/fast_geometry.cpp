@@ -17,7 +17,6 @@
 // speed: no greedy coding order, no parallelogram selection, no rotated frame or blend, no mixing.
 #include <algorithm>
 #include <bit>
-#include <thread>
 
 #include <fmt/format.h>
 
@@ -270,15 +269,7 @@ Status decode_positions(PgView c, std::span<const std::uint8_t> bytes, int bits,
       // Stay kLag vertices behind the frontier: the cache lines of the per-vertex arrays near it may still be
       // written by the connectivity thread.
       avail = f >= n ? n : f > kLag ? f - kLag : 0;
-      if (v >= avail) {
-        if (spins < 64) {
-#if defined(__x86_64__) || defined(__i386__)
-          __builtin_ia32_pause();
-#endif
-        } else {
-          std::this_thread::yield();
-        }
-      }
+      if (v >= avail) spin_wait_step(spins);
     }
     const auto pr = predict(c, v, act.data(), P, max_code);
     std::uint32_t z[3];
