@@ -593,10 +593,7 @@ struct LMix {
 constexpr int kApmRate = 6;
 constexpr int kApmMix = 3;
 inline std::uint32_t apm_p(const entropy::ApmTable& t, std::int32_t d, std::int32_t p12, std::int32_t& knot) {
-  const std::int32_t q = d + 2048;  // 1..4095
-  const std::int32_t lo = q >> 7, w = q & 127;
-  knot = w < 64 ? lo : lo + 1;
-  const std::int32_t pa = (t.t[lo] * (128 - w) + t.t[lo + 1] * w) >> 7;
+  const std::int32_t pa = t.at(d, knot);
   // Unsigned: both terms are >= 0 (p12 <= 4095, knots <= 65535), so the quotient by 4 is a shift.
   const std::uint32_t p = (static_cast<std::uint32_t>(p12 * 16 + 8) * (4 - kApmMix) + static_cast<std::uint32_t>(pa) * kApmMix) >> 2;
   return std::clamp<std::uint32_t>(p, 64, 65472);
@@ -611,8 +608,7 @@ struct Sse {
     return apm_p(*apm, mix.d, mix.p12, knot);
   }
   void update(int bit) {
-    const std::int32_t target = bit ? 0 : 65535, cur = apm->t[knot];
-    apm->t[knot] = static_cast<std::uint16_t>(cur + ((target - cur) >> kApmRate));
+    apm->update(knot, bit, kApmRate);
     mix.update(bit);
   }
 };

@@ -55,6 +55,19 @@ struct ApmTable {
   ApmTable() {
     for (int i = 0; i < 33; ++i) t[i] = kApmIdentity[static_cast<std::size_t>(i)];
   }
+  // The map's 16-bit estimate at stretch s (1/256 units, -2047..2047), interpolated between the two knots around
+  // it; `knot` is set to the nearer one (the one update() moves).
+  std::int32_t at(std::int32_t s, std::int32_t& knot) const {
+    const std::int32_t q = s + 2048;  // 1..4095
+    const std::int32_t lo = q >> 7, w = q & 127;
+    knot = w < 64 ? lo : lo + 1;
+    return (t[lo] * (128 - w) + t[lo + 1] * w) >> 7;
+  }
+  // Moves `knot` 1/2^rate of the way to the coded bit.
+  void update(std::int32_t knot, int bit, int rate) {
+    const std::int32_t target = bit ? 0 : 65535, cur = t[knot];
+    t[knot] = static_cast<std::uint16_t>(cur + ((target - cur) >> rate));
+  }
 };
 
 }  // namespace tessera::entropy

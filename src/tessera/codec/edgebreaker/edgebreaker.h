@@ -202,15 +202,11 @@ struct RefinedBit {
   std::int32_t knot = 0;
   std::uint32_t p0() {
     mix.p0();  // sets mix.p12, the mixer's own 12-bit estimate
-    const std::int32_t q = kStretch[static_cast<std::size_t>(mix.p12)] + 2048;  // 1..4095
-    const std::int32_t lo = q >> 7, w = q & 127;
-    const std::int32_t pa = (apm->t[lo] * (128 - w) + apm->t[lo + 1] * w) >> 7;
-    knot = w < 64 ? lo : lo + 1;
+    const std::int32_t pa = apm->at(kStretch[static_cast<std::size_t>(mix.p12)], knot);
     return static_cast<std::uint32_t>(std::clamp<std::int32_t>((mix.p12 * 16 + pa) / 2, 64, 65536 - 64));
   }
   void update(int bit) {
-    const std::int32_t target = bit ? 0 : 65535, cur = apm->t[knot];
-    apm->t[knot] = static_cast<std::uint16_t>(cur + ((target - cur) >> 6));
+    apm->update(knot, bit, 6);
     mix.update(bit);
   }
 };

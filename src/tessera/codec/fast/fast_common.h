@@ -25,11 +25,14 @@ constexpr std::uint32_t kDummy = 0xFFFFFFFEu;  // final-id placeholder of a hole
 inline int bit_length(std::uint32_t v) { return v == 0 ? 0 : 32 - __builtin_clz(v); }
 // One step of the pipelined passes' short waits, the `spins`-th of a wait: a pause instruction for the first 64,
 // then a yield (a futex wake-up can take longer on a loaded machine than what is waited for).
+inline void cpu_pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
 inline void spin_wait_step(int spins) {
   if (spins < 64) {
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
+    cpu_pause();
   } else {
     std::this_thread::yield();
   }

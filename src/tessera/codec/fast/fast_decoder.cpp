@@ -484,9 +484,7 @@ struct Decoder::Worker {
     for (;;) {
       const auto until = std::chrono::steady_clock::now() + kSpinWindow;
       for (unsigned i = 1; !pending.load(std::memory_order_acquire); ++i) {
-#if defined(__x86_64__) || defined(__i386__)
-        __builtin_ia32_pause();
-#endif
+        cpu_pause();
         if (i % 256 == 0 && std::chrono::steady_clock::now() > until) break;
       }
       Job* j;

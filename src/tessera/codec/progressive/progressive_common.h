@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -83,9 +84,7 @@ inline std::uint64_t zigzag_fall(int prev_code, int code) {
 constexpr int kLodTableMaxOrder = 3;
 constexpr int kLodTableMaxZeros = 24;  // longest Exp-Golomb prefix a valid table can hold (v < 2^24)
 inline std::size_t exp_golomb_bits(std::uint64_t v, int g) {
-  const std::uint64_t x = v + (std::uint64_t{1} << g);
-  std::size_t w = 0;
-  while ((x >> w) > 1) ++w;
+  const auto w = static_cast<std::size_t>(std::bit_width(v + (std::uint64_t{1} << g))) - 1;
   return 2 * w + 1 - static_cast<std::size_t>(g);
 }
 // codes[k], precisions[k] per LOD; codes.back() must be 0 and precisions.back() the stream's bits (the caller's
@@ -112,8 +111,7 @@ inline void append_lod_table_bits(std::string& out, std::span<const std::uint16_
   };
   auto put_eg = [&](std::uint64_t v, int g) {
     const std::uint64_t x = v + (std::uint64_t{1} << g);
-    int w = 0;
-    while ((x >> w) > 1) ++w;
+    const int w = static_cast<int>(std::bit_width(x)) - 1;
     put(0, w - g);
     put(x, w + 1);
   };
